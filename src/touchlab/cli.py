@@ -1,0 +1,76 @@
+"""The ``touchlab`` command: ``touchlab JOB [hydra overrides...]`` and ``touchlab plugins``."""
+from __future__ import annotations
+
+import importlib
+import sys
+
+from touchlab.config import CONF_DIR, JOBS, check_group_choices
+from touchlab.errors import TouchlabError
+
+USAGE = f"""usage: touchlab JOB [key=value ...] [-m]   (Hydra overrides; -m runs a multirun sweep)
+       touchlab plugins                       (installed plugins and every config option)
+
+jobs: {', '.join(JOBS)}
+configs: {CONF_DIR}
+"""
+
+
+def _is_multirun(argv: list[str]) -> bool:
+    return "-m" in argv or "--multirun" in argv
+
+
+def run_job(job: str, argv: list[str]) -> int:
+    """Run one job as a Hydra app, turning ``TouchlabError`` into one clear line and exit code 2."""
+    import hydra
+
+    from touchlab.plugins import load_plugins
+
+    load_plugins()
+    module = importlib.import_module(f"touchlab.jobs.{job}")
+    multirun = _is_multirun(argv)
+
+    @hydra.main(config_path=str(CONF_DIR), config_name=job, version_base="1.3")
+    def _app(cfg):  # noqa: ANN001 - Hydra passes a DictConfig
+        try:
+            return module.run(cfg)
+        except TouchlabError as exc:
+            if multirun:
+                raise
+            print(f"touchlab {job}: error: {exc}", file=sys.stderr)
+            sys.exit(2)
+
+    saved = sys.argv
+    sys.argv = [f"touchlab-{job}", *argv]
+    try:
+        _app()
+    finally:
+        sys.argv = saved
+    return 0
+
+
+def main(argv: list[str] | None = None) -> int:
+    argv = list(sys.argv[1:] if argv is None else argv)
+    if not argv or argv[0] in {"-h", "--help", "help"}:
+        print(USAGE)
+        return 0
+    job, rest = argv[0], argv[1:]
+    try:
+        if job == "plugins":
+            from touchlab.jobs.plugins import print_plugins
+
+            print_plugins()
+            return 0
+        if job not in JOBS:
+            raise TouchlabError(f"unknown job {job!r}; jobs are: {', '.join(JOBS)}, plugins")
+        from touchlab.plugins import load_plugins
+
+        load_plugins()
+        check_group_choices(rest)
+    except TouchlabError as exc:
+        print(f"touchlab: error: {exc}", file=sys.stderr)
+        return 2
+    return run_job(job, rest)
+
+
+if __name__ == "__main__":
+    sys.exit(main())

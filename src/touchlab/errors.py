@@ -1,0 +1,9 @@
+"""One exception type for mistakes a user can fix: the message names the bad value and the fix."""
+
+
+class TouchlabError(ValueError):
+    """A configuration, input or safety error with a message meant for the person running the job."""
+
+
+class SafetyLimitError(TouchlabError):
+    """A motion command would press the sensor deeper than its configured safety depth."""

@@ -1,0 +1,1 @@
+"""One module per ``touchlab`` job; each exposes ``run(cfg)``."""

@@ -1,0 +1,1 @@
+"""Edge-pose models: tactile image batch → (r mm, θ deg)."""

@@ -1,0 +1,1 @@
+"""Objects to touch: outlines, ground-truth contours, MuJoCo geometry and surface heights."""

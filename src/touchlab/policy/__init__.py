@@ -1,0 +1,1 @@
+"""Policies: predicted edge pose → next sensor move."""

@@ -1,0 +1,1 @@
+"""Robot backends: move the sensor in the work frame."""

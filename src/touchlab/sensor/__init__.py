@@ -1,0 +1,1 @@
+"""Sensor backends: tactile images at the current pose."""
