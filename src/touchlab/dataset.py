@@ -1,0 +1,395 @@
+"""Tactile datasets on disk: one HDF5 file of tap images and per-tap labels, written crash-safely.
+
+Layout: ``images`` ``[taps, frames, H, W] uint8`` (one tap per compressed chunk, resizable along
+taps), a ``labels`` group of 1-D per-tap columns, a scalar ``n_complete`` dataset (taps whose images
+and labels are both on disk), and file attributes (config and sensor YAML, seed, version, planned
+taps). The writer uses HDF5 SWMR mode so a SIGKILLed collection leaves a readable file.
+"""
+from __future__ import annotations
+
+import fcntl
+import os
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+from typing import Any
+
+import h5py
+import numpy as np
+import torch
+from omegaconf import DictConfig, OmegaConf
+
+import touchlab
+from touchlab.errors import TouchlabError
+
+LABEL_COLUMNS: dict[str, Any] = {
+    "r_mm": np.float64,
+    "theta_deg": np.float64,
+    "roll_deg": np.float64,
+    "pitch_deg": np.float64,
+    "depth_mm": np.float64,
+    "contour_index": np.int64,
+    "object": h5py.string_dtype("utf-8", 64),
+}
+TARGET_COLUMNS = ("r_mm", "theta_deg")
+
+_HDF5_SIGNATURE = b"\x89HDF\r\n\x1a\n"
+
+
+class DatasetWriter:
+    """Append taps to a dataset file, resuming where a killed collection stopped.
+
+    A tap counts once its images and labels are flushed and ``n_complete`` has been bumped and
+    flushed after them; rows at or beyond ``n_complete`` are overwritten on resume.
+    """
+
+    def __init__(
+        self,
+        path: str | Path,
+        image_shape: Sequence[int],
+        frames: int,
+        planned_taps: int,
+        attrs: Mapping[str, Any] | None = None,
+        compression: str = "gzip",
+    ) -> None:
+        self.path = Path(path)
+        self.tap_shape = (int(frames), *map(int, image_shape))
+        attrs = {k: _attr_value(v) for k, v in (attrs or {}).items()}
+        self._lock_fd: int | None = None
+        if self.path.exists():
+            self._lock()
+            _clear_write_flags(self.path)
+            self._file = self._open_existing(attrs, planned_taps)
+        else:
+            self.path.parent.mkdir(parents=True, exist_ok=True)
+            self._file = self._create(attrs, planned_taps, compression)
+        self._file.swmr_mode = True
+        self.n_complete = int(self._file["n_complete"][()])
+
+    def write_tap(self, images: np.ndarray, labels: Mapping[str, Any]) -> int:
+        """Store one tap's frames ``[frames, H, W] uint8`` and its labels; returns the tap's index."""
+        images = np.asarray(images)
+        if images.shape != self.tap_shape or images.dtype != np.uint8:
+            raise TouchlabError(
+                f"tap images for {self.path} must be uint8 of shape {self.tap_shape}, "
+                f"got {images.dtype} {images.shape}"
+            )
+        missing = [c for c in LABEL_COLUMNS if c not in labels]
+        if missing:
+            raise TouchlabError(f"tap labels for {self.path} lack {', '.join(missing)}")
+        k = self.n_complete
+        columns = [self._file["images"], *(self._file["labels"][c] for c in LABEL_COLUMNS)]
+        if columns[0].shape[0] <= k:
+            for column in columns:
+                column.resize(k + 1, axis=0)
+        self._file["images"][k] = images
+        for name in LABEL_COLUMNS:
+            self._file["labels"][name][k] = labels[name]
+        self._file.flush()
+        self._file["n_complete"][()] = k + 1
+        self._file.flush()
+        self.n_complete = k + 1
+        return k
+
+    def close(self) -> None:
+        """Flush and close the file (the data are already safe after every tap)."""
+        if self._file.id.valid:
+            self._file.flush()
+            self._file.close()
+        self._release_lock()
+
+    def __enter__(self) -> "DatasetWriter":
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+    def _lock(self, path: Path | None = None) -> None:
+        fd = os.open(path or self.path, os.O_RDONLY)
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            os.close(fd)
+            raise TouchlabError(
+                f"dataset {self.path} is being written by another process; wait for it or use a new path"
+            ) from None
+        self._lock_fd = fd
+
+    def _create(self, attrs: dict[str, Any], planned_taps: int, compression: str) -> h5py.File:
+        # Built under a temporary name and renamed once complete, so a kill here leaves no half file.
+        partial = self.path.with_name(f".{self.path.name}.partial")
+        f = h5py.File(partial, "w", libver="latest", locking=False)
+        f.create_dataset(
+            "images", shape=(0, *self.tap_shape), maxshape=(None, *self.tap_shape),
+            chunks=(1, *self.tap_shape), dtype=np.uint8, compression=compression,
+        )
+        labels = f.create_group("labels")
+        for name, dtype in LABEL_COLUMNS.items():
+            labels.create_dataset(name, shape=(0,), maxshape=(None,), chunks=(256,), dtype=dtype)
+        f.create_dataset("n_complete", shape=(), dtype=np.int64, data=0)
+        f.attrs.update(attrs)
+        f.attrs["touchlab_version"] = touchlab.__version__
+        f.attrs["planned_taps"] = int(planned_taps)
+        f.flush()
+        self._lock(partial)
+        os.replace(partial, self.path)
+        return f
+
+    def _open_existing(self, attrs: dict[str, Any], planned_taps: int) -> h5py.File:
+        try:
+            f = h5py.File(self.path, "r+", libver="latest", locking=False)
+        except OSError as exc:
+            self._release_lock()
+            raise TouchlabError(
+                f"cannot resume {self.path}: it is not a readable touchlab dataset ({exc}); "
+                "pick a new path or delete the file"
+            ) from None
+        found = tuple(f["images"].shape[1:]) if "images" in f else None
+        problems = []
+        if found != self.tap_shape:
+            problems.append(f"frames×H×W {found} (wanted {self.tap_shape})")
+        if "n_complete" not in f or "labels" not in f:
+            problems.append("no n_complete/labels")
+        for key in ("object",):
+            if key in attrs and key in f.attrs and f.attrs[key] != attrs[key]:
+                problems.append(f"{key}={f.attrs[key]!r} (wanted {attrs[key]!r})")
+        if problems:
+            f.close()
+            self._release_lock()
+            raise TouchlabError(
+                f"dataset {self.path} already exists with {'; '.join(problems)}; "
+                "pick a new path or delete the file to start over"
+            )
+        f.attrs["planned_taps"] = int(planned_taps)
+        return f
+
+    def _release_lock(self) -> None:
+        if self._lock_fd is not None:
+            os.close(self._lock_fd)
+            self._lock_fd = None
+
+
+class _TapView:
+    """The complete taps of the ``images`` dataset, read lazily: ``view[i]`` is ``[frames, H, W]``."""
+
+    def __init__(self, dataset: h5py.Dataset, n: int) -> None:
+        self._dataset, self._n = dataset, n
+        self.shape = (n, *dataset.shape[1:])
+        self.dtype = dataset.dtype
+
+    def __len__(self) -> int:
+        return self._n
+
+    def __getitem__(self, index: Any) -> np.ndarray:
+        first, rest = (index[0], index[1:]) if isinstance(index, tuple) else (index, ())
+        taps = np.arange(self._n)[first]
+        if taps.ndim == 0:
+            return self._dataset[(int(taps), *rest)]
+        if taps.size == 0:
+            return np.empty((0, *self.shape[1:]), self.dtype)[(slice(None), *rest)]
+        unique, inverse = np.unique(taps, return_inverse=True)
+        if unique[-1] - unique[0] + 1 == unique.size:
+            block = self._dataset[(slice(int(unique[0]), int(unique[-1]) + 1), *rest)]
+        else:
+            block = self._dataset[(unique, *rest)]
+        return block[inverse]
+
+
+class TactileDataset:
+    """A read-only dataset file: lazy ``images``, per-tap ``labels``, file ``attrs``; ``len`` is taps."""
+
+    def __init__(self, path: Path, file: h5py.File) -> None:
+        self.path = path
+        self._file = file
+        n = int(file["n_complete"][()])
+        self.images = _TapView(file["images"], n)
+        self.labels: dict[str, np.ndarray] = {}
+        for name in LABEL_COLUMNS:
+            column = file["labels"][name][:n]
+            self.labels[name] = column.astype(str) if column.dtype.kind in "SO" else column
+        self.attrs: dict[str, Any] = {k: _plain(v) for k, v in file.attrs.items()}
+
+    def __len__(self) -> int:
+        return len(self.images)
+
+    @property
+    def frames(self) -> int:
+        """Frames stored per tap."""
+        return int(self.images.shape[1])
+
+    @property
+    def image_shape(self) -> tuple[int, int]:
+        """(height, width) of every frame."""
+        return tuple(self.images.shape[2:])
+
+    def targets(self) -> np.ndarray:
+        """Per-tap (r_mm, theta_deg), ``[taps, 2]`` float64."""
+        return np.stack([self.labels[c] for c in TARGET_COLUMNS], axis=1)
+
+    def load_images(self, taps: Sequence[int] | None = None) -> np.ndarray:
+        """The images of ``taps`` (all by default) in memory, ``[taps, frames, H, W] uint8``."""
+        return self.images[slice(None) if taps is None else np.asarray(taps, dtype=np.int64)]
+
+    def frame_dataset(self, taps: Sequence[int] | None = None, frames: Sequence[int] | None = None) -> "FrameDataset":
+        """A torch Dataset of every chosen frame of ``taps``: (image ``[1, H, W]`` float 0..1, target ``[2]``)."""
+        taps = np.arange(len(self)) if taps is None else np.asarray(taps, dtype=np.int64)
+        if taps.size == 0:
+            raise TouchlabError(f"no taps chosen from {self.path} to build a training set; choose at least one")
+        if taps.min() < 0 or taps.max() >= len(self):
+            raise TouchlabError(f"tap indices must lie in 0..{len(self) - 1} for {self.path}, got {taps.min()}..{taps.max()}")
+        images = self.load_images(taps)
+        if frames is not None:
+            images = images[:, np.asarray(frames, dtype=np.int64)]
+        n_frames = images.shape[1]
+        targets = np.repeat(self.targets()[taps], n_frames, axis=0)
+        return FrameDataset(images.reshape(-1, *images.shape[2:]), targets, np.repeat(taps, n_frames))
+
+    def close(self) -> None:
+        """Close the file."""
+        self._file.close()
+
+    def __enter__(self) -> "TactileDataset":
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+
+class FrameDataset(torch.utils.data.Dataset):
+    """In-memory frames for training: uint8 ``images [N, H, W]``, float32 ``targets [N, 2]``, source ``taps``."""
+
+    def __init__(self, images: np.ndarray, targets: np.ndarray, taps: np.ndarray) -> None:
+        if len(images) == 0:
+            raise TouchlabError("the training set is empty: the chosen taps have no frames")
+        self.images = torch.from_numpy(np.ascontiguousarray(images, dtype=np.uint8))
+        self.targets = torch.as_tensor(targets, dtype=torch.float32)
+        self.taps = torch.as_tensor(taps, dtype=torch.int64)
+
+    def __len__(self) -> int:
+        return len(self.images)
+
+    def __getitem__(self, i: int) -> tuple[torch.Tensor, torch.Tensor]:
+        return self.images[i].unsqueeze(0).float().div_(255.0), self.targets[i]
+
+
+def open_dataset(path: str | Path) -> TactileDataset:
+    """Open and validate a dataset file read-only; a missing, corrupt or incomplete file raises TouchlabError."""
+    path = Path(path)
+    if not path.is_file():
+        raise TouchlabError(f"dataset file {path} does not exist; run `touchlab collect` or check the path")
+    with open(path, "rb") as fh:
+        if fh.read(8) != _HDF5_SIGNATURE:
+            raise TouchlabError(f"dataset file {path} is not an HDF5 file (corrupt or wrong file); re-collect it")
+    file = _open_read(path)
+    try:
+        _validate(path, file)
+        return TactileDataset(path, file)
+    except TouchlabError:
+        file.close()
+        raise
+    except (OSError, KeyError, ValueError) as exc:
+        file.close()
+        raise TouchlabError(f"dataset file {path} is damaged ({exc}); re-collect it") from None
+
+
+def _open_read(path: Path) -> h5py.File:
+    errors = []
+    for swmr in (False, True):
+        try:
+            return h5py.File(path, "r", libver="latest" if swmr else None, swmr=swmr, locking=False)
+        except OSError as exc:
+            errors.append(str(exc))
+    raise TouchlabError(f"dataset file {path} cannot be read as HDF5 (corrupt or truncated: {errors[0]}); re-collect it")
+
+
+def _validate(path: Path, file: h5py.File) -> None:
+    if "images" not in file:
+        raise TouchlabError(f"dataset file {path} has no 'images' dataset; it is not a touchlab dataset")
+    images = file["images"]
+    if images.ndim != 4 or images.dtype != np.uint8:
+        raise TouchlabError(
+            f"dataset file {path}: 'images' must be uint8 [taps, frames, H, W], got {images.dtype} {images.shape}"
+        )
+    if "labels" not in file or not isinstance(file["labels"], h5py.Group):
+        raise TouchlabError(f"dataset file {path} has no 'labels' group; it is not a touchlab dataset")
+    missing = [c for c in LABEL_COLUMNS if c not in file["labels"]]
+    if missing:
+        raise TouchlabError(f"dataset file {path} lacks label columns {', '.join(missing)}")
+    if "n_complete" not in file:
+        raise TouchlabError(f"dataset file {path} has no 'n_complete' count; it is not a touchlab dataset")
+    n = int(file["n_complete"][()])
+    if n <= 0:
+        raise TouchlabError(f"dataset file {path} has no complete taps; collect some before using it")
+    short = [c for c in LABEL_COLUMNS if file["labels"][c].shape[0] < n]
+    if images.shape[0] < n or short:
+        raise TouchlabError(
+            f"dataset file {path} claims {n} taps but images has {images.shape[0]} and labels "
+            f"{', '.join(short) or 'are complete'}; the file is damaged, re-collect it"
+        )
+    images[n - 1, 0]  # decompress the last tap: a truncated file fails here rather than mid-training
+
+
+def _attr_value(value: Any) -> Any:
+    if isinstance(value, DictConfig):
+        return OmegaConf.to_yaml(value, resolve=True)
+    if isinstance(value, Mapping):
+        return OmegaConf.to_yaml(OmegaConf.create(dict(value)))
+    return value
+
+
+def _plain(value: Any) -> Any:
+    if isinstance(value, bytes):
+        return value.decode()
+    if isinstance(value, np.generic):
+        return value.item()
+    return value
+
+
+def _clear_write_flags(path: Path) -> None:
+    """Clear the superblock's "open for writing" flags a killed writer left (what ``h5clear -s`` does)."""
+    with open(path, "r+b") as fh:
+        head = fh.read(12)
+        if len(head) < 12 or head[:8] != _HDF5_SIGNATURE or head[8] < 2 or head[11] == 0:
+            return
+        size = 12 + 4 * head[9]
+        fh.seek(0)
+        block = bytearray(fh.read(size + 4))
+        if len(block) < size + 4 or int.from_bytes(block[size:], "little") != _lookup3(bytes(block[:size])):
+            return
+        block[11] = 0
+        block[size:] = _lookup3(bytes(block[:size])).to_bytes(4, "little")
+        fh.seek(0)
+        fh.write(block)
+
+
+_M32 = 0xFFFFFFFF
+
+
+def _rot(x: int, k: int) -> int:
+    return ((x << k) | (x >> (32 - k))) & _M32
+
+
+def _lookup3(data: bytes) -> int:
+    """Bob Jenkins' lookup3 ``hashlittle`` with seed 0: HDF5's metadata checksum."""
+    n = len(data)
+    a = b = c = (0xDEADBEEF + n) & _M32
+    word = lambda i, m: int.from_bytes(data[i:i + m], "little")  # noqa: E731
+    i = 0
+    while n > 12:
+        a, b, c = (a + word(i, 4)) & _M32, (b + word(i + 4, 4)) & _M32, (c + word(i + 8, 4)) & _M32
+        for x, y, z, k in ((0, 2, 1, 4), (1, 0, 2, 6), (2, 1, 0, 8), (0, 2, 1, 16), (1, 0, 2, 19), (2, 1, 0, 4)):
+            v = [a, b, c]
+            v[x] = ((v[x] - v[y]) & _M32) ^ _rot(v[y], k)
+            v[y] = (v[y] + v[z]) & _M32
+            a, b, c = v
+        n -= 12
+        i += 12
+    if n == 0:
+        return c
+    a = (a + word(i, min(n, 4))) & _M32
+    b = (b + word(i + 4, max(0, min(n - 4, 4)))) & _M32 if n > 4 else b
+    c = (c + word(i + 8, n - 8)) & _M32 if n > 8 else c
+    for x, y, k in ((2, 1, 14), (0, 2, 11), (1, 0, 25), (2, 1, 16), (0, 2, 4), (1, 0, 14), (2, 1, 24)):
+        v = [a, b, c]
+        v[x] = ((v[x] ^ v[y]) - _rot(v[y], k)) & _M32
+        a, b, c = v
+    return c

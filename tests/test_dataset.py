@@ -1,0 +1,160 @@
+"""Dataset file: round trip, resume after SIGKILL, corrupt/truncated files, training-set errors."""
+from __future__ import annotations
+
+import os
+import shutil
+import signal
+import subprocess
+import sys
+import textwrap
+import time
+
+import h5py
+import numpy as np
+import pytest
+
+from touchlab.dataset import DatasetWriter, open_dataset
+from touchlab.errors import TouchlabError
+
+SHAPE = (16, 20)
+FRAMES = 3
+
+
+def tap_images(k: int) -> np.ndarray:
+    """Images that encode their tap index, so a mismatch between images and labels shows."""
+    rng = np.random.default_rng(k)
+    images = rng.integers(0, 256, (FRAMES, *SHAPE), dtype=np.uint8)
+    images[:, 0, 0] = k % 256
+    images[:, 0, 1] = k // 256
+    return images
+
+
+def tap_labels(k: int) -> dict:
+    return dict(r_mm=k * 0.5, theta_deg=-k, roll_deg=0.1, pitch_deg=-0.1, depth_mm=1.5,
+                contour_index=k, object="disk")
+
+
+def write(path, n, start=None):
+    with DatasetWriter(path, SHAPE, FRAMES, planned_taps=n, attrs={"seed": 3, "object": "disk",
+                                                                   "config": {"a": 1}}) as w:
+        for k in range(w.n_complete if start is None else start, n):
+            w.write_tap(tap_images(k), tap_labels(k))
+    return path
+
+
+def check_complete(path, n):
+    with open_dataset(path) as ds:
+        assert len(ds) == n
+        assert sorted(ds.labels["contour_index"].tolist()) == list(range(n))
+        for k in range(n):
+            assert ds.labels["contour_index"][k] == k
+            np.testing.assert_array_equal(ds.images[k], tap_images(k))
+
+
+def test_round_trip(tmp_path):
+    path = write(tmp_path / "d.h5", 5)
+    with open_dataset(path) as ds:
+        assert len(ds) == 5 and ds.frames == FRAMES and ds.image_shape == SHAPE
+        np.testing.assert_array_equal(ds.load_images(), np.stack([tap_images(k) for k in range(5)]))
+        np.testing.assert_array_equal(ds.images[[3, 1]], np.stack([tap_images(3), tap_images(1)]))
+        for name, value in tap_labels(2).items():
+            assert ds.labels[name][2] == value
+        assert ds.labels["object"].tolist() == ["disk"] * 5
+        assert ds.attrs["seed"] == 3 and ds.attrs["planned_taps"] == 5
+        assert "a: 1" in ds.attrs["config"] and ds.attrs["touchlab_version"]
+        np.testing.assert_allclose(ds.targets()[4], [2.0, -4.0])
+        frames = ds.frame_dataset([0, 4])
+        assert len(frames) == 2 * FRAMES
+        image, target = frames[FRAMES]
+        assert image.shape == (1, *SHAPE) and image.dtype.is_floating_point and float(image.max()) <= 1.0
+        np.testing.assert_allclose(target.numpy(), [2.0, -4.0])
+        assert frames.taps.tolist() == [0] * FRAMES + [4] * FRAMES
+
+
+def test_resume_clean_and_mismatch(tmp_path):
+    path = write(tmp_path / "d.h5", 3)
+    write(path, 6)
+    check_complete(path, 6)
+    with pytest.raises(TouchlabError, match="pick a new path or delete"):
+        DatasetWriter(path, (8, 8), FRAMES, planned_taps=6)
+    with pytest.raises(TouchlabError, match="object"):
+        DatasetWriter(path, SHAPE, FRAMES, planned_taps=6, attrs={"object": "clover"})
+
+
+WRITER_SCRIPT = textwrap.dedent(
+    """
+    import sys, time
+    sys.path.insert(0, {tests!r})
+    from test_dataset import write_slowly
+    write_slowly(sys.argv[1], int(sys.argv[2]))
+    """
+)
+
+
+def write_slowly(path, n):
+    """Run in a subprocess: write taps with pauses, reporting each on stdout."""
+    with DatasetWriter(path, SHAPE, FRAMES, planned_taps=n) as w:
+        for k in range(w.n_complete, n):
+            w.write_tap(tap_images(k), tap_labels(k))
+            print(k, flush=True)
+            time.sleep(0.002 * (k % 3))
+
+
+def test_resume_after_sigkill(tmp_path):
+    path = tmp_path / "killed.h5"
+    n = 400
+    script = WRITER_SCRIPT.format(tests=os.path.dirname(__file__))
+    rng = np.random.default_rng(0)
+    kills = 0
+    for _ in range(3):
+        proc = subprocess.Popen([sys.executable, "-c", script, str(path), str(n)], stdout=subprocess.PIPE, text=True)
+        assert proc.stdout.readline()  # at least one tap written in this run
+        time.sleep(rng.uniform(0.05, 0.3))
+        if proc.poll() is None:
+            proc.send_signal(signal.SIGKILL)
+            kills += 1
+        proc.wait()
+        proc.stdout.close()
+    assert kills >= 1
+    with open_dataset(path) as ds:  # a killed file opens for reading as it stands
+        assert 0 < len(ds) <= n
+    write(path, n)
+    check_complete(path, n)
+
+
+def test_corrupt_and_truncated_files(tmp_path):
+    junk = tmp_path / "junk.h5"
+    junk.write_bytes(np.random.default_rng(1).bytes(5000))
+    with pytest.raises(TouchlabError, match="junk.h5"):
+        open_dataset(junk)
+    good = write(tmp_path / "good.h5", 20)
+    cut = tmp_path / "cut.h5"
+    shutil.copy(good, cut)
+    with open(cut, "r+b") as fh:
+        fh.truncate(os.path.getsize(good) // 2)
+    with pytest.raises(TouchlabError, match="cut.h5"):
+        open_dataset(cut)
+    with pytest.raises(TouchlabError, match="missing.h5"):
+        open_dataset(tmp_path / "missing.h5")
+
+
+def test_empty_and_unlabelled_datasets(tmp_path):
+    empty = tmp_path / "empty.h5"
+    DatasetWriter(empty, SHAPE, FRAMES, planned_taps=4).close()
+    with pytest.raises(TouchlabError, match="no complete taps"):
+        open_dataset(empty)
+    path = write(tmp_path / "d.h5", 2)
+    with open_dataset(path) as ds, pytest.raises(TouchlabError, match="no taps"):
+        ds.frame_dataset([])
+    with h5py.File(path, "r+") as f:
+        del f["labels"]["theta_deg"]
+    with pytest.raises(TouchlabError, match="theta_deg"):
+        open_dataset(path)
+
+
+def test_bad_tap_is_rejected(tmp_path):
+    with DatasetWriter(tmp_path / "d.h5", SHAPE, FRAMES, planned_taps=1) as w:
+        with pytest.raises(TouchlabError, match="uint8"):
+            w.write_tap(np.zeros((FRAMES, *SHAPE), np.float32), tap_labels(0))
+        with pytest.raises(TouchlabError, match="object"):
+            w.write_tap(tap_images(0), {k: v for k, v in tap_labels(0).items() if k != "object"})
