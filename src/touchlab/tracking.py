@@ -1,0 +1,132 @@
+"""MLflow tracking for every job: one run per job, params = the flattened config, artifacts = results.
+
+The default store is a local SQLite file under ``outputs/`` (no server); ``tracking.uri`` points
+a job at a team server. A Hydra multirun groups its jobs under one parent run, created by
+:class:`MultirunParent` (a Hydra callback) and handed to the jobs through an environment variable.
+"""
+from __future__ import annotations
+
+import logging
+import os
+import sys
+from collections.abc import Iterator
+from contextlib import contextmanager
+from pathlib import Path
+from typing import Any
+
+from omegaconf import DictConfig, OmegaConf
+
+from touchlab import __version__
+from touchlab.errors import TouchlabError
+
+log = logging.getLogger(__name__)
+
+PARENT_RUN_ENV = "TOUCHLAB_PARENT_RUN_ID"
+MAX_PARAM_LENGTH = 500
+
+
+def flatten_config(cfg: DictConfig | dict, prefix: str = "") -> dict[str, Any]:
+    """``{"sensor.pad_radius_mm": 20.0, ...}`` for every leaf, lists as strings; Hydra's own node skipped."""
+    container = OmegaConf.to_container(cfg, resolve=True) if isinstance(cfg, DictConfig) else cfg
+    flat: dict[str, Any] = {}
+    for key, value in container.items():
+        if key == "hydra":
+            continue
+        name = f"{prefix}{key}"
+        if isinstance(value, dict):
+            flat.update(flatten_config(value, prefix=f"{name}."))
+        else:
+            flat[name] = str(value)[:MAX_PARAM_LENGTH] if isinstance(value, list) else value
+    return flat
+
+
+def configure(cfg: DictConfig) -> str:
+    """Point MLflow at ``cfg.tracking.uri`` (creating a local store's folder) and return the URI.
+
+    A server URI is checked before any work starts, so an unreachable server fails at once.
+    """
+    import mlflow
+
+    uri = str(cfg.tracking.uri)
+    if uri.startswith("sqlite:///"):
+        Path(uri.removeprefix("sqlite:///")).parent.mkdir(parents=True, exist_ok=True)
+    elif uri.startswith(("http://", "https://")):
+        _check_server(uri)
+    elif "://" not in uri:
+        Path(uri).mkdir(parents=True, exist_ok=True)
+    mlflow.set_tracking_uri(uri)
+    return uri
+
+
+def _check_server(uri: str) -> None:
+    import urllib.error
+    import urllib.request
+
+    try:
+        urllib.request.urlopen(f"{uri.rstrip('/')}/health", timeout=5).read()
+    except (urllib.error.URLError, OSError) as exc:
+        raise TouchlabError(
+            f"MLflow server at tracking.uri={uri} is unreachable ({exc}); start it "
+            "(`mlflow server --backend-store-uri sqlite:///mlflow.db --host 127.0.0.1 --port 5000`) "
+            "or drop the override to use the local store"
+        ) from None
+
+
+def run_dir() -> Path:
+    """The Hydra output folder of the running job (the current folder outside a Hydra app)."""
+    from hydra.core.hydra_config import HydraConfig
+
+    if HydraConfig.initialized():
+        return Path(HydraConfig.get().runtime.output_dir)
+    return Path.cwd()
+
+
+@contextmanager
+def tracked_run(cfg: DictConfig, job: str, run_name: str | None = None,
+                nested: bool = False) -> Iterator[Any]:
+    """Start an MLflow run for ``job`` with the config as params; yields the active run (or None).
+
+    The run ends FAILED on an exception and KILLED on Ctrl-C, so no run is left RUNNING; its id
+    and the store are printed at the end.
+    """
+    if not cfg.tracking.get("enabled", True):
+        yield None
+        return
+    import mlflow
+
+    uri = configure(cfg)
+    mlflow.set_experiment(str(cfg.tracking.experiment))
+    tags = {"touchlab.job": job, "touchlab.version": __version__, "touchlab.run_dir": str(run_dir())}
+    parent = os.environ.get(PARENT_RUN_ENV)
+    if parent and not nested:
+        tags["mlflow.parentRunId"] = parent
+    run = mlflow.start_run(run_name=run_name or job, tags=tags, nested=nested)
+    status = "FAILED"
+    try:
+        params = flatten_config(cfg)
+        items = list(params.items())
+        for start in range(0, len(items), 100):
+            mlflow.log_params(dict(items[start:start + 100]))
+        mlflow.log_text(OmegaConf.to_yaml(cfg, resolve=True), "config.yaml")
+        yield run
+        status = "FINISHED"
+    except KeyboardInterrupt:
+        status = "KILLED"
+        raise
+    finally:
+        mlflow.end_run(status=status)
+        print(f"[touchlab {job}] MLflow run {run.info.run_id} ({status}) in {uri}", file=sys.stderr)
+
+
+def log_figure(fig: Any, artifact_file: str, local_dir: Path | None = None) -> Path | None:
+    """Save a matplotlib figure to the run folder and log it to the active MLflow run."""
+    import mlflow
+
+    path = None
+    if local_dir is not None:
+        path = Path(local_dir) / artifact_file
+        path.parent.mkdir(parents=True, exist_ok=True)
+        fig.savefig(path, dpi=120, bbox_inches="tight")
+    if mlflow.active_run() is not None:
+        mlflow.log_figure(fig, artifact_file)
+    return path

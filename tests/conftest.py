@@ -1,0 +1,30 @@
+"""Shared test fixtures: an isolated outputs folder and MLflow store per test, headless rendering."""
+import os
+import sys
+from pathlib import Path
+
+import pytest
+
+os.environ.setdefault("MUJOCO_GL", "egl")
+
+import touchlab  # noqa: E402,F401  (sets rendering defaults before mujoco is imported)
+
+REPO = Path(__file__).resolve().parents[1]
+TOUCHLAB = str(Path(sys.executable).with_name("touchlab"))
+
+
+@pytest.fixture
+def outputs(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> Path:
+    """Point every job's outputs (and its default SQLite MLflow store) at a temp folder."""
+    out = tmp_path / "outputs"
+    monkeypatch.setenv("TOUCHLAB_OUTPUTS", str(out))
+    monkeypatch.delenv("MLFLOW_TRACKING_URI", raising=False)
+    return out
+
+
+def cli_env(outputs: Path) -> dict[str, str]:
+    """Environment for running the ``touchlab`` command in a subprocess against ``outputs``."""
+    env = dict(os.environ)
+    env["TOUCHLAB_OUTPUTS"] = str(outputs)
+    env.pop("MLFLOW_TRACKING_URI", None)
+    return env
