@@ -73,6 +73,7 @@ class Arc:
 def sample_path(pieces: list[Line | Arc], spacing: float, closed: bool) -> np.ndarray:
     """Points every ~``spacing`` metres along consecutive pieces; piece ends (corners) are kept exactly."""
     chunks = []
+    pieces = [piece for piece in pieces if piece.length > 0]
     for piece in pieces:
         n = max(1, math.ceil(piece.length / spacing))
         chunks.append(piece.at(np.arange(n) / n))
@@ -96,11 +97,6 @@ def tangent_arcs(radii: list[float], sweep: float, start_angle: float = 0.0) -> 
     return arcs
 
 
-def mm(value: float) -> float:
-    """Millimetres (config) to metres (code)."""
-    return float(value) * 1e-3
-
-
 def check_positive(obj_name: str, key: str, value: float) -> float:
     """Reject a size that is not a finite positive number, naming the config key; returns it in metres."""
     try:
@@ -110,6 +106,20 @@ def check_positive(obj_name: str, key: str, value: float) -> float:
     if not math.isfinite(number) or number <= 0:
         raise TouchlabError(f"object {obj_name!r}: {key}={value!r} must be a finite positive size in mm")
     return number * 1e-3
+
+
+def check_radii(name: str, radii_mm: list[float]) -> list[float]:
+    """At least two positive, strictly growing radii (mm) → metres, or a TouchlabError naming them."""
+    try:
+        values = [float(r) for r in radii_mm]
+    except (TypeError, ValueError):
+        raise TouchlabError(f"object {name!r}: radii_mm={radii_mm!r} must be a list of numbers") from None
+    if len(values) < 2:
+        raise TouchlabError(f"object {name!r}: radii_mm={values} needs at least 2 radii")
+    radii = [check_positive(name, "radii_mm", r) for r in values]
+    if any(b <= a for a, b in zip(radii, radii[1:], strict=False)):
+        raise TouchlabError(f"object {name!r}: radii_mm={values} must grow strictly from one segment to the next")
+    return radii
 
 
 class PlanarObject(TactileObject):
@@ -152,7 +162,7 @@ class PlanarObject(TactileObject):
             raise TouchlabError(f"{label} has {len(outline.interiors)} hole(s); objects must be simple laminae")
         reason = shapely.is_valid_reason(outline)
         if reason != "Valid Geometry":
-            raise TouchlabError(f"{label} is not a simple polygon: {_describe_invalid(reason)}")
+            raise TouchlabError(f"{label} is {_describe_invalid(reason)}")
         if outline.area <= 0:
             raise TouchlabError(f"{label} has zero area")
         return orient(outline, sign=1.0)
@@ -235,6 +245,23 @@ class PlanarObject(TactileObject):
         geom.rgba = list(self.rgba)
 
 
+class PathObject(PlanarObject):
+    """A lamina bounded by a closed chain of exact arcs and lines, shifted so its bounding box is centred.
+
+    The contour is the chain itself sampled every ~0.25 mm, starting where the first piece starts.
+    """
+
+    def __init__(self, pieces: list[Line | Arc], height: float, name: str, compliance: float = 0.0) -> None:
+        points = sample_path(pieces, CONTOUR_SPACING, closed=True)
+        lo, hi = points.min(axis=0), points.max(axis=0)
+        self.offset = (lo + hi) / 2
+        self._points = points - self.offset
+        super().__init__(polygon_from_points(self._points), height, name=name, compliance=compliance)
+
+    def build_contour(self) -> Contour:
+        return Contour.from_polyline(self._points, closed=True)
+
+
 def extrude(outline: Polygon, height: float) -> tuple[np.ndarray, np.ndarray]:
     """Vertices (N, 3) and outward-facing triangles (M, 3) of ``outline`` extruded from z = 0 to ``height``."""
     outline = orient(outline, sign=1.0)
@@ -293,7 +320,7 @@ def _describe_invalid(reason: str) -> str:
     """GEOS's 'Self-intersection[x y]' as words with the location in millimetres."""
     match = re.match(r"\s*([^\[]+)\[([-\d.eE+]+) ([-\d.eE+]+)\]", reason)
     if not match:
-        return reason
+        return f"not a simple polygon ({reason})"
     what, x, y = match.group(1).strip(), float(match.group(2)), float(match.group(3))
     words = {"Self-intersection": "self-intersecting", "Ring Self-intersection": "self-touching"}.get(what, what)
     return f"{words} near ({x * 1e3:.3g}, {y * 1e3:.3g}) mm; fix the vertex order or split the shape"

@@ -1,0 +1,117 @@
+"""``touchlab show``: pictures for checking things by eye (``what=object``: outline, normals and a render)."""
+from __future__ import annotations
+
+from pathlib import Path
+
+import mujoco
+import numpy as np
+from omegaconf import DictConfig
+
+from touchlab.errors import TouchlabError
+from touchlab.object.base import TactileObject
+
+
+def run(cfg: DictConfig) -> Path:
+    """Dispatch on ``cfg.what``; returns the path of the picture written."""
+    modes = {"object": show_object, "tap": show_tap}
+    what = str(cfg.get("what", "object"))
+    if what not in modes:
+        raise TouchlabError(f"show what={what!r} is unknown; choose one of: {', '.join(modes)}")
+    path = modes[what](cfg)
+    print(f"touchlab show: wrote {path}")
+    return path
+
+
+def show_tap(cfg: DictConfig) -> Path:
+    """A strip of the frames of one tap (not yet available)."""
+    raise TouchlabError("show what=tap needs the simulated sensor")
+
+
+def show_object(cfg: DictConfig) -> Path:
+    """Outline with normals every ``normals_every_mm`` beside a MuJoCo render, saved as a PNG."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from touchlab.plugins import build_kind
+
+    obj = build_kind("object", cfg.object)
+    size = int(cfg.get("render_size_px", 480))
+    image = render_object(obj, size)
+    fig, (ax_outline, ax_render) = plt.subplots(1, 2, figsize=(12, 6), dpi=100)
+    plot_outline(ax_outline, obj, float(cfg.normals_every_mm) * 1e-3)
+    ax_render.imshow(image)
+    ax_render.set_title(f"MuJoCo render of {obj.name!r}")
+    ax_render.axis("off")
+    fig.tight_layout()
+    path = Path(cfg.paths.outputs) / "show" / f"object_{obj.name}.png"
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path)
+    plt.close(fig)
+    return path
+
+
+def plot_outline(ax, obj: TactileObject, normals_every: float) -> None:  # noqa: ANN001 - a matplotlib Axes
+    """Draw the ground-truth contour (mm), its outward normals, its start and direction, open ends marked."""
+    contour = obj.contour
+    pts = contour.points * 1e3
+    outline = getattr(obj, "outline", None)
+    if outline is not None:
+        ox, oy = (np.asarray(outline.exterior.coords) * 1e3).T
+        ax.fill(ox, oy, color=getattr(obj, "rgba", (0.8, 0.8, 0.8, 1.0))[:3], alpha=0.35, lw=0, label="object")
+    loop = np.vstack([pts, pts[:1]]) if contour.closed else pts
+    ax.plot(loop[:, 0], loop[:, 1], "k-", lw=1.2, label="contour (closed)" if contour.closed else "contour (OPEN)")
+    count = max(1, int(contour.length // normals_every))
+    idx = np.unique([contour.index_at(k * normals_every) for k in range(count + (0 if contour.closed else 1))])
+    arrow = 5.0
+    ax.quiver(pts[idx, 0], pts[idx, 1], contour.normals[idx, 0], contour.normals[idx, 1], color="tab:red",
+              angles="xy", scale_units="xy", scale=1 / arrow, width=0.003, label="outward normal")
+    start, tangent = pts[0], contour.tangents[0]
+    ax.plot(*start, "o", color="tab:green", ms=9, label="start")
+    ax.annotate("", xy=start + 12 * tangent, xytext=start,
+                arrowprops={"arrowstyle": "-|>", "color": "tab:green", "lw": 2})
+    if not contour.closed:
+        ax.plot(*pts[-1], "s", color="tab:blue", ms=9, label="end (open contour)")
+    state = "closed" if contour.closed else "open"
+    ax.set_title(f"{obj.name}: {state} contour, {contour.length * 1e3:.1f} mm, normals every {normals_every * 1e3:g} mm")
+    ax.set_xlabel("x (mm)")
+    ax.set_ylabel("y (mm)")
+    lo, hi = pts.min(axis=0) - arrow - 3, pts.max(axis=0) + arrow + 3
+    ax.set_xlim(lo[0], hi[0])
+    ax.set_ylim(lo[1], hi[1])
+    ax.set_aspect("equal")
+    ax.grid(alpha=0.3)
+    ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.1), ncol=3, fontsize=8)
+
+
+def build_scene(obj: TactileObject, floor_size: float = 1.0) -> mujoco.MjSpec:
+    """A spec with the object on a floor plane (z = 0), a light and shadows off (fast offscreen renders)."""
+    spec = mujoco.MjSpec()
+    spec.visual.quality.shadowsize = 0
+    spec.worldbody.add_light(name="sun", pos=[0.1, -0.1, 0.6], dir=[-0.15, 0.15, -1.0], diffuse=[0.8, 0.8, 0.8],
+                             castshadow=False)
+    spec.worldbody.add_geom(name="floor", type=mujoco.mjtGeom.mjGEOM_PLANE, size=[floor_size, floor_size, 0.01],
+                            rgba=[0.35, 0.38, 0.42, 1.0])
+    obj.add_to_spec(spec)
+    return spec
+
+
+def render_object(obj: TactileObject, size: int = 480) -> np.ndarray:
+    """An RGB image (size × size) of the object from above at an angle."""
+    spec = build_scene(obj)
+    spec.visual.global_.offwidth = max(size, 640)
+    spec.visual.global_.offheight = max(size, 480)
+    model = spec.compile()
+    data = mujoco.MjData(model)
+    mujoco.mj_forward(model, data)
+    extent = float(np.max(np.abs(obj.contour.points))) if len(obj.contour.points) else 0.1
+    camera = mujoco.MjvCamera()
+    camera.type = mujoco.mjtCamera.mjCAMERA_FREE
+    camera.lookat[:] = [0.0, 0.0, obj.surface_z() / 2]
+    camera.distance = 3.2 * extent + 4 * obj.surface_z()
+    camera.azimuth = 120.0
+    camera.elevation = -55.0
+    with mujoco.Renderer(model, size, size) as renderer:
+        renderer.update_scene(data, camera)
+        return renderer.render()
