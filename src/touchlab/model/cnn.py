@@ -1,0 +1,172 @@
+"""The paper's two edge-pose CNNs (Fig. 3): conv + max-pool stages, dropout 0.25, a small dense net.
+
+``CnnA`` is the tapping network; ``CnnB`` puts conv stages without pooling in front and is trained
+with random shifts. Both carry their target normalisation as buffers, so a checkpoint predicts
+(r_mm, theta_deg) in real units.
+"""
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+import torch
+from torch import nn
+
+from touchlab.errors import TouchlabError
+from touchlab.model.base import EdgePoseModel
+
+
+class TorchEdgePoseModel(nn.Module, EdgePoseModel):
+    """A torch network mapping ``[N, 1, H, W]`` floats in 0..1 to normalised (r, θ), plus ``predict``."""
+
+    #: Random-shift augmentation the trainer applies by default (fraction of the image size).
+    default_shift_fraction: float = 0.0
+
+    def __init__(self, image_size: Sequence[int] = (128, 128)) -> None:
+        super().__init__()
+        self.image_size = tuple(int(s) for s in image_size)
+        self.register_buffer("target_mean", torch.zeros(2))
+        self.register_buffer("target_std", torch.ones(2))
+
+    def set_target_normalisation(self, mean: Sequence[float], std: Sequence[float]) -> None:
+        """Store the (r_mm, theta_deg) mean and standard deviation the network's outputs are scaled by."""
+        std_t = torch.as_tensor(std, dtype=torch.float32)
+        if torch.any(std_t <= 0):
+            raise TouchlabError(f"target standard deviations must be positive, got {std_t.tolist()}")
+        self.target_mean.copy_(torch.as_tensor(mean, dtype=torch.float32))
+        self.target_std.copy_(std_t)
+
+    def normalise(self, targets: torch.Tensor) -> torch.Tensor:
+        """(r_mm, theta_deg) → the network's output scale."""
+        return (targets - self.target_mean) / self.target_std
+
+    def denormalise(self, outputs: torch.Tensor) -> torch.Tensor:
+        """The network's outputs → (r_mm, theta_deg)."""
+        return outputs * self.target_std + self.target_mean
+
+    def predict(self, images: np.ndarray) -> np.ndarray:
+        """(r_mm, theta_deg) ``[N, 2]`` for uint8 images ``[N, H, W]`` (or one ``[H, W]`` image)."""
+        images = np.asarray(images)
+        if images.ndim == 2:
+            images = images[None]
+        if images.dtype != np.uint8 or tuple(images.shape[1:]) != self.image_size:
+            raise TouchlabError(
+                f"{type(self).__name__} expects uint8 images of size {self.image_size}, "
+                f"got {images.dtype} {images.shape}; resize them or set the model's image_size"
+            )
+        was_training = self.training
+        if was_training:
+            self.eval()
+        try:
+            with torch.inference_mode():
+                x = torch.from_numpy(images).unsqueeze(1).to(torch.float32).mul_(1.0 / 255.0)
+                return self.denormalise(self(x)).numpy().astype(np.float64)
+        finally:
+            if was_training:
+                self.train()
+
+
+class _EdgeCnn(TorchEdgePoseModel):
+    """Unpooled conv stages → conv + 2×2 max-pool stages → dropout → dense (ReLU) → 2 outputs."""
+
+    def __init__(
+        self,
+        pre_channels: Sequence[int],
+        conv_channels: Sequence[int],
+        dense: Sequence[int] | int,
+        kernel_size: int,
+        dropout: float,
+        batch_norm: bool,
+        image_size: Sequence[int],
+        name: str,
+    ) -> None:
+        super().__init__(image_size)
+        self.name = name
+        if not conv_channels:
+            raise TouchlabError(f"{name}: conv_channels must list at least one stage, got {list(conv_channels)}")
+        layers: list[nn.Module] = []
+        in_channels, size = 1, list(self.image_size)
+        for channels in pre_channels:
+            layers += _conv(in_channels, channels, kernel_size, batch_norm)
+            in_channels = channels
+        for channels in conv_channels:
+            if min(size) < 2:
+                raise TouchlabError(
+                    f"{name}: {len(conv_channels)} pooling stages shrink a {self.image_size} image below "
+                    "one pixel; use fewer conv_channels"
+                )
+            layers += _conv(in_channels, channels, kernel_size, batch_norm)
+            layers.append(nn.MaxPool2d(2))
+            in_channels, size = channels, [s // 2 for s in size]
+        # The 1-channel input convolves fastest in NCHW; everything after it pools ~5x faster channels-last.
+        layers.insert(2, _ChannelsLast())
+        self.features = nn.Sequential(*layers)
+        widths = [in_channels * size[0] * size[1], *([dense] if isinstance(dense, int) else dense)]
+        head: list[nn.Module] = [nn.Flatten(), nn.Dropout(dropout)]
+        for fan_in, fan_out in zip(widths[:-1], widths[1:]):
+            head += [nn.Linear(fan_in, fan_out), nn.ReLU(inplace=True)]
+        head.append(nn.Linear(widths[-1], 2))
+        self.head = nn.Sequential(*head)
+        glorot_init(self)
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        """``[N, 1, H, W]`` in 0..1 → normalised (r, θ) ``[N, 2]``."""
+        return self.head(self.features(x))
+
+
+class CnnA(_EdgeCnn):
+    """The tapping network (Fig. 3a): conv (ReLU) + max-pool stages, dropout 0.25, dense net."""
+
+    def __init__(
+        self,
+        conv_channels: Sequence[int] = (8, 16, 16, 16, 16),
+        dense: Sequence[int] | int = 32,
+        kernel_size: int = 3,
+        dropout: float = 0.25,
+        batch_norm: bool = False,
+        image_size: Sequence[int] = (128, 128),
+        name: str = "cnn_a",
+    ) -> None:
+        super().__init__((), conv_channels, dense, kernel_size, dropout, batch_norm, image_size, name)
+
+
+class CnnB(_EdgeCnn):
+    """The sliding network (Fig. 3b): unpooled conv stages in front of ``CnnA``; trained with 0–2 % shifts."""
+
+    default_shift_fraction = 0.02
+
+    def __init__(
+        self,
+        pre_channels: Sequence[int] = (8,),
+        conv_channels: Sequence[int] = (8, 16, 16, 16, 16),
+        dense: Sequence[int] | int = 32,
+        kernel_size: int = 3,
+        dropout: float = 0.25,
+        batch_norm: bool = False,
+        image_size: Sequence[int] = (128, 128),
+        name: str = "cnn_b",
+    ) -> None:
+        if not pre_channels:
+            raise TouchlabError(f"{name}: pre_channels must list at least one unpooled conv stage")
+        super().__init__(pre_channels, conv_channels, dense, kernel_size, dropout, batch_norm, image_size, name)
+
+
+class _ChannelsLast(nn.Module):
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        return x.contiguous(memory_format=torch.channels_last)
+
+
+def _conv(in_channels: int, out_channels: int, kernel_size: int, batch_norm: bool) -> list[nn.Module]:
+    layers: list[nn.Module] = [nn.Conv2d(in_channels, out_channels, kernel_size, padding=kernel_size // 2)]
+    layers.append(nn.ReLU(inplace=True))
+    if batch_norm:
+        layers.append(nn.BatchNorm2d(out_channels))
+    return layers
+
+
+def glorot_init(module: nn.Module) -> None:
+    """Keras defaults: Glorot-uniform weights and zero biases for every conv and dense layer."""
+    for layer in module.modules():
+        if isinstance(layer, nn.Conv2d | nn.Linear):
+            nn.init.xavier_uniform_(layer.weight)
+            nn.init.zeros_(layer.bias)

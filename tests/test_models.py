@@ -1,0 +1,124 @@
+"""Edge-pose models: CNN shapes, init and units; the pin-displacement naive-Bayes baseline; configs."""
+from __future__ import annotations
+
+import math
+
+import cv2
+import numpy as np
+import pytest
+import torch
+from omegaconf import OmegaConf
+
+from touchlab.config import CONF_DIR
+from touchlab.errors import TouchlabError
+from touchlab.model.base import EdgePoseModel
+from touchlab.model.cnn import CnnA, CnnB, TorchEdgePoseModel
+from touchlab.model.pin_bayes import PinBayes
+from touchlab.plugins import build_kind
+
+LATTICE = np.stack(np.meshgrid(np.arange(16, 120, 14.0), np.arange(16, 120, 14.0)), -1).reshape(-1, 2)
+
+
+def pin_image(r_mm: float, theta_deg: float, rng: np.random.Generator, size: int = 128) -> np.ndarray:
+    """Bright dots on a lattice, displaced by a known smooth function of (r, θ), blurred and noisy."""
+    dx = 0.25 * r_mm + 0.02 * theta_deg * (LATTICE[:, 1] - 64) / 64
+    dy = 0.05 * theta_deg * (LATTICE[:, 0] - 64) / 64
+    image = np.zeros((size, size), np.uint8)
+    for (x, y), ddx, ddy in zip(LATTICE, dx, dy):
+        centre = (int(round((x + ddx) * 16)), int(round((y + ddy) * 16)))
+        cv2.circle(image, centre, 3 * 16, 220, -1, cv2.LINE_AA, shift=4)
+    image = cv2.GaussianBlur(image, (0, 0), 0.8).astype(np.float64) + rng.normal(0, 3, image.shape)
+    return np.clip(image, 0, 255).astype(np.uint8)
+
+
+def pin_data(n: int, seed: int) -> tuple[np.ndarray, np.ndarray]:
+    rng = np.random.default_rng(seed)
+    labels = np.stack([rng.uniform(-6, 9, n), rng.uniform(-45, 45, n)], 1)
+    return np.stack([pin_image(r, t, rng) for r, t in labels]), labels
+
+
+@pytest.mark.parametrize("cls", [CnnA, CnnB])
+def test_cnn_forward_shape_and_types(cls):
+    model = cls()
+    assert isinstance(model, torch.nn.Module) and isinstance(model, EdgePoseModel)
+    out = model(torch.rand(3, 1, 128, 128))
+    assert out.shape == (3, 2)
+    assert cls().predict(np.zeros((2, 128, 128), np.uint8)).shape == (2, 2)
+
+
+def test_cnn_b_has_unpooled_stage_and_shift_default():
+    a, b = CnnA(), CnnB(pre_channels=[4])
+    pools = lambda m: sum(isinstance(x, torch.nn.MaxPool2d) for x in m.modules())  # noqa: E731
+    convs = lambda m: sum(isinstance(x, torch.nn.Conv2d) for x in m.modules())  # noqa: E731
+    assert pools(a) == pools(b) and convs(b) == convs(a) + 1
+    assert a.default_shift_fraction == 0.0 and b.default_shift_fraction == 0.02
+
+
+def test_glorot_uniform_init():
+    torch.manual_seed(0)
+    for layer in CnnB().modules():
+        if isinstance(layer, torch.nn.Conv2d | torch.nn.Linear):
+            fan_out, fan_in = layer.weight.shape[0], layer.weight[0].numel()
+            if isinstance(layer, torch.nn.Conv2d):
+                fan_out *= layer.weight[0, 0].numel()
+            bound = math.sqrt(6.0 / (fan_in + fan_out))
+            w = layer.weight.detach()
+            assert w.abs().max() <= bound + 1e-7
+            assert w.abs().max() > 0.8 * bound  # uniform over the whole range, not a narrower default
+            assert torch.all(layer.bias == 0)
+
+
+def test_predict_uses_stored_normalisation(tmp_path):
+    model = CnnA(conv_channels=[4, 4], dense=8, image_size=(32, 32))
+    model.set_target_normalisation([1.5, -10.0], [4.0, 25.0])
+    last = model.head[-1]
+    torch.nn.init.zeros_(last.weight)
+    with torch.no_grad():
+        last.bias.copy_(torch.tensor([1.0, -2.0]))
+    path = tmp_path / "m.pt"
+    torch.save(model.state_dict(), path)
+    fresh = CnnA(conv_channels=[4, 4], dense=8, image_size=(32, 32))
+    fresh.load_state_dict(torch.load(path))
+    pred = fresh.predict(np.zeros((2, 32, 32), np.uint8))
+    np.testing.assert_allclose(pred, [[1.5 + 4.0, -10.0 - 50.0]] * 2, rtol=1e-6)
+    assert fresh.training  # predict restores the mode it found
+    with pytest.raises(TouchlabError, match="32, 32"):
+        fresh.predict(np.zeros((1, 64, 64), np.uint8))
+    with pytest.raises(TouchlabError, match="positive"):
+        fresh.set_target_normalisation([0, 0], [0, 1])
+
+
+def test_too_many_stages_is_a_clear_error():
+    with pytest.raises(TouchlabError, match="fewer conv_channels"):
+        CnnA(conv_channels=[4] * 8, image_size=(32, 32))
+
+
+@pytest.mark.parametrize("option", ["cnn_a", "cnn_b", "pin_bayes"])
+def test_model_configs_build(option):
+    cfg = OmegaConf.load(CONF_DIR / "model" / f"{option}.yaml")
+    model = build_kind("model", cfg)
+    assert isinstance(model, EdgePoseModel) and model.name == option
+    assert isinstance(model, TorchEdgePoseModel) == (option != "pin_bayes")
+
+
+def test_pin_bayes_beats_constant_predictor():
+    train_images, train_labels = pin_data(400, seed=1)
+    test_images, test_labels = pin_data(80, seed=2)
+    reference = pin_image(0.0, 0.0, np.random.default_rng(3))
+    model = PinBayes(r_classes=10, theta_classes=10, bins=8).fit(train_images, train_labels, reference=reference)
+    assert len(model.reference) == len(LATTICE)
+    constant = np.abs(test_labels - train_labels.mean(0)).mean(0)
+    for estimate in ("map", "mean"):
+        model.estimate = estimate
+        error = np.abs(model.predict(test_images) - test_labels).mean(0)
+        assert np.all(error < 0.5 * constant), (estimate, error, constant)
+
+
+def test_pin_bayes_errors():
+    model = PinBayes()
+    with pytest.raises(TouchlabError, match="not fitted"):
+        model.predict(np.zeros((1, 128, 128), np.uint8))
+    with pytest.raises(TouchlabError, match="no pins"):
+        model.fit(np.zeros((2, 128, 128), np.uint8), np.zeros((2, 2)))
+    with pytest.raises(TouchlabError, match="estimate"):
+        PinBayes(estimate="median")
