@@ -17,3 +17,6 @@ tilt_jitter_deg: 0.0         # random roll/pitch tilt per reset (collection sets
 noise_std: 3.0               # pixel noise (grey levels)
 blur_px: 0.8
 seed: 0
+camera_height_mm: 30.0       # pinhole camera height above the pad tip, inside the tip
+dot_radius_mm: 0.6           # physical radius of a pin tip's white marker (dot size follows depth)
+depth_max_mm: 6.0            # output: depth: indentation drawn as 255 (0 mm → 0)

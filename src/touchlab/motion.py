@@ -1,0 +1,107 @@
+"""Motion primitives built from ``conf/motion/*.yaml``: a vertical tap and a constant-depth slide.
+
+Depths and heights are measured from the object's top surface (``robot.surface_z``); the contact
+poses given here supply x, y, roll, pitch and yaw, and their z is replaced.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from touchlab.errors import TouchlabError
+from touchlab.pose import Pose
+from touchlab.robot.base import RobotBackend
+from touchlab.sensor.base import SensorBackend
+
+MM = 1e-3
+
+
+def _positive(kind: str, key: str, value: float, allow_zero: bool = False) -> float:
+    number = float(value)
+    if not (number >= 0 if allow_zero else number > 0):
+        raise TouchlabError(f"{kind} key {key}={value!r} must be {'>=' if allow_zero else '>'} 0")
+    return number
+
+
+@dataclass(frozen=True)
+class TapResult:
+    """The frames of one tap (``[n, H, W]`` uint8) and the sensor pose at each frame."""
+
+    frames: np.ndarray
+    poses: list[Pose]
+
+
+class Tap:
+    """From ``start_above_mm`` above the surface straight down ``depth_mm`` and back up over ``duration_s``."""
+
+    def __init__(self, start_above_mm: float = 1.5, depth_mm: float = 5.0, duration_s: float = 0.7,
+                 name: str = "tap") -> None:
+        self.name = name
+        self.start_above = _positive("motion", "start_above_mm", start_above_mm, allow_zero=True) * MM
+        self.depth = _positive("motion", "depth_mm", depth_mm) * MM
+        self.duration = _positive("motion", "duration_s", duration_s)
+
+    def run(self, robot: RobotBackend, sensor: SensorBackend, contact: Pose) -> TapResult:
+        """Tap at ``contact`` (its z is ignored), one frame at the start and one per robot frame after.
+
+        The sensor is not reset here: the caller decides when contact history and noise restart.
+        """
+        top = contact.moved(z=robot.surface_z + self.start_above)
+        bottom = top.moved(z=top.z - self.depth)
+        robot.check(bottom)
+        robot.move_to(top)
+        frames, poses = [sensor.read()], [top]
+        for target in (bottom, top):
+            for pose in robot.move_linear(target, self.duration / 2):
+                frames.append(sensor.read())
+                poses.append(pose)
+        return TapResult(np.stack(frames), poses)
+
+
+class Slide:
+    """Lower ``drop_mm`` from ``start_above_mm`` into contact once, then move at constant depth."""
+
+    def __init__(self, start_above_mm: float = 1.5, drop_mm: float = 3.0, frames_per_move: int = 5,
+                 name: str = "slide") -> None:
+        self.name = name
+        self.start_above = _positive("motion", "start_above_mm", start_above_mm, allow_zero=True) * MM
+        self.drop = _positive("motion", "drop_mm", drop_mm) * MM
+        self.frames_per_move = int(_positive("motion", "frames_per_move", frames_per_move))
+
+    def start(self, robot: RobotBackend, sensor: SensorBackend, pose: Pose) -> np.ndarray:
+        """Go above ``pose`` (its z is ignored) and lower into contact; returns the frame at the bottom."""
+        top = pose.moved(z=robot.surface_z + self.start_above)
+        bottom = top.moved(z=top.z - self.drop)
+        robot.check(bottom)
+        robot.move_to(top)
+        for _ in robot.move_linear(bottom, self.frames_per_move / robot.frame_rate):
+            frame = sensor.read()
+        return frame
+
+    def move(self, robot: RobotBackend, sensor: SensorBackend, target: Pose) -> np.ndarray:
+        """Slide to ``target`` at the current depth (its z is ignored): ``frames_per_move`` frames."""
+        goal = target.moved(z=robot.pose.z)
+        frames = [sensor.read() for _ in robot.move_linear(goal, self.frames_per_move / robot.frame_rate)]
+        return np.stack(frames)
+
+    def lift(self, robot: RobotBackend, sensor: SensorBackend) -> None:
+        """Rise back to ``start_above_mm`` above the surface (out of contact)."""
+        robot.move_to(robot.pose.moved(z=robot.surface_z + self.start_above))
+        sensor.read()
+
+
+def peak_frames(frames: np.ndarray, keep: int = 7, return_peak: bool = False):
+    """The ``keep`` consecutive frames centred on the largest RMS pixel change from frame 0 (paper §III-C).
+
+    The window is shifted to stay inside the sequence; ``return_peak`` also gives the peak's index.
+    """
+    frames = np.asarray(frames)
+    if not 1 <= keep <= len(frames):
+        raise TouchlabError(f"cannot keep {keep} frames of a {len(frames)}-frame sequence")
+    change = frames.astype(np.float32) - frames[0].astype(np.float32)
+    rms = np.sqrt(np.mean(change.reshape(len(frames), -1) ** 2, axis=1))
+    peak = int(np.argmax(rms))
+    start = int(np.clip(peak - keep // 2, 0, len(frames) - keep))
+    kept = frames[start:start + keep]
+    return (kept, peak) if return_peak else kept

@@ -1,0 +1,263 @@
+"""Fast simulated TacTip (DESIGN.md §3): rigid hemispherical pad, 127 pins, membrane, shear, camera.
+
+Each frame: sample the object's height under the pad on a grid in the sensor frame (from the
+object's height raster, or from the world's orthographic depth camera), take the penetration of the
+pad, smooth it into a membrane uplift and its gradient at the pins with precomputed (pins × samples)
+matrices, move and tilt each pin, add friction-limited shear while sliding, and photograph the pin
+tips with a pinhole camera inside the tip.
+
+Frame and image conventions: the sensor frame has its origin at the pad tip, x along the sensor's
+yaw direction and z up the sensor axis. Sensor +x maps to image right (column increasing) and
+sensor +y to image up (row decreasing). Pin coordinates (``reference_pins``, ``last_pins``) are
+(column, row) in pixels. With the sensor at p + r·n (n the edge's outward normal) and
+yaw = angle(n) + θ, the object lies at sensor x < −r: at θ = 0 it fills the left of the image.
+"""
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import cv2
+import numpy as np
+from scipy import sparse
+
+from touchlab.errors import TouchlabError
+from touchlab.pose import Pose
+from touchlab.sensor.base import SensorBackend
+from touchlab.sensor.draw import PinCamera
+from touchlab.sensor.pins import PinLattice, pin_lattice
+from touchlab.world import World
+
+MM = 1e-3
+CONTACT_UPLIFT = 0.2 * MM  # membrane uplift at which a pin counts as fully in contact (for shear)
+RASTER_RESOLUTION = 0.2 * MM  # cell size of the object's height raster sampled on the raster path
+KERNEL_CUTOFF = 3.5  # membrane kernel support in σ (weights beyond are < 0.3 % of the peak)
+HEIGHT_SOURCES = ("raster", "depth_camera")
+OUTPUTS = ("pins", "depth")
+
+
+def _check(key: str, value: float, low: float, high: float = np.inf, *, low_open: bool = False) -> float:
+    """Return ``value`` as a float, or raise naming the config key, the value and the allowed range."""
+    try:
+        number = float(value)
+    except (TypeError, ValueError):
+        raise TouchlabError(f"sensor key {key}={value!r} must be a number") from None
+    ok = (number > low if low_open else number >= low) and number <= high
+    if not ok:
+        bracket = "(" if low_open else "["
+        raise TouchlabError(f"sensor key {key}={value!r} is out of range; allowed {bracket}{low}, {high}]")
+    return number
+
+
+def _choice(key: str, value: str, options: Sequence[str]) -> str:
+    if value not in options:
+        raise TouchlabError(f"sensor key {key}={value!r} is not valid; choose one of: {', '.join(options)}")
+    return value
+
+
+class TactipSim(SensorBackend):
+    """The fast phenomenological TacTip; constructor keys are those of ``conf/sensor/tactip_sim.yaml``.
+
+    Attributes others use: ``reference_pins`` and ``last_pins`` ((127, 2) pixel coordinates with no
+    contact / of the last frame), ``last_uplift`` (membrane uplift at each pin, m), ``shear``
+    ((127, 2) sensor-frame shear, m), ``tilt`` ((roll, pitch) jitter drawn at the last reset, rad).
+    """
+
+    def __init__(
+        self,
+        world: World,
+        name: str = "tactip_sim",
+        pad_radius_mm: float = 20.0,
+        pin_rings: int = 6,
+        max_polar_deg: float = 65.0,
+        pin_length_mm: float = 3.0,
+        membrane_sigma_mm: float = 2.0,
+        sample_spacing_mm: float = 0.75,
+        height_source: str = "raster",
+        output: str = "pins",
+        image_size: Sequence[int] = (128, 128),
+        shear_max_mm: float = 1.0,
+        shear_length_mm: float = 2.0,
+        tilt_jitter_deg: float = 0.0,
+        noise_std: float = 3.0,
+        blur_px: float = 0.8,
+        seed: int = 0,
+        camera_height_mm: float = 30.0,
+        dot_radius_mm: float = 0.6,
+        depth_max_mm: float = 6.0,
+    ) -> None:
+        self.name = name
+        self.world = world
+        radius = _check("pad_radius_mm", pad_radius_mm, 0, 200, low_open=True) * MM
+        rings = int(_check("pin_rings", pin_rings, 1, 30))
+        if rings != pin_rings:
+            raise TouchlabError(f"sensor key pin_rings={pin_rings!r} must be a whole number in [1, 30]")
+        max_polar = np.radians(_check("max_polar_deg", max_polar_deg, 0, 90, low_open=True))
+        length = _check("pin_length_mm", pin_length_mm, 0, 0.5 * pad_radius_mm) * MM
+        sigma = _check("membrane_sigma_mm", membrane_sigma_mm, 0, pad_radius_mm, low_open=True) * MM
+        spacing = _check("sample_spacing_mm", sample_spacing_mm, 0, pad_radius_mm / 4, low_open=True) * MM
+        self.height_source = _choice("height_source", height_source, HEIGHT_SOURCES)
+        self.output = _choice("output", output, OUTPUTS)
+        if len(image_size) != 2:
+            raise TouchlabError(f"sensor key image_size={list(image_size)!r} must be [height, width]")
+        shape = tuple(int(_check("image_size", s, 8, 4096)) for s in image_size)
+        self.shear_max = _check("shear_max_mm", shear_max_mm, 0, pad_radius_mm) * MM
+        self.shear_length = _check("shear_length_mm", shear_length_mm, 0, 1000, low_open=True) * MM
+        self.tilt_jitter = np.radians(_check("tilt_jitter_deg", tilt_jitter_deg, 0, 10))
+        noise = _check("noise_std", noise_std, 0, 100)
+        blur = _check("blur_px", blur_px, 0, 10)
+        camera_height = _check("camera_height_mm", camera_height_mm, pad_radius_mm, 10 * pad_radius_mm,
+                               low_open=True) * MM
+        dot_radius = _check("dot_radius_mm", dot_radius_mm, 0, pad_radius_mm / 4, low_open=True) * MM
+        self.depth_max = _check("depth_max_mm", depth_max_mm, 0, pad_radius_mm, low_open=True) * MM
+        if self.height_source == "depth_camera" and not np.isclose(world.pad_radius, radius):
+            raise TouchlabError(
+                f"sensor key pad_radius_mm={pad_radius_mm} differs from the world's pad radius "
+                f"({world.pad_radius / MM:g} mm), whose depth camera the depth_camera path reads"
+            )
+        self.pad_radius = radius
+        self.lattice: PinLattice = pin_lattice(radius, rings, max_polar, length)
+        self.camera = PinCamera(shape, camera_height, dot_radius, blur, noise)
+        self.camera.fit(self.lattice.rest_tips)
+
+        # Sample grid: pixel centres of an n × n square over the pad (row 0 = sensor +y), the same
+        # grid the depth camera renders, keeping the samples inside the pad's footprint.
+        compliance = float(np.clip(getattr(world.obj, "compliance", 0.0), 0.0, 0.9))
+        self.grid_size = int(np.ceil(2 * radius / spacing))
+        cell = 2 * radius / self.grid_size
+        centres = (np.arange(self.grid_size) + 0.5) * cell - radius
+        gx, gy = np.meshgrid(centres, -centres)
+        inside = np.hypot(gx, gy) < radius * 0.999
+        self._inside = inside
+        self._sample_x = gx[inside]
+        self._sample_y = gy[inside]
+        rho2 = self._sample_x**2 + self._sample_y**2
+        self._pad_surface = (radius - np.sqrt(radius**2 - rho2)).astype(np.float32)
+        # Compliant objects: less effective indentation, spread wider (rounded edges).
+        self._indent_scale = 1.0 - compliance
+        self._operator = self._membrane_operator(sigma * (1.0 + 2.0 * compliance), cell)
+
+        self._height_map = world.obj.height_map(RASTER_RESOLUTION) if self.height_source == "raster" else None
+        self.reference_pins, self._reference_radius = self.camera.project(self.lattice.rest_tips)
+        self.last_pins = self.reference_pins.copy()
+        self.last_uplift = np.zeros(len(self.lattice))
+        self.last_indentation = np.zeros(len(self._sample_x), dtype=np.float32)
+        self.shear = np.zeros((len(self.lattice), 2))
+        self.tilt = (0.0, 0.0)
+        self._prev_pose: Pose | None = None
+        self._rng = np.random.default_rng(seed)
+        self.reset(seed)
+
+    def _membrane_operator(self, sigma: float, cell: float) -> sparse.csr_matrix:
+        """(3·pins × samples) matrix giving uplift w and its x, y gradient at each pin from h.
+
+        The Gaussian is cut off at KERNEL_CUTOFF·σ, so the matrix is sparse and one frame costs a
+        sparse matrix-vector product (no BLAS threads).
+        """
+        px = self.lattice.base[:, 0:1]
+        py = self.lattice.base[:, 1:2]
+        dx = px - self._sample_x[None, :]
+        dy = py - self._sample_y[None, :]
+        d2 = dx**2 + dy**2
+        kernel = np.exp(-d2 / (2 * sigma**2)) * cell**2 / (2 * np.pi * sigma**2)
+        kernel[d2 > (KERNEL_CUTOFF * sigma) ** 2] = 0.0
+        stacked = np.vstack([kernel, -dx / sigma**2 * kernel, -dy / sigma**2 * kernel])
+        return sparse.csr_matrix(stacked.astype(np.float32))
+
+    @property
+    def image_shape(self) -> tuple[int, int]:
+        return self.camera.image_shape
+
+    @property
+    def pin_count(self) -> int:
+        return len(self.lattice)
+
+    def reset(self, seed: int | None = None) -> None:
+        """Clear shear and the motion history, reseed the noise, draw a new roll/pitch tilt jitter."""
+        if seed is not None:
+            self._rng = np.random.default_rng(seed)
+        self.shear[:] = 0.0
+        self._prev_pose = None
+        roll, pitch = self._rng.uniform(-self.tilt_jitter, self.tilt_jitter, size=2)
+        self.tilt = (float(roll), float(pitch))
+
+    def object_heights(self, pose: Pose) -> np.ndarray:
+        """Object top-surface height (m above the table) at the sample points under the pad."""
+        if self._height_map is None:
+            if self.world.sensor_pose != pose:
+                self.world.set_sensor_pose(pose)
+            return self.world.render_depth(self.grid_size)[self._inside]
+        c, s = np.cos(pose.yaw), np.sin(pose.yaw)
+        x = pose.x + c * self._sample_x - s * self._sample_y
+        y = pose.y + s * self._sample_x + c * self._sample_y
+        return self._height_map.sample(x, y).astype(np.float32)
+
+    def indentation(self, pose: Pose) -> np.ndarray:
+        """Penetration h of the object into the pad at each sample (m), tilt and compliance included."""
+        roll = pose.roll + self.tilt[0]
+        pitch = pose.pitch + self.tilt[1]
+        pad = self._pad_surface + np.float32(pose.z)
+        if roll or pitch:
+            pad = pad + (roll * self._sample_y - pitch * self._sample_x).astype(np.float32)
+        h = self.object_heights(pose) - pad
+        np.maximum(h, 0.0, out=h)
+        if self._indent_scale != 1.0:
+            h *= np.float32(self._indent_scale)
+        return h
+
+    def pin_tips(self, field: np.ndarray) -> np.ndarray:
+        """Deformed pin tips (sensor frame, m) from the membrane field (w, ∂w/∂x, ∂w/∂y at the pins).
+
+        tip = base + w·ẑ + L·(inward normal tilted by the uplift gradient) + shear.
+        """
+        n = len(self.lattice)
+        w, grad_x, grad_y = field[:n], field[n:2 * n], field[2 * n:]
+        normal = self.lattice.normal.copy()
+        normal[:, 0] -= grad_x
+        normal[:, 1] -= grad_y
+        normal /= np.linalg.norm(normal, axis=1, keepdims=True)
+        tips = self.lattice.base + self.lattice.length * normal
+        tips[:, 2] += w
+        tips[:, :2] += self.shear
+        return tips
+
+    def _update_shear(self, pose: Pose, contact: np.ndarray) -> None:
+        """Friction-limited shear: lag towards −shear_max·(motion direction) over shear_length of travel."""
+        prev = self._prev_pose
+        self._prev_pose = pose
+        if prev is not None:
+            dx, dy = pose.x - prev.x, pose.y - prev.y
+            c, s = np.cos(pose.yaw), np.sin(pose.yaw)
+            local = np.array([c * dx + s * dy, -s * dx + c * dy])
+            distance = float(np.hypot(*local))
+            if distance > 0:
+                target = -self.shear_max * contact[:, None] * (local / distance)[None, :]
+                self.shear = target + (self.shear - target) * np.exp(-distance / self.shear_length)
+        self.shear[contact <= 0] = 0.0
+
+    def read(self) -> np.ndarray:
+        """The frame at the world's current sensor pose (updates shear from the last read's pose)."""
+        pose = self.world.sensor_pose
+        h = self.indentation(pose)
+        field = (self._operator @ h).astype(float)
+        self.last_indentation = h
+        self.last_uplift = field[: len(self.lattice)]
+        self._update_shear(pose, np.clip(self.last_uplift / CONTACT_UPLIFT, 0.0, 1.0))
+        uv, radius = self.camera.project(self.pin_tips(field))
+        self.last_pins = uv
+        if self.output == "depth":
+            return self.depth_image(h, self._rng)
+        return self.camera.draw(uv, radius, self._rng)
+
+    def depth_image(self, h: np.ndarray, rng: np.random.Generator | None) -> np.ndarray:
+        """Indentation as an image: 0 → 0, ``depth_max_mm`` → 255, same orientation as the pin image."""
+        grid = np.zeros(self._inside.shape, dtype=np.float32)
+        grid[self._inside] = h * np.float32(255.0 / self.depth_max)
+        rows, cols = self.image_shape
+        image = cv2.resize(grid, (cols, rows), interpolation=cv2.INTER_LINEAR)
+        return self.camera.finish(np.clip(image + 0.5, 0, 255).astype(np.uint8), rng)
+
+    def reference_image(self) -> np.ndarray:
+        """The noise-free frame with no contact (what ``read`` gives off the object with noise_std=0)."""
+        if self.output == "depth":
+            return np.zeros(self.image_shape, dtype=np.uint8)
+        return self.camera.draw(self.reference_pins, self._reference_radius, None)

@@ -1,0 +1,229 @@
+"""Physics of the fast simulated TacTip on the real disk in a real MuJoCo world (no mocks)."""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from touchlab.errors import TouchlabError
+from touchlab.object.disk import Disk
+from touchlab.pose import Pose
+from touchlab.sensor.tactip_sim import TactipSim
+from touchlab.world import World
+
+MM = 1e-3
+EDGE_ANGLE = np.pi / 2  # the disk's 12 o'clock edge: outward normal along +y
+
+
+@pytest.fixture(scope="module")
+def disk() -> Disk:
+    return Disk()
+
+
+@pytest.fixture(scope="module")
+def world(disk: Disk):
+    with World(disk) as w:
+        yield w
+
+
+def edge_pose(disk: Disk, r: float, theta: float, depth: float) -> Pose:
+    """Sensor r off the 12 o'clock edge, turned θ, pad tip ``depth`` below the top (the collect convention)."""
+    n = np.array([np.cos(EDGE_ANGLE), np.sin(EDGE_ANGLE)])
+    x, y = (disk.radius + r) * n
+    return Pose(x, y, disk.surface_z() - depth, yaw=EDGE_ANGLE + theta)
+
+
+def press(sensor: TactipSim, world: World, pose: Pose) -> np.ndarray:
+    """A fresh static contact (no shear history) at ``pose``; returns the frame."""
+    sensor.reset()
+    world.set_sensor_pose(pose)
+    return sensor.read()
+
+
+def displacement(sensor: TactipSim) -> np.ndarray:
+    """Pin displacement of the last frame in sensor-frame axes (pixels): (+x right, +y up)."""
+    d = sensor.last_pins - sensor.reference_pins
+    return np.stack([d[:, 0], -d[:, 1]], axis=1)
+
+
+def mean_displacement(sensor: TactipSim) -> float:
+    return float(np.linalg.norm(displacement(sensor), axis=1).mean())
+
+
+def test_lattice_has_127_pins_inside_the_image(world: World) -> None:
+    sensor = TactipSim(world)
+    assert sensor.reference_pins.shape == (127, 2)
+    assert sensor.image_shape == (128, 128)
+    assert sensor.reference_pins.min() > 2 and sensor.reference_pins.max() < 126
+
+
+def test_no_contact_gives_the_reference_image(world: World, disk: Disk) -> None:
+    quiet = TactipSim(world, noise_std=0.0)
+    above = edge_pose(disk, 0.0, 0.0, -2 * MM)
+    image = press(quiet, world, above)
+    assert image.dtype == np.uint8 and image.shape == (128, 128)
+    np.testing.assert_array_equal(image, quiet.reference_image())
+    np.testing.assert_allclose(quiet.last_pins, quiet.reference_pins, atol=1e-9)
+    noisy = TactipSim(world, noise_std=3.0)
+    diff = press(noisy, world, above).astype(float) - quiet.reference_image()
+    assert 2.0 < diff.std() < 4.0 and abs(diff.mean()) < 0.3
+
+
+def test_deeper_press_moves_pins_further(world: World, disk: Disk) -> None:
+    sensor = TactipSim(world, noise_std=0.0)
+    means = []
+    for depth in (0.5, 1.5, 2.5, 3.5, 4.5):
+        press(sensor, world, edge_pose(disk, -3 * MM, 0.0, depth * MM))
+        means.append(mean_displacement(sensor))
+    assert np.all(np.diff(means) > 0.05), means
+    assert means[-1] > 1.0  # pixels
+
+
+def test_edge_angle_is_recovered_from_the_displacement_field(world: World, disk: Disk) -> None:
+    """The displacement-weighted pin centroid points at the object, i.e. at sensor angle π − θ."""
+    sensor = TactipSim(world, noise_std=0.0)
+    pos = np.stack([sensor.reference_pins[:, 0] - 63.5, 63.5 - sensor.reference_pins[:, 1]], axis=1)
+    for r in (-3 * MM, 0.0, 3 * MM):
+        for theta_deg in np.linspace(-45, 45, 7):
+            press(sensor, world, edge_pose(disk, r, np.radians(theta_deg), 3.5 * MM))
+            weight = np.linalg.norm(displacement(sensor), axis=1)
+            cx, cy = (weight[:, None] * pos).sum(axis=0)
+            estimate = np.degrees(np.angle(np.exp(1j * (np.pi - np.arctan2(cy, cx)))))
+            assert abs(estimate - theta_deg) < 5.0, (r, theta_deg, estimate)
+
+
+def test_object_is_on_the_left_at_theta_zero(world: World, disk: Disk) -> None:
+    sensor = TactipSim(world, noise_std=0.0)
+    press(sensor, world, edge_pose(disk, 0.0, 0.0, 3 * MM))
+    x, y = sensor.lattice.base[:, 0], sensor.lattice.base[:, 1]
+    over_object = (x < -3 * MM) & (np.hypot(x, y) < 8 * MM)
+    assert sensor.last_uplift[over_object].mean() > 1.5 * MM
+    assert sensor.last_uplift[x > 4 * MM].max() < 0.05 * MM
+    # ...and the image agrees: the pins displaced most are in the left half.
+    moved = np.linalg.norm(displacement(sensor), axis=1) > 1.0
+    assert moved.sum() > 10 and np.all(sensor.reference_pins[moved, 0] < 64 + 8)
+
+
+def _neighbour_pairs(sensor: TactipSim) -> tuple[np.ndarray, np.ndarray]:
+    base = sensor.lattice.base
+    dist = np.linalg.norm(base[:, None] - base[None], axis=2)
+    np.fill_diagonal(dist, np.inf)
+    i, j = np.nonzero(dist < 1.3 * dist.min())
+    return i[i < j], j[i < j]
+
+
+def test_pins_spread_over_the_contact_side(world: World, disk: Disk) -> None:
+    """Paper Fig. 4: "the angle is visible from the broader pin spacing above the edge"."""
+    sensor = TactipSim(world, noise_std=0.0)
+    i, j = _neighbour_pairs(sensor)
+    mid = (sensor.lattice.base[i, :2] + sensor.lattice.base[j, :2]) / 2
+    for r in (-3 * MM, 0.0, 3 * MM):
+        press(sensor, world, edge_pose(disk, r, 0.0, 3.5 * MM))
+        now = np.linalg.norm(sensor.last_pins[i] - sensor.last_pins[j], axis=1)
+        rest = np.linalg.norm(sensor.reference_pins[i] - sensor.reference_pins[j], axis=1)
+        ratio = now / rest
+        object_side = (mid[:, 0] < -r) & (np.hypot(mid[:, 0], mid[:, 1]) < 11 * MM)
+        free_side = mid[:, 0] > -r + 4 * MM
+        assert ratio[object_side].mean() > 1.1, r
+        assert abs(ratio[free_side].mean() - 1.0) < 0.02, r
+
+
+@pytest.mark.parametrize("direction", [(1, 0), (-1, 0), (0, 1), (0, -1)])
+def test_sliding_shears_contacting_pins_against_the_motion(world: World, disk: Disk, direction) -> None:
+    sensor = TactipSim(world, noise_std=0.0)
+    d = np.array(direction, dtype=float)
+    start = edge_pose(disk, -4 * MM, 0.0, 1.5 * MM)
+    press(sensor, world, start)
+    c, s = np.cos(start.yaw), np.sin(start.yaw)
+    step = 3 * MM / 5
+    pose = start
+    for _ in range(5):  # 3 mm in the sensor frame's direction d, five frames
+        pose = pose.moved(x=pose.x + step * (c * d[0] - s * d[1]), y=pose.y + step * (s * d[0] + c * d[1]))
+        world.set_sensor_pose(pose)
+        sensor.read()
+    slid = sensor.last_pins.copy()
+    contact = sensor.last_uplift > 0.2 * MM
+    assert contact.sum() > 10
+    assert np.all(sensor.shear[contact] @ d < -0.5 * MM)
+    press(sensor, world, pose)  # the same pose reached by a tap
+    shift = slid - sensor.last_pins
+    shift_xy = np.stack([shift[:, 0], -shift[:, 1]], axis=1)
+    assert np.all(shift_xy[contact] @ d < 0), shift_xy[contact] @ d
+    assert float(np.mean(shift_xy[contact] @ d)) < -1.0  # pixels
+
+
+def test_a_vertical_tap_gives_no_shear(world: World, disk: Disk) -> None:
+    sensor = TactipSim(world, noise_std=0.0)
+    pose = edge_pose(disk, -2 * MM, 0.3, -1.5 * MM)
+    press(sensor, world, pose)
+    for depth in np.linspace(-1.5, 3.5, 11):
+        world.set_sensor_pose(pose.moved(z=disk.surface_z() - depth * MM))
+        sensor.read()
+    assert np.abs(sensor.shear).max() == 0.0
+    tapped = sensor.last_pins.copy()
+    press(sensor, world, pose.moved(z=disk.surface_z() - 3.5 * MM))
+    np.testing.assert_allclose(tapped, sensor.last_pins)
+
+
+def test_same_seed_same_images_different_seed_different_noise(world: World, disk: Disk) -> None:
+    sensor = TactipSim(world, noise_std=3.0, tilt_jitter_deg=1.0)
+    pose = edge_pose(disk, 0.0, 0.2, 3 * MM)
+
+    def frames(seed: int) -> tuple[np.ndarray, tuple[float, float]]:
+        sensor.reset(seed)
+        world.set_sensor_pose(pose)
+        return np.stack([sensor.read() for _ in range(3)]), sensor.tilt
+
+    a, tilt_a = frames(7)
+    b, tilt_b = frames(7)
+    c, tilt_c = frames(8)
+    np.testing.assert_array_equal(a, b)
+    assert tilt_a == tilt_b and tilt_a != tilt_c
+    assert all(abs(t) <= np.radians(1.0) for t in tilt_a + tilt_c)
+    assert np.abs(a.astype(int) - c).mean() > 1.0
+    assert np.abs(a[0].astype(int) - a[1]).mean() > 1.0  # successive frames get fresh noise
+
+
+def test_depth_camera_agrees_with_raster(world: World, disk: Disk) -> None:
+    raster = TactipSim(world, noise_std=0.0, height_source="raster")
+    camera = TactipSim(world, noise_std=0.0, height_source="depth_camera")
+    for r, theta, depth in [(-4, 0.0, 3.5), (0, 0.5, 3.0), (3, -0.6, 4.0), (6, 0.2, 2.5)]:
+        pose = edge_pose(disk, r * MM, theta, depth * MM)
+        press(raster, world, pose)
+        press(camera, world, pose)
+        a, b = mean_displacement(raster), mean_displacement(camera)
+        assert abs(a - b) < 0.1 * a, (r, a, b)
+
+
+def test_depth_output_is_the_indentation_field(world: World, disk: Disk) -> None:
+    sensor = TactipSim(world, noise_std=0.0, blur_px=0.0, output="depth", depth_max_mm=5.0)
+    image = press(sensor, world, edge_pose(disk, 0.0, 0.0, 3.0 * MM))
+    assert image.shape == (128, 128) and image.dtype == np.uint8
+    assert abs(int(image.max()) - round(3.0 / 5.0 * 255)) <= 3  # deepest penetration at the tip
+    assert image[:, :54].mean() > 5 and image[:, 74:].max() == 0  # object on the left (x < 0)
+    assert press(sensor, world, edge_pose(disk, 0.0, 0.0, -1 * MM)).max() == 0
+
+
+def test_compliant_object_is_indented_less(world: World, disk: Disk) -> None:
+    soft = Disk(name="soft_disk")
+    soft.compliance = 0.5
+    rigid_sensor = TactipSim(world, noise_std=0.0)
+    with World(soft) as soft_world:
+        soft_sensor = TactipSim(soft_world, noise_std=0.0)
+        pose = edge_pose(disk, -3 * MM, 0.0, 3 * MM)
+        press(rigid_sensor, world, pose)
+        press(soft_sensor, soft_world, pose)
+        assert soft_sensor.last_uplift.max() < 0.7 * rigid_sensor.last_uplift.max()
+
+
+@pytest.mark.parametrize("key, value, words", [
+    ("pad_radius_mm", -20.0, "pad_radius_mm=-20.0"),
+    ("pin_rings", 0, "pin_rings=0"),
+    ("image_size", [0, 128], "image_size=0"),
+    ("height_source", "laser", "height_source='laser'"),
+    ("membrane_sigma_mm", 0.0, "membrane_sigma_mm=0.0"),
+    ("noise_std", -1.0, "noise_std=-1.0"),
+])
+def test_bad_config_names_the_key(world: World, key: str, value, words: str) -> None:
+    with pytest.raises(TouchlabError, match=words.replace("[", r"\[").replace("(", r"\(")) as info:
+        TactipSim(world, **{key: value})
+    assert "allowed" in str(info.value) or "choose" in str(info.value)
