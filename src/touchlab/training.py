@@ -1,0 +1,125 @@
+"""Training any edge-pose torch model with Lightning: loss, metrics, the paper's optimiser and callbacks.
+
+MSE on normalised (r, θ); Adam, lr 1e-4 with Keras-style decay 1e-6 stepped every batch; random
+integer shifts (0–2 % of the image) as augmentation; early stopping on ``val_loss``.
+"""
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pytorch_lightning as pl
+import torch
+import torch.nn.functional as F
+from pytorch_lightning.callbacks import EarlyStopping, ModelCheckpoint
+from torch.utils.data import DataLoader
+
+from touchlab.dataset import FrameDataset
+from touchlab.errors import TouchlabError
+from touchlab.model.cnn import TorchEdgePoseModel
+
+
+def keras_decay(decay: float):
+    """The factor Keras applies to the learning rate after ``step`` updates: ``1 / (1 + decay·step)``."""
+    return lambda step: 1.0 / (1.0 + decay * step)
+
+
+def random_shift(images: torch.Tensor, max_shift: int, generator: torch.Generator | None = None) -> torch.Tensor:
+    """Shift each image of ``[N, C, H, W]`` by its own random integer (dy, dx) in ±max_shift, edge-padded."""
+    if max_shift <= 0:
+        return images
+    n, _, h, w = images.shape
+    padded = F.pad(images, (max_shift,) * 4, mode="replicate")
+    dy, dx = torch.randint(-max_shift, max_shift + 1, (2, n), generator=generator, device=images.device)
+    rows = (torch.arange(h, device=images.device) + max_shift)[None, :] + dy[:, None]
+    cols = (torch.arange(w, device=images.device) + max_shift)[None, :] + dx[:, None]
+    batch = torch.arange(n, device=images.device)[:, None, None]
+    return padded.permute(0, 2, 3, 1)[batch, rows[:, :, None], cols[:, None, :]].permute(0, 3, 1, 2)
+
+
+class EdgePoseRegressor(pl.LightningModule):
+    """Lightning wrapper for any ``TorchEdgePoseModel``: normalised-MSE loss, MAE in mm and degrees."""
+
+    def __init__(
+        self,
+        model: TorchEdgePoseModel,
+        lr: float = 1e-4,
+        decay: float = 1e-6,
+        shift_fraction: float | None = None,
+    ) -> None:
+        super().__init__()
+        if not isinstance(model, TorchEdgePoseModel):
+            raise TouchlabError(f"EdgePoseRegressor trains torch models; {type(model).__name__} is not one (fit it directly)")
+        self.model = model
+        self.lr, self.decay = float(lr), float(decay)
+        fraction = model.default_shift_fraction if shift_fraction is None else float(shift_fraction)
+        self.max_shift = int(round(fraction * min(model.image_size)))
+        self.save_hyperparameters(ignore=["model"])
+
+    def fit_normalisation(self, targets: torch.Tensor | np.ndarray) -> None:
+        """Scale the model's outputs by the training targets' mean and standard deviation (r_mm, theta_deg)."""
+        targets = torch.as_tensor(targets, dtype=torch.float32)
+        std = targets.std(0) if len(targets) > 1 else torch.ones(2)
+        self.model.set_target_normalisation(targets.mean(0), torch.where(std > 0, std, torch.ones_like(std)))
+
+    def forward(self, images: torch.Tensor) -> torch.Tensor:
+        """Normalised outputs for ``[N, 1, H, W]`` images in 0..1."""
+        return self.model(images)
+
+    def training_step(self, batch: tuple[torch.Tensor, torch.Tensor], batch_idx: int) -> torch.Tensor:
+        images, targets = batch
+        loss = F.mse_loss(self.model(random_shift(images, self.max_shift)), self.model.normalise(targets))
+        self.log("train_loss", loss, on_step=False, on_epoch=True, batch_size=len(images))
+        return loss
+
+    def validation_step(self, batch: tuple[torch.Tensor, torch.Tensor], batch_idx: int) -> None:
+        images, targets = batch
+        outputs = self.model(images)
+        loss = F.mse_loss(outputs, self.model.normalise(targets))
+        error = (self.model.denormalise(outputs) - targets).abs().mean(0)
+        n = len(images)
+        self.log("val_loss", loss, on_epoch=True, prog_bar=True, batch_size=n)
+        self.log("val_mae_r_mm", error[0], on_epoch=True, batch_size=n)
+        self.log("val_mae_theta_deg", error[1], on_epoch=True, batch_size=n)
+
+    def configure_optimizers(self) -> dict[str, Any]:
+        optimizer = torch.optim.Adam(self.model.parameters(), lr=self.lr)
+        schedule = torch.optim.lr_scheduler.LambdaLR(optimizer, keras_decay(self.decay))
+        return {"optimizer": optimizer, "lr_scheduler": {"scheduler": schedule, "interval": "step", "frequency": 1}}
+
+
+def split_taps(n_taps: int, val_fraction: float = 0.2, seed: int = 0) -> tuple[np.ndarray, np.ndarray]:
+    """Random train/validation tap indices (sorted); every frame of a tap then falls on one side."""
+    if n_taps < 2 or not 0.0 < val_fraction < 1.0:
+        raise TouchlabError(f"split_taps needs ≥ 2 taps and 0 < val_fraction < 1, got {n_taps} taps, {val_fraction}")
+    order = np.random.default_rng(seed).permutation(n_taps)
+    n_val = min(max(1, int(round(val_fraction * n_taps))), n_taps - 1)
+    return np.sort(order[n_val:]), np.sort(order[:n_val])
+
+
+def make_loader(frames: FrameDataset, batch_size: int = 32, shuffle: bool = False, seed: int = 0) -> DataLoader:
+    """An in-process DataLoader over in-memory frames (no workers: the data are already tensors)."""
+    generator = torch.Generator().manual_seed(seed) if shuffle else None
+    return DataLoader(frames, batch_size=batch_size, shuffle=shuffle, num_workers=0, generator=generator)
+
+
+def make_trainer(
+    max_epochs: int,
+    patience: int = 5,
+    logger: Any = False,
+    checkpoint_dir: str | Path | None = None,
+    accelerator: str = "auto",
+    **kwargs: Any,
+) -> pl.Trainer:
+    """A Trainer with early stopping and best/last checkpoints, both on ``val_loss``."""
+    callbacks = [
+        EarlyStopping(monitor="val_loss", patience=patience, mode="min"),
+        ModelCheckpoint(dirpath=checkpoint_dir, monitor="val_loss", mode="min", save_last=True, save_top_k=1),
+    ]
+    options: dict[str, Any] = dict(
+        max_epochs=max_epochs, accelerator=accelerator, devices=1, logger=logger, callbacks=callbacks,
+        enable_progress_bar=False, enable_model_summary=False, log_every_n_steps=10,
+    )
+    options.update(kwargs)
+    return pl.Trainer(**options)
