@@ -158,3 +158,74 @@ def test_bad_tap_is_rejected(tmp_path):
             w.write_tap(np.zeros((FRAMES, *SHAPE), np.float32), tap_labels(0))
         with pytest.raises(TouchlabError, match="object"):
             w.write_tap(tap_images(0), {k: v for k, v in tap_labels(0).items() if k != "object"})
+
+
+def bristol_folder(root, n=4):
+    """A small folder in the Bristol tactile tools' layout: colour PNGs of another size + targets.csv."""
+    import cv2
+
+    (root / "images").mkdir(parents=True)
+    lines = ["sensor_image,pose_1,pose_2,pose_3,pose_4,pose_5,pose_6"]
+    for k in range(n):
+        image = np.zeros((60, 80, 3), np.uint8)
+        image[:, : 10 * (k + 1)] = (40 * k, 200, 90)
+        cv2.imwrite(str(root / "images" / f"image_{k + 1}.png"), image)
+        lines.append(f"image_{k + 1}.png,0,{k * 1.5},-2.0,0,0,{-10 * k}")
+    (root / "targets.csv").write_text("\n".join(lines) + "\n")
+    return root
+
+
+def test_bristol_import(tmp_path):
+    from touchlab.importers.bristol import import_bristol
+
+    folder = bristol_folder(tmp_path / "bristol")
+    out = import_bristol(folder, tmp_path / "b.h5", r_column="pose_2", theta_column="pose_6", image_size=(32, 48),
+                         theta_sign=-1.0, r_offset_mm=1.0, depth_column="pose_3", object_name="edge")
+    with open_dataset(out) as ds:
+        assert len(ds) == 4 and ds.frames == 1 and ds.image_shape == (32, 48)
+        np.testing.assert_allclose(ds.labels["r_mm"], [1.0, 2.5, 4.0, 5.5])
+        np.testing.assert_allclose(ds.labels["theta_deg"], [0, 10, 20, 30])
+        np.testing.assert_allclose(ds.labels["depth_mm"], -2.0)
+        assert ds.labels["object"][0] == "edge" and "pose_2" in ds.attrs["config"]
+        bright = (ds.images[:, 0] > 100).mean(axis=(1, 2))
+        assert np.all(np.diff(bright) > 0)  # the bright band widens with k: images kept in csv order
+
+
+def test_bristol_import_errors(tmp_path):
+    from touchlab.importers.bristol import import_bristol
+
+    folder = bristol_folder(tmp_path / "bristol")
+    with pytest.raises(TouchlabError, match="pose_9"):
+        import_bristol(folder, tmp_path / "x.h5", r_column="pose_9", theta_column="pose_6")
+    (folder / "images" / "image_3.png").unlink()
+    with pytest.raises(TouchlabError, match="image_3.png"):
+        import_bristol(folder, tmp_path / "x.h5", r_column="pose_2", theta_column="pose_6")
+    (folder / "targets.csv").unlink()
+    with pytest.raises(TouchlabError, match="targets.csv"):
+        import_bristol(folder, tmp_path / "x.h5", r_column="pose_2", theta_column="pose_6")
+
+
+def test_replay_sensor_plays_frames_in_order(tmp_path):
+    from omegaconf import OmegaConf
+
+    from touchlab.config import CONF_DIR
+    from touchlab.plugins import build_kind
+
+    path = write(tmp_path / "d.h5", 2)
+    cfg = OmegaConf.load(CONF_DIR / "sensor" / "replay.yaml")
+    cfg.path = str(path)
+    with build_kind("sensor", cfg, world=None) as sensor:
+        assert sensor.image_shape == SHAPE and len(sensor) == 2 * FRAMES
+        for k in range(2):
+            for f in range(FRAMES):
+                np.testing.assert_array_equal(sensor.read(), tap_images(k)[f])
+        with pytest.raises(TouchlabError, match="loop=true"):
+            sensor.read()
+    cfg.loop, cfg.frame_index = True, -1
+    with build_kind("sensor", cfg) as sensor:
+        frames = [sensor.read() for _ in range(3)]
+        for got, k in zip(frames, [0, 1, 0]):
+            np.testing.assert_array_equal(got, tap_images(k)[FRAMES - 1])
+    cfg.frame_index = FRAMES
+    with pytest.raises(TouchlabError, match="frame_index"):
+        build_kind("sensor", cfg)

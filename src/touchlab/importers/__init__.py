@@ -1,0 +1,1 @@
+"""Importers: datasets recorded by other tactile tool chains, converted to touchlab HDF5 files."""
