@@ -3,7 +3,6 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-
 from omegaconf import OmegaConf
 
 from touchlab.config import CONF_DIR, compose
@@ -150,3 +149,10 @@ def test_bad_sensor_key_through_the_plugin_builder() -> None:
     cfg = compose("show", ["sensor.pad_radius_mm=-5"])
     with pytest.raises(TouchlabError, match=r"sensor key pad_radius_mm=-5"):
         build_rig(cfg)
+
+
+def test_show_tap_writes_the_strip(outputs) -> None:  # noqa: ANN001 - the conftest fixture
+    from touchlab.jobs.show import run
+
+    path = run(compose("show", ["what=tap", "sensor.noise_std=0"]))
+    assert path == outputs / "show" / "tap_strip.png" and path.stat().st_size > 10_000

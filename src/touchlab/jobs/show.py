@@ -13,7 +13,7 @@ from touchlab.object.base import TactileObject
 
 def run(cfg: DictConfig) -> Path:
     """Dispatch on ``cfg.what``; returns the path of the picture written."""
-    modes = {"object": show_object, "tap": show_tap}
+    modes = {"object": show_object, "tap": _show_tap}
     what = str(cfg.get("what", "object"))
     if what not in modes:
         raise TouchlabError(f"show what={what!r} is unknown; choose one of: {', '.join(modes)}")
@@ -22,9 +22,53 @@ def run(cfg: DictConfig) -> Path:
     return path
 
 
-def show_tap(cfg: DictConfig) -> Path:
-    """A strip of the frames of one tap (not yet available)."""
-    raise TouchlabError("show what=tap needs the simulated sensor")
+def _show_tap(cfg: DictConfig) -> Path:
+    """The reference image and every frame of one tap at ``cfg.tap`` (r_mm, theta_deg off the edge
+    whose outward normal points at contour_angle_deg), in a row, saved as ``show/tap_strip.png``."""
+    import math
+
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from omegaconf import OmegaConf
+
+    from touchlab.config import CONF_DIR
+    from touchlab.motion import Tap, peak_frames
+    from touchlab.plugins import build
+    from touchlab.pose import Pose
+    from touchlab.rig import build_rig
+
+    motion = cfg.get("motion") or OmegaConf.load(CONF_DIR / "motion" / "tap.yaml")
+    tap = build(motion, Tap, kind="motion")
+    with build_rig(cfg) as rig:
+        contour = rig.object.contour
+        normal_angles = np.arctan2(contour.normals[:, 1], contour.normals[:, 0])
+        wanted = math.radians(float(cfg.tap.contour_angle_deg))
+        index = int(np.argmin(np.abs(np.angle(np.exp(1j * (normal_angles - wanted))))))
+        x, y = contour.points[index] + float(cfg.tap.r_mm) * 1e-3 * contour.normals[index]
+        contact = Pose(x, y, 0.0, yaw=contour.normal_angle(index) + math.radians(float(cfg.tap.theta_deg)))
+        rig.sensor.reset(seed=int(cfg.get("seed", 0)))
+        result = tap.run(rig.robot, rig.sensor, contact)
+        reference = rig.sensor.reference_image() if hasattr(rig.sensor, "reference_image") else result.frames[0]
+    _, peak = peak_frames(result.frames, min(7, len(result.frames)), return_peak=True)
+    surface = rig.object.surface_z()
+    panels = [("reference", reference)] + [
+        (f"{k}: {(surface - p.z) * 1e3:+.1f} mm" + (" (peak)" if k == peak else ""), frame)
+        for k, (frame, p) in enumerate(zip(result.frames, result.poses))
+    ]
+    fig, axes = plt.subplots(1, len(panels), figsize=(1.6 * len(panels), 2.1), dpi=100)
+    for ax, (title, image) in zip(np.atleast_1d(axes), panels):
+        ax.imshow(image, cmap="gray", vmin=0, vmax=255)
+        ax.set_title(title, fontsize=7)
+        ax.axis("off")
+    fig.suptitle(f"{rig.object.name}: tap at r = {float(cfg.tap.r_mm):g} mm, θ = {float(cfg.tap.theta_deg):g}°"
+                 " (depth below the top per frame)", fontsize=9)
+    path = Path(cfg.paths.outputs) / "show" / "tap_strip.png"
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, bbox_inches="tight")
+    plt.close(fig)
+    return path
 
 
 def show_object(cfg: DictConfig) -> Path:
