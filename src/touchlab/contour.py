@@ -86,6 +86,23 @@ class Contour:
             distance = distance % self.length
         return int(np.clip(np.searchsorted(self.arc_length, distance), 0, len(self.points) - 1))
 
+    def index_facing(self, angle: float) -> int:
+        """Index of the point whose outward normal points closest to ``angle`` (radians, work frame)."""
+        angles = np.arctan2(self.normals[:, 1], self.normals[:, 0])
+        return int(np.argmin(np.abs(np.angle(np.exp(1j * (angles - angle))))))
+
+    def edge_pose(self, index: int, r: float, theta: float, z: float = 0.0,
+                  roll: float = 0.0, pitch: float = 0.0) -> "Pose":
+        """Sensor pose ``r`` metres off the edge along the outward normal, turned ``theta`` from it.
+
+        This is the paper's edge frame: (0, 0) centres the pad on the edge with the pin lattice
+        aligned to the normal; r > 0 is off the object.
+        """
+        from touchlab.pose import Pose
+
+        x, y = self.points[index] + r * self.normals[index]
+        return Pose(float(x), float(y), z, roll, pitch, self.normal_angle(index) + theta)
+
     def normal_angle(self, index: int) -> float:
         """Direction (radians, work frame) of the outward normal at a point."""
         nx, ny = self.normals[index]

@@ -36,18 +36,14 @@ def _show_tap(cfg: DictConfig) -> Path:
     from touchlab.config import CONF_DIR
     from touchlab.motion import Tap, peak_frames
     from touchlab.plugins import build
-    from touchlab.pose import Pose
     from touchlab.rig import build_rig
 
     motion = cfg.get("motion") or OmegaConf.load(CONF_DIR / "motion" / "tap.yaml")
     tap = build(motion, Tap, kind="motion")
     with build_rig(cfg) as rig:
         contour = rig.object.contour
-        normal_angles = np.arctan2(contour.normals[:, 1], contour.normals[:, 0])
-        wanted = math.radians(float(cfg.tap.contour_angle_deg))
-        index = int(np.argmin(np.abs(np.angle(np.exp(1j * (normal_angles - wanted))))))
-        x, y = contour.points[index] + float(cfg.tap.r_mm) * 1e-3 * contour.normals[index]
-        contact = Pose(x, y, 0.0, yaw=contour.normal_angle(index) + math.radians(float(cfg.tap.theta_deg)))
+        index = contour.index_facing(math.radians(float(cfg.tap.contour_angle_deg)))
+        contact = contour.edge_pose(index, float(cfg.tap.r_mm) * 1e-3, math.radians(float(cfg.tap.theta_deg)))
         rig.sensor.reset(seed=int(cfg.get("seed", 0)))
         result = tap.run(rig.robot, rig.sensor, contact)
         reference = rig.sensor.reference_image() if hasattr(rig.sensor, "reference_image") else result.frames[0]

@@ -1,0 +1,137 @@
+"""``touchlab collect``: random taps on an object's edge written tap by tap to an HDF5 dataset.
+
+Each tap's (r, θ, roll, pitch) and sensor noise come from a generator seeded by (seed, tap index),
+so a collection resumed after a crash produces exactly the dataset an uninterrupted one would.
+"""
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+from omegaconf import DictConfig, OmegaConf
+from tqdm import tqdm
+
+from touchlab.dataset import DatasetWriter
+from touchlab.errors import TouchlabError
+from touchlab.motion import Tap, peak_frames
+from touchlab.plugins import build
+from touchlab.rig import build_rig
+from touchlab.tracking import run_dir, tracked_run
+
+
+@dataclass(frozen=True)
+class TapTarget:
+    """Where one tap goes, relative to the edge (r m, θ rad) and the tilt jitter (rad)."""
+
+    r: float
+    theta: float
+    roll: float
+    pitch: float
+
+
+def draw_target(cfg: DictConfig, tap_index: int) -> TapTarget:
+    """The random pose of tap ``tap_index``, reproducible from (seed, index) alone."""
+    rng = np.random.default_rng([int(cfg.seed), tap_index])
+    r_lo, r_hi = _range(cfg, "r_range_mm")
+    t_lo, t_hi = _range(cfg, "theta_range_deg")
+    jitter = float(cfg.tilt_jitter_deg)
+    return TapTarget(
+        r=rng.uniform(r_lo, r_hi) / 1e3,
+        theta=math.radians(rng.uniform(t_lo, t_hi)),
+        roll=math.radians(rng.uniform(-jitter, jitter)),
+        pitch=math.radians(rng.uniform(-jitter, jitter)),
+    )
+
+
+def _range(cfg: DictConfig, key: str) -> tuple[float, float]:
+    lo, hi = (float(v) for v in cfg[key])
+    if not lo <= hi:
+        raise TouchlabError(f"{key}=[{lo}, {hi}]: the minimum must not exceed the maximum")
+    return lo, hi
+
+
+def dataset_path(cfg: DictConfig) -> Path:
+    """The dataset file this collection writes (``path`` or ``<datasets_dir>/<dataset>.h5``)."""
+    if cfg.get("path"):
+        return Path(str(cfg.path)).expanduser().resolve()
+    return Path(str(cfg.datasets_dir)) / f"{cfg.dataset}.h5"
+
+
+def validate(cfg: DictConfig) -> None:
+    if int(cfg.taps) < 1:
+        raise TouchlabError(f"taps={cfg.taps}: must be at least 1")
+    if int(cfg.frames_kept) < 1:
+        raise TouchlabError(f"frames_kept={cfg.frames_kept}: must be at least 1")
+    if not 0 <= float(cfg.tilt_jitter_deg) <= 10:
+        raise TouchlabError(f"tilt_jitter_deg={cfg.tilt_jitter_deg}: must be in [0, 10]")
+    _range(cfg, "r_range_mm")
+    _range(cfg, "theta_range_deg")
+
+
+def run(cfg: DictConfig) -> Path:
+    validate(cfg)
+    path = dataset_path(cfg)
+    if path.exists() and cfg.overwrite:
+        path.unlink()
+    elif path.exists() and not cfg.resume:
+        raise TouchlabError(f"dataset {path} exists; pass resume=true to continue it, "
+                            "overwrite=true to replace it, or choose another dataset=NAME")
+    with tracked_run(cfg, "collect", run_name=f"collect-{cfg.dataset}") as mlrun, build_rig(cfg) as rig:
+        tap = build(cfg.motion, Tap, kind="motion")
+        contour = rig.object.contour
+        index = contour.index_facing(math.radians(float(cfg.contour_angle_deg)))
+        attrs = {
+            "config": OmegaConf.to_yaml(cfg, resolve=True),
+            "sensor": OmegaConf.to_yaml(cfg.sensor, resolve=True),
+            "seed": int(cfg.seed),
+            "object": rig.object.name,
+            "contour_index": index,
+        }
+        writer = DatasetWriter(path, rig.sensor.image_shape, int(cfg.frames_kept), int(cfg.taps), attrs)
+        with writer:
+            start, total = writer.n_complete, int(cfg.taps)
+            if start:
+                print(f"[touchlab collect] resuming {path} at tap {start}/{total}")
+            began = time.perf_counter()
+            for k in tqdm(range(start, total), desc="collect", unit="tap", initial=start, total=total):
+                target = draw_target(cfg, k)
+                rig.sensor.reset(seed=int(cfg.seed) * 1_000_003 + k)
+                contact = contour.edge_pose(index, target.r, target.theta, 0.0, target.roll, target.pitch)
+                result = tap.run(rig.robot, rig.sensor, contact)
+                kept, peak = peak_frames(result.frames, int(cfg.frames_kept), return_peak=True)
+                depth = rig.object.surface_z() - result.poses[peak].z
+                writer.write_tap(kept, {
+                    "r_mm": target.r * 1e3, "theta_deg": math.degrees(target.theta),
+                    "roll_deg": math.degrees(target.roll), "pitch_deg": math.degrees(target.pitch),
+                    "depth_mm": depth * 1e3, "contour_index": index, "object": rig.object.name,
+                })
+            elapsed = time.perf_counter() - began
+            done = total - start
+        rate = done / elapsed if elapsed > 0 else float("nan")
+        _log_results(cfg, path, mlrun, done, rate)
+    print(f"[touchlab collect] {done} taps in {elapsed:.1f} s ({rate:.1f} taps/s) -> {path}")
+    print(f"[touchlab collect] run dir: {run_dir()}")
+    return path
+
+
+def _log_results(cfg: DictConfig, path: Path, mlrun: object, done: int, rate: float) -> None:
+    from touchlab.dataset import open_dataset
+    from touchlab.plots import dataset_preview
+
+    with open_dataset(path) as data:
+        fig = dataset_preview(data, int(cfg.preview_taps))
+        n = len(data)
+    out = run_dir()
+    if mlrun is None:
+        fig.savefig(out / "preview.png", dpi=110, bbox_inches="tight")
+        return
+    import mlflow
+
+    from touchlab.tracking import log_figure
+
+    log_figure(fig, "preview.png", local_dir=out)
+    mlflow.log_metrics({"taps_collected": done, "taps_total": n, "taps_per_s": rate})
+    mlflow.set_tag("touchlab.dataset", str(path))

@@ -1,0 +1,43 @@
+"""Figures people look at instead of reading numbers: dataset previews and error plots."""
+from __future__ import annotations
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+
+def dataset_preview(data, taps: int = 8) -> plt.Figure:
+    """Peak frames of the first ``taps`` taps with their labels, beside the (r, θ) coverage."""
+    taps = max(1, min(taps, len(data)))
+    frames = data.frames
+    images = data.load_images(range(taps))
+    labels = data.labels
+    fig = plt.figure(figsize=(1.4 * frames + 4.5, 1.4 * taps))
+    grid = fig.add_gridspec(taps, frames + 4, wspace=0.15)
+    for i in range(taps):
+        for j in range(frames):
+            ax = fig.add_subplot(grid[i, j])
+            ax.imshow(images[i, j], cmap="gray", vmin=0, vmax=255)
+            ax.set_xticks([])
+            ax.set_yticks([])
+            if j == 0:
+                ax.set_ylabel(f"r={labels['r_mm'][i]:.1f}\nθ={labels['theta_deg'][i]:.0f}°", fontsize=7)
+    ax = fig.add_subplot(grid[:, frames + 1:])
+    ax.scatter(labels["r_mm"], labels["theta_deg"], s=4, alpha=0.6)
+    ax.set_xlabel("r (mm, + = off the object)")
+    ax.set_ylabel("θ (deg)")
+    ax.set_title(f"{len(data)} taps")
+    fig.suptitle(f"dataset preview: {data.path.name}")
+    return fig
+
+
+def moving_average(x: np.ndarray, y: np.ndarray, window: int) -> tuple[np.ndarray, np.ndarray]:
+    """``y`` averaged over ``window`` neighbours in order of ``x`` (the paper's Fig. 6 red curve)."""
+    order = np.argsort(x)
+    window = max(1, min(window, len(x)))
+    kernel = np.ones(window) / window
+    smooth = np.convolve(y[order], kernel, mode="valid")
+    xs = np.convolve(x[order], kernel, mode="valid")
+    return xs, smooth
