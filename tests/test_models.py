@@ -108,6 +108,9 @@ def test_pin_bayes_beats_constant_predictor():
     model = PinBayes(r_classes=10, theta_classes=10, bins=8).fit(train_images, train_labels, reference=reference)
     assert len(model.reference) == len(LATTICE)
     constant = np.abs(test_labels - train_labels.mean(0)).mean(0)
+    import pickle
+
+    np.testing.assert_array_equal(pickle.loads(pickle.dumps(model)).predict(test_images[:5]), model.predict(test_images[:5]))
     for estimate in ("map", "mean"):
         model.estimate = estimate
         error = np.abs(model.predict(test_images) - test_labels).mean(0)

@@ -4,11 +4,15 @@ from __future__ import annotations
 import numpy as np
 import pytest
 import torch
+from omegaconf import OmegaConf
 
 from touchlab.dataset import FrameDataset
 from touchlab.errors import TouchlabError
 from touchlab.model.cnn import CnnA, CnnB
-from touchlab.training import EdgePoseRegressor, keras_decay, make_loader, make_trainer, random_shift, split_taps
+from touchlab.plugins import build_kind
+from touchlab.training import (
+    EdgePoseRegressor, keras_decay, load_model, make_loader, make_trainer, random_shift, split_taps,
+)
 
 
 def test_keras_decay_schedule_after_k_steps():
@@ -66,8 +70,10 @@ def bar_frames(n: int, seed: int, size: int = 32) -> FrameDataset:
 def test_tiny_fit_beats_constant_predictor(tmp_path):
     torch.manual_seed(0)
     train, val = bar_frames(384, 0), bar_frames(128, 1)
-    model = CnnA(conv_channels=[8, 8, 8], dense=16, dropout=0.0, image_size=(32, 32))
-    regressor = EdgePoseRegressor(model, lr=3e-3)
+    config = OmegaConf.create({"_target_": "touchlab.model.cnn.CnnA", "name": "tiny", "conv_channels": [8, 8, 8],
+                               "dense": 16, "dropout": 0.0, "image_size": [32, 32]})
+    model = build_kind("model", config)
+    regressor = EdgePoseRegressor(model, lr=3e-3, model_config=config)
     regressor.fit_normalisation(train.targets)
     trainer = make_trainer(max_epochs=12, patience=5, checkpoint_dir=tmp_path / "ckpt", accelerator="cpu")
     trainer.fit(regressor, make_loader(train, 32, shuffle=True), make_loader(val, 128))
@@ -80,6 +86,18 @@ def test_tiny_fit_beats_constant_predictor(tmp_path):
     targets = val.targets.numpy()
     r_error = np.abs(model.predict(val.images.numpy())[:, 0] - targets[:, 0]).mean()
     assert r_error < 0.5 * np.abs(targets[:, 0] - train.targets[:, 0].mean().item()).mean()  # real units (mm)
+    best = load_model(trainer.checkpoint_callback.best_model_path)
+    assert isinstance(best, CnnA) and not best.training
+    assert np.abs(best.predict(val.images.numpy())[:, 0] - targets[:, 0]).mean() < 2 * r_error + 0.5
+
+
+def test_load_model_errors(tmp_path):
+    with pytest.raises(TouchlabError, match="does not exist"):
+        load_model(tmp_path / "none.ckpt")
+    junk = tmp_path / "junk.ckpt"
+    junk.write_bytes(b"not a checkpoint")
+    with pytest.raises(TouchlabError, match="junk.ckpt"):
+        load_model(junk)
 
 
 def test_empty_training_set_is_an_error():

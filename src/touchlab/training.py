@@ -5,6 +5,7 @@ integer shifts (0–2 % of the image) as augmentation; early stopping on ``val_l
 """
 from __future__ import annotations
 
+from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
@@ -13,11 +14,13 @@ import pytorch_lightning as pl
 import torch
 import torch.nn.functional as F
 from pytorch_lightning.callbacks import EarlyStopping, ModelCheckpoint
+from omegaconf import DictConfig, OmegaConf
 from torch.utils.data import DataLoader
 
 from touchlab.dataset import FrameDataset
 from touchlab.errors import TouchlabError
 from touchlab.model.cnn import TorchEdgePoseModel
+from touchlab.plugins import build_kind
 
 
 def keras_decay(decay: float):
@@ -47,7 +50,9 @@ class EdgePoseRegressor(pl.LightningModule):
         lr: float = 1e-4,
         decay: float = 1e-6,
         shift_fraction: float | None = None,
+        model_config: Mapping[str, Any] | None = None,
     ) -> None:
+        """``model_config`` (the model's ``_target_`` config) is saved with checkpoints for :func:`load_model`."""
         super().__init__()
         if not isinstance(model, TorchEdgePoseModel):
             raise TouchlabError(f"EdgePoseRegressor trains torch models; {type(model).__name__} is not one (fit it directly)")
@@ -55,6 +60,8 @@ class EdgePoseRegressor(pl.LightningModule):
         self.lr, self.decay = float(lr), float(decay)
         fraction = model.default_shift_fraction if shift_fraction is None else float(shift_fraction)
         self.max_shift = int(round(fraction * min(model.image_size)))
+        if isinstance(model_config, DictConfig):
+            model_config = OmegaConf.to_container(model_config, resolve=True)
         self.save_hyperparameters(ignore=["model"])
 
     def fit_normalisation(self, targets: torch.Tensor | np.ndarray) -> None:
@@ -123,3 +130,23 @@ def make_trainer(
     )
     options.update(kwargs)
     return pl.Trainer(**options)
+
+
+def load_model(checkpoint: str | Path) -> TorchEdgePoseModel:
+    """The trained model of a Lightning checkpoint written by ``make_trainer``, in eval mode, predicting real units."""
+    path = Path(checkpoint)
+    if not path.is_file():
+        raise TouchlabError(f"model checkpoint {path} does not exist; train one with `touchlab train` or fix the path")
+    try:
+        state = torch.load(path, map_location="cpu", weights_only=False)
+        config = state["hyper_parameters"]["model_config"]
+        weights = {k.removeprefix("model."): v for k, v in state["state_dict"].items() if k.startswith("model.")}
+    except (KeyError, TypeError) as exc:
+        raise TouchlabError(f"{path} is not an EdgePoseRegressor checkpoint (missing {exc})") from None
+    except Exception as exc:  # torch raises several types for a damaged file
+        raise TouchlabError(f"model checkpoint {path} cannot be read ({type(exc).__name__}: {exc})") from None
+    if not config:
+        raise TouchlabError(f"{path} was saved without model_config; pass model_config to EdgePoseRegressor when training")
+    model = build_kind("model", config)
+    model.load_state_dict(weights)
+    return model.eval()

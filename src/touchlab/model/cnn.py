@@ -96,10 +96,11 @@ class _EdgeCnn(TorchEdgePoseModel):
                     "one pixel; use fewer conv_channels"
                 )
             layers += _conv(in_channels, channels, kernel_size, batch_norm)
-            layers.append(nn.MaxPool2d(2))
+            layers.append(_MaxPool2())
             in_channels, size = channels, [s // 2 for s in size]
-        # The 1-channel input convolves fastest in NCHW; everything after it pools ~5x faster channels-last.
-        layers.insert(2, _ChannelsLast())
+        # The 1-channel input convolves fastest in NCHW; after the first pool, channels-last is faster.
+        first_pool = next(i for i, layer in enumerate(layers) if isinstance(layer, _MaxPool2))
+        layers.insert(first_pool + 1, _ChannelsLast())
         self.features = nn.Sequential(*layers)
         widths = [in_channels * size[0] * size[1], *([dense] if isinstance(dense, int) else dense)]
         head: list[nn.Module] = [nn.Flatten(), nn.Dropout(dropout)]
@@ -149,6 +150,22 @@ class CnnB(_EdgeCnn):
         if not pre_channels:
             raise TouchlabError(f"{name}: pre_channels must list at least one unpooled conv stage")
         super().__init__(pre_channels, conv_channels, dense, kernel_size, dropout, batch_norm, image_size, name)
+
+
+class _MaxPool2(nn.MaxPool2d):
+    """2×2 max-pool; without autograd an NCHW input takes a strided-maximum path ~6x faster on CPU."""
+
+    def __init__(self) -> None:
+        super().__init__(2)
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        if torch.is_grad_enabled() or not x.is_contiguous():
+            return super().forward(x)
+        h, w = x.shape[-2] // 2 * 2, x.shape[-1] // 2 * 2
+        return torch.maximum(
+            torch.maximum(x[..., 0:h:2, 0:w:2], x[..., 0:h:2, 1:w:2]),
+            torch.maximum(x[..., 1:h:2, 0:w:2], x[..., 1:h:2, 1:w:2]),
+        )
 
 
 class _ChannelsLast(nn.Module):

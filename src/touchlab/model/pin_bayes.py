@@ -39,14 +39,18 @@ class PinBayes(EdgePoseModel):
         self.name = name
         self.r_classes, self.theta_classes, self.bins = int(r_classes), int(theta_classes), int(bins)
         self.smoothing, self.estimate, self.match_radius_px = float(smoothing), estimate, float(match_radius_px)
-        params = cv2.SimpleBlobDetector_Params()
-        params.filterByColor, params.blobColor = True, 255
-        params.filterByArea, params.minArea, params.maxArea = True, float(min_area_px), float(max_area_px)
-        params.filterByCircularity = params.filterByConvexity = params.filterByInertia = False
-        params.minThreshold, params.maxThreshold, params.thresholdStep = float(min_threshold), 255.0, float(threshold_step)
-        params.minDistBetweenBlobs = 2.0
-        self._detector = cv2.SimpleBlobDetector_create(params)
+        self._blob = (float(min_area_px), float(max_area_px), float(min_threshold), float(threshold_step))
+        self._detector = _blob_detector(*self._blob)
         self.reference: np.ndarray | None = None
+
+    def __getstate__(self) -> dict:
+        state = self.__dict__.copy()
+        del state["_detector"]  # an OpenCV object does not pickle; rebuilt from its parameters
+        return state
+
+    def __setstate__(self, state: dict) -> None:
+        self.__dict__.update(state)
+        self._detector = _blob_detector(*self._blob)
 
     def detect_pins(self, image: np.ndarray) -> np.ndarray:
         """Centres ``[P, 2]`` (x, y pixels) of the bright pins in one uint8 image."""
@@ -132,6 +136,16 @@ class PinBayes(EdgePoseModel):
         index[~np.isfinite(features)] = -1
         index[np.isfinite(features) & (index < 0)] = 0
         return index.astype(np.int64)
+
+
+def _blob_detector(min_area: float, max_area: float, min_threshold: float, step: float) -> cv2.SimpleBlobDetector:
+    params = cv2.SimpleBlobDetector_Params()
+    params.filterByColor, params.blobColor = True, 255
+    params.filterByArea, params.minArea, params.maxArea = True, min_area, max_area
+    params.filterByCircularity = params.filterByConvexity = params.filterByInertia = False
+    params.minThreshold, params.maxThreshold, params.thresholdStep = min_threshold, 255.0, step
+    params.minDistBetweenBlobs = 2.0
+    return cv2.SimpleBlobDetector_create(params)
 
 
 def _centres(edges: np.ndarray) -> np.ndarray:
