@@ -111,7 +111,7 @@ def main() -> None:
             predictor.fit(images, targets[: len(images)])
             params = "-"
         else:
-            predictor.eval()  # as load_model returns it; predict() on a train-mode model adds ~0.1 ms of mode switching
+            predictor.eval()  # as load_checkpoint returns it; predict() on a train-mode model adds ~0.1 ms of mode switching
             params = str(sum(p.numel() for p in predictor.parameters()))
         med, p90 = latency_ms(predictor, images[:1], args.calls)
         train = rows.get(option)
@@ -148,7 +148,7 @@ Models as configured in `conf/model/` (cnn_a: conv channels 8-16-16-16-16 with 2
 each, dense 32; cnn_b: one unpooled 8-channel conv stage in front, trained with ±3 px shifts;
 pin_bayes: blob detection + naive Bayes over a 15×18 (r, θ) grid). Synthetic TacTip-like 128×128
 frames (the numbers do not depend on image content for the CNNs). CNN latency is for a model in
-eval mode (as `touchlab.training.load_model` returns it).
+eval mode (as `touchlab.training.load_checkpoint` returns it).
 
 Setup: {setup}.
 

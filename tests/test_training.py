@@ -11,7 +11,7 @@ from touchlab.errors import TouchlabError
 from touchlab.model.cnn import CnnA, CnnB
 from touchlab.plugins import build_kind
 from touchlab.training import (
-    EdgePoseRegressor, keras_decay, load_model, make_loader, make_trainer, random_shift, split_taps,
+    EdgePoseRegressor, keras_decay, load_checkpoint, make_loader, make_trainer, random_shift, split_taps,
 )
 
 
@@ -86,18 +86,18 @@ def test_tiny_fit_beats_constant_predictor(tmp_path):
     targets = val.targets.numpy()
     r_error = np.abs(model.predict(val.images.numpy())[:, 0] - targets[:, 0]).mean()
     assert r_error < 0.5 * np.abs(targets[:, 0] - train.targets[:, 0].mean().item()).mean()  # real units (mm)
-    best = load_model(trainer.checkpoint_callback.best_model_path)
+    best = load_checkpoint(trainer.checkpoint_callback.best_model_path)
     assert isinstance(best, CnnA) and not best.training
     assert np.abs(best.predict(val.images.numpy())[:, 0] - targets[:, 0]).mean() < 2 * r_error + 0.5
 
 
 def test_load_model_errors(tmp_path):
     with pytest.raises(TouchlabError, match="does not exist"):
-        load_model(tmp_path / "none.ckpt")
+        load_checkpoint(tmp_path / "none.ckpt")
     junk = tmp_path / "junk.ckpt"
     junk.write_bytes(b"not a checkpoint")
     with pytest.raises(TouchlabError, match="junk.ckpt"):
-        load_model(junk)
+        load_checkpoint(junk)
 
 
 def test_empty_training_set_is_an_error():

@@ -52,7 +52,7 @@ class EdgePoseRegressor(pl.LightningModule):
         shift_fraction: float | None = None,
         model_config: Mapping[str, Any] | None = None,
     ) -> None:
-        """``model_config`` (the model's ``_target_`` config) is saved with checkpoints for :func:`load_model`."""
+        """``model_config`` (the model's ``_target_`` config) is saved with checkpoints for :func:`load_checkpoint`."""
         super().__init__()
         if not isinstance(model, TorchEdgePoseModel):
             raise TouchlabError(f"EdgePoseRegressor trains torch models; {type(model).__name__} is not one (fit it directly)")
@@ -132,7 +132,7 @@ def make_trainer(
     return pl.Trainer(**options)
 
 
-def load_model(checkpoint: str | Path) -> TorchEdgePoseModel:
+def load_checkpoint(checkpoint: str | Path) -> TorchEdgePoseModel:
     """The trained model of a Lightning checkpoint written by ``make_trainer``, in eval mode, predicting real units."""
     path = Path(checkpoint)
     if not path.is_file():
