@@ -160,8 +160,8 @@ first stage alone). `torch.jit.trace` + `freeze` gained < 10 % and is not used; 
 
 #### Measured
 
-Machine: {machine}; other jobs were running on the machine at the time, and repeated runs of
-the training figures varied by up to ±30 % with that load (prediction latency by ±15 %).
+Machine: {machine}; other jobs were running on the machine at the time,
+and repeated runs of the training figures varied by up to ±30 % with that load (latency ±15 %).
 
 ```
 {table}
