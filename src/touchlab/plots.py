@@ -41,3 +41,35 @@ def moving_average(x: np.ndarray, y: np.ndarray, window: int) -> tuple[np.ndarra
     smooth = np.convolve(y[order], kernel, mode="valid")
     xs = np.convolve(x[order], kernel, mode="valid")
     return xs, smooth
+
+
+def error_heatmaps(r: np.ndarray, theta: np.ndarray, err_r: np.ndarray, err_theta: np.ndarray,
+                   bins: tuple[int, int] = (15, 18)) -> plt.Figure:
+    """Mean absolute error over true (r, θ) as two heat maps (the paper's Fig. 5)."""
+    fig, axes = plt.subplots(1, 2, figsize=(11, 4.2), constrained_layout=True)
+    for ax, err, label, unit in ((axes[0], err_r, "position error", "mm"), (axes[1], err_theta, "rotation error", "deg")):
+        total, xe, ye = np.histogram2d(r, theta, bins=bins, weights=np.abs(err))
+        count, _, _ = np.histogram2d(r, theta, bins=(xe, ye))
+        with np.errstate(invalid="ignore", divide="ignore"):
+            mean = total / count
+        mesh = ax.pcolormesh(xe, ye, mean.T, cmap="viridis", shading="flat")
+        fig.colorbar(mesh, ax=ax, label=f"mean |error| ({unit})")
+        ax.set_xlabel("true r (mm, + = off the object)")
+        ax.set_ylabel("true θ (deg)")
+        ax.set_title(label)
+    return fig
+
+
+def error_against_r(r: np.ndarray, err_r: np.ndarray, err_theta: np.ndarray, window: int) -> plt.Figure:
+    """|error| against true r with a moving-average curve (the paper's Fig. 6)."""
+    fig, axes = plt.subplots(1, 2, figsize=(11, 4), constrained_layout=True)
+    for ax, err, label, unit in ((axes[0], err_r, "position error", "mm"), (axes[1], err_theta, "rotation error", "deg")):
+        ax.scatter(r, np.abs(err), s=2, alpha=0.25, color="tab:blue", label="frames")
+        xs, smooth = moving_average(r, np.abs(err), window)
+        ax.plot(xs, smooth, color="red", lw=2, label=f"{window}-point moving average")
+        ax.axvspan(-3, 3, color="0.9", zorder=-1, label="central band")
+        ax.set_xlabel("true r (mm)")
+        ax.set_ylabel(f"|error| ({unit})")
+        ax.set_title(label)
+        ax.legend(loc="upper left", fontsize=8)
+    return fig

@@ -83,7 +83,11 @@ def run(cfg: DictConfig) -> Path:
         tap = build(cfg.motion, Tap, kind="motion")
         contour = rig.object.contour
         index = contour.index_facing(math.radians(float(cfg.contour_angle_deg)))
+        lifted = contour.edge_pose(index, 0.0, 0.0, rig.object.surface_z() + 0.01)
+        rig.robot.move_to(lifted)
+        rig.sensor.reset(seed=int(cfg.seed))
         attrs = {
+            "reference_image": rig.sensor.read(),
             "config": OmegaConf.to_yaml(cfg, resolve=True),
             "sensor": OmegaConf.to_yaml(cfg.sensor, resolve=True),
             "seed": int(cfg.seed),

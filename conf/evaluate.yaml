@@ -1,0 +1,18 @@
+# touchlab evaluate: a trained model on a separate test dataset (paper §IV-A, Figs 5-6).
+defaults:
+  - base
+  - override hydra/launcher: joblib
+  - _self_
+hydra:
+  job:
+    name: evaluate
+tracking:
+  experiment: evaluate
+model_path: ???              # model.pt from `touchlab train` or runs:/RUN_ID/model/model.pt
+dataset: test
+datasets_dir: ${paths.outputs}/datasets
+path: null                   # explicit test .h5 (overrides dataset/datasets_dir)
+central_band_mm: 3.0         # |true r| <= this is the paper's central band
+moving_average_points: 500   # the paper's Fig. 6 red curve
+batch_size: 512
+label: null                  # a name for this evaluation in MLflow (default: model + dataset)

@@ -1,0 +1,24 @@
+# touchlab train: an edge-pose model on a collected dataset (paper §III-B), tracked in MLflow.
+defaults:
+  - base
+  - model: cnn_a
+  - override hydra/launcher: joblib
+  - _self_
+hydra:
+  job:
+    name: train
+tracking:
+  experiment: train
+dataset: train
+datasets_dir: ${paths.outputs}/datasets
+path: null                 # explicit training .h5 (overrides dataset/datasets_dir)
+val_fraction: 0.2          # 2000 taps → 1600 train / 400 validation, all frames of a tap on one side
+max_epochs: 60
+patience: 5                # early stopping on validation loss
+batch_size: 32
+lr: 1.0e-4                 # Adam
+decay: 1.0e-6              # Keras semantics: lr / (1 + decay · iterations)
+shift_augmentation: null   # fraction of the image (0.02 = the paper's 0–2 %); null = the model's default (on for cnn_b)
+accelerator: auto          # CPU here, GPU when present
+threads: null              # torch intra-op threads (null = all cores)
+log_mlflow_model: true     # also log the best model as an MLflow pytorch model

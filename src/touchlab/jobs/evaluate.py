@@ -1,0 +1,98 @@
+"""``touchlab evaluate``: prediction errors of a trained model on a test dataset, with the paper's plots."""
+from __future__ import annotations
+
+import csv
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+from omegaconf import DictConfig
+
+from touchlab.dataset import open_dataset
+from touchlab.model.base import EdgePoseModel
+from touchlab.model.store import load_model
+from touchlab.tracking import log_figure, run_dir, tracked_run
+
+
+@dataclass(frozen=True)
+class Errors:
+    """Per-frame truth and prediction, and the summary numbers the paper reports."""
+
+    true: np.ndarray
+    pred: np.ndarray
+    central_band_mm: float
+
+    @property
+    def err(self) -> np.ndarray:
+        return self.pred - self.true
+
+    def summary(self) -> dict[str, float]:
+        central = np.abs(self.true[:, 0]) <= self.central_band_mm
+        abs_err = np.abs(self.err)
+        return {
+            "mae_r_mm": float(abs_err[:, 0].mean()),
+            "mae_theta_deg": float(abs_err[:, 1].mean()),
+            "central_mae_r_mm": float(abs_err[central, 0].mean()) if central.any() else float("nan"),
+            "central_mae_theta_deg": float(abs_err[central, 1].mean()) if central.any() else float("nan"),
+            "frames": float(len(self.true)),
+            "central_frames": float(central.sum()),
+        }
+
+
+def predict_dataset(model: EdgePoseModel, path: Path, batch_size: int = 512) -> tuple[np.ndarray, np.ndarray]:
+    """(true, predicted) (r_mm, theta_deg) for every frame of every tap in the dataset at ``path``."""
+    with open_dataset(path) as data:
+        images = data.load_images()
+        targets = data.targets()
+    n_taps, n_frames = images.shape[:2]
+    flat = images.reshape(n_taps * n_frames, *images.shape[2:])
+    preds = np.concatenate([model.predict(flat[i:i + batch_size]) for i in range(0, len(flat), batch_size)])
+    return np.repeat(targets, n_frames, axis=0), preds
+
+
+def test_path(cfg: DictConfig) -> Path:
+    if cfg.get("path"):
+        return Path(str(cfg.path)).expanduser().resolve()
+    return Path(str(cfg.datasets_dir)) / f"{cfg.dataset}.h5"
+
+
+def evaluate(model: EdgePoseModel, path: Path, cfg: DictConfig, out: Path) -> dict[str, float]:
+    """Errors, plots and a per-frame CSV in ``out``; everything logged to the active MLflow run."""
+    from touchlab.plots import error_against_r, error_heatmaps
+
+    true, pred = predict_dataset(model, path, int(cfg.batch_size))
+    errors = Errors(true, pred, float(cfg.central_band_mm))
+    metrics = errors.summary()
+    err = errors.err
+    figures = {
+        "error_heatmaps.png": error_heatmaps(true[:, 0], true[:, 1], err[:, 0], err[:, 1]),
+        "error_vs_r.png": error_against_r(true[:, 0], err[:, 0], err[:, 1], int(cfg.moving_average_points)),
+    }
+    for name, fig in figures.items():
+        log_figure(fig, name, local_dir=out)
+    csv_path = out / "predictions.csv"
+    with open(csv_path, "w", newline="") as fh:
+        writer = csv.writer(fh)
+        writer.writerow(["true_r_mm", "true_theta_deg", "pred_r_mm", "pred_theta_deg"])
+        writer.writerows(np.column_stack([true, pred]).round(4).tolist())
+    import mlflow
+
+    if mlflow.active_run() is not None:
+        mlflow.log_metrics(metrics)
+        mlflow.log_artifact(str(csv_path))
+    return metrics
+
+
+def run(cfg: DictConfig) -> dict[str, float]:
+    model = load_model(str(cfg.model_path))
+    path = test_path(cfg)
+    label = cfg.get("label") or f"evaluate-{type(model).__name__}-{path.stem}"
+    out = run_dir()
+    out.mkdir(parents=True, exist_ok=True)
+    with tracked_run(cfg, "evaluate", run_name=label):
+        metrics = evaluate(model, path, cfg, out)
+    print(f"[touchlab evaluate] {path.name}: MAE r {metrics['mae_r_mm']:.3f} mm, θ {metrics['mae_theta_deg']:.2f}°; "
+          f"central band (|r| ≤ {cfg.central_band_mm} mm): r {metrics['central_mae_r_mm']:.3f} mm, "
+          f"θ {metrics['central_mae_theta_deg']:.2f}°")
+    print(f"[touchlab evaluate] plots and predictions.csv in {out}")
+    return metrics

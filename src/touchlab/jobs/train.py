@@ -1,0 +1,143 @@
+"""``touchlab train``: fit an edge-pose model to a dataset; the best model is saved and logged to MLflow.
+
+Torch models train with Lightning (early stopping on validation loss, best checkpoint kept);
+other models (``pin_bayes``) are fitted directly on the same train split.
+"""
+from __future__ import annotations
+
+import time
+from pathlib import Path
+
+import numpy as np
+import pytorch_lightning as pl
+import torch
+from omegaconf import DictConfig
+from pytorch_lightning.loggers import MLFlowLogger
+
+from touchlab.dataset import TactileDataset, open_dataset
+from touchlab.errors import TouchlabError
+from touchlab.model.cnn import TorchEdgePoseModel
+from touchlab.model.store import save_model
+from touchlab.plugins import build_kind
+from touchlab.tracking import run_dir, tracked_run
+from touchlab.training import EdgePoseRegressor, make_loader, make_trainer, split_taps
+
+
+class _RunLogger(MLFlowLogger):
+    """Lightning's MLflow logger writing into touchlab's run; params are already the flattened config."""
+
+    def log_hyperparams(self, params: object) -> None:
+        return None
+
+
+class _EpochReport(pl.Callback):
+    """One line per epoch: losses, validation MAE and time, so a long training shows progress."""
+
+    def on_validation_epoch_end(self, trainer: pl.Trainer, module: pl.LightningModule) -> None:
+        if trainer.sanity_checking:
+            return
+        m = {k: float(v) for k, v in trainer.callback_metrics.items()}
+        now = time.perf_counter()
+        start = getattr(self, "_start", now)
+        self._start = now
+        print(f"[touchlab train] epoch {trainer.current_epoch:3d}  train_loss {m.get('train_loss', float('nan')):.4f}"
+              f"  val_loss {m.get('val_loss', float('nan')):.4f}  val MAE r {m.get('val_mae_r_mm', float('nan')):.3f} mm"
+              f"  θ {m.get('val_mae_theta_deg', float('nan')):.2f}°  ({now - start:.1f} s)", flush=True)
+
+
+def training_path(cfg: DictConfig) -> Path:
+    if cfg.get("path"):
+        return Path(str(cfg.path)).expanduser().resolve()
+    return Path(str(cfg.datasets_dir)) / f"{cfg.dataset}.h5"
+
+
+def _check_trainable(data: TactileDataset) -> None:
+    if len(data) < 2:
+        raise TouchlabError(f"dataset {data.path} has {len(data)} taps; training needs at least 2 "
+                            "(collect more with `touchlab collect taps=N`)")
+    targets = data.targets()
+    if not np.all(np.isfinite(targets)):
+        raise TouchlabError(f"dataset {data.path} has missing (NaN) r_mm/theta_deg labels; re-collect or fix them")
+
+
+def fit_torch(model: TorchEdgePoseModel, data: TactileDataset, train_taps: np.ndarray, val_taps: np.ndarray,
+              cfg: DictConfig, out: Path, mlrun: object) -> tuple[TorchEdgePoseModel, dict[str, float]]:
+    """Lightning training with early stopping; returns the model with the best validation weights."""
+    train_frames, val_frames = data.frame_dataset(train_taps), data.frame_dataset(val_taps)
+    shift = cfg.get("shift_augmentation")
+    regressor = EdgePoseRegressor(model, lr=float(cfg.lr), decay=float(cfg.decay),
+                                  shift_fraction=None if shift is None else float(shift), model_config=cfg.model)
+    regressor.fit_normalisation(train_frames.targets)
+    logger = False
+    if mlrun is not None:
+        logger = _RunLogger(experiment_name=str(cfg.tracking.experiment), tracking_uri=str(cfg.tracking.uri),
+                            run_id=mlrun.info.run_id)
+    trainer = make_trainer(int(cfg.max_epochs), patience=int(cfg.patience), logger=logger,
+                           checkpoint_dir=out / "checkpoints", accelerator=str(cfg.accelerator))
+    trainer.callbacks.append(_EpochReport())
+    seed = int(cfg.seed)
+    pl.seed_everything(seed, workers=True, verbose=False)
+    trainer.fit(regressor, make_loader(train_frames, int(cfg.batch_size), shuffle=True, seed=seed),
+                make_loader(val_frames, int(cfg.batch_size) * 4))
+    best = trainer.checkpoint_callback.best_model_path
+    if best:
+        state = torch.load(best, map_location="cpu", weights_only=False)["state_dict"]
+        model.load_state_dict({k.removeprefix("model."): v for k, v in state.items() if k.startswith("model.")})
+    model = model.cpu().eval()
+    score = trainer.checkpoint_callback.best_model_score
+    return model, {"epochs": float(trainer.current_epoch + 1),
+                   "best_val_loss": float(score) if score is not None else float("nan")}
+
+
+def run(cfg: DictConfig) -> Path:
+    if cfg.get("threads"):
+        torch.set_num_threads(int(cfg.threads))
+    path = training_path(cfg)
+    out = run_dir()
+    out.mkdir(parents=True, exist_ok=True)
+    model = build_kind("model", cfg.model)
+    name = str(cfg.model.get("name", type(model).__name__))
+    with open_dataset(path) as data, tracked_run(cfg, "train", run_name=f"train-{name}-{path.stem}") as mlrun:
+        _check_trainable(data)
+        train_taps, val_taps = split_taps(len(data), float(cfg.val_fraction), seed=int(cfg.seed))
+        print(f"[touchlab train] {name} on {path.name}: {len(train_taps)} train / {len(val_taps)} validation taps "
+              f"× {data.frames} frames")
+        began = time.perf_counter()
+        if isinstance(model, TorchEdgePoseModel):
+            model, metrics = fit_torch(model, data, train_taps, val_taps, cfg, out, mlrun)
+        else:
+            model, metrics = _fit_direct(model, data, train_taps, val_taps)
+        metrics["train_seconds"] = time.perf_counter() - began
+        model_path = save_model(model, cfg.model, out / "model.pt")
+        if mlrun is not None:
+            _log_model(model, model_path, metrics, bool(cfg.log_mlflow_model))
+    print(f"[touchlab train] done in {metrics['train_seconds']:.0f} s; model: {model_path}")
+    if mlrun is not None:
+        print(f"[touchlab train] MLflow: runs:/{mlrun.info.run_id}/model/model.pt")
+    return model_path
+
+
+def _fit_direct(model, data: TactileDataset, train_taps: np.ndarray, val_taps: np.ndarray):
+    """Fit a non-torch model (``fit(images, labels, reference)``) and score it on the validation taps."""
+    def frames_and_labels(taps: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        images = data.load_images(taps)
+        return images.reshape(-1, *images.shape[2:]), np.repeat(data.targets()[taps], images.shape[1], axis=0)
+
+    images, labels = frames_and_labels(train_taps)
+    reference = data.attrs.get("reference_image")
+    model.fit(images, labels, reference=None if reference is None else np.asarray(reference, dtype=np.uint8))
+    val_images, val_labels = frames_and_labels(val_taps)
+    error = np.abs(model.predict(val_images) - val_labels).mean(0)
+    return model, {"val_mae_r_mm": float(error[0]), "val_mae_theta_deg": float(error[1])}
+
+
+def _log_model(model, model_path: Path, metrics: dict[str, float], as_mlflow_model: bool) -> None:
+    import mlflow
+
+    mlflow.log_metrics(metrics)
+    mlflow.log_artifact(str(model_path), artifact_path="model")
+    if as_mlflow_model and isinstance(model, torch.nn.Module):
+        import mlflow.pytorch
+
+        example = np.zeros((1, 1, *model.image_size), dtype=np.float32)
+        mlflow.pytorch.log_model(model, name="mlflow_model", input_example=example)
