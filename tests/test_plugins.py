@@ -85,3 +85,16 @@ def test_example_plugin_options_are_listed(outputs):
         assert option in object_line
     sensor_line = next(line for line in proc.stdout.splitlines() if line.strip().startswith("sensor"))
     assert "tactip_sim" in sensor_line and "tactip_331" in sensor_line
+
+
+def test_example_plugin_object_and_sensor_variant_build():
+    from touchlab.plugins import build_kind
+    from touchlab.rig import build_rig
+
+    cfg = compose("collect", ["object=rounded_square", "sensor=tactip_331"])
+    square = build_kind("object", cfg.object)
+    # perimeter of an 80 mm square with 10 mm corner radii: 4·(80 − 20) + 2π·10 mm
+    assert abs(square.contour.length * 1e3 - (240 + 20 * 3.141592653589793)) < 0.2
+    with build_rig(cfg) as rig:
+        assert rig.sensor.pin_count == 331
+        assert rig.sensor.read().shape == (128, 128)

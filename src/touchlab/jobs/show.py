@@ -53,11 +53,14 @@ def _show_tap(cfg: DictConfig) -> Path:
         (f"{k}: {(surface - p.z) * 1e3:+.1f} mm" + (" (peak)" if k == peak else ""), frame)
         for k, (frame, p) in enumerate(zip(result.frames, result.poses))
     ]
-    fig, axes = plt.subplots(1, len(panels), figsize=(1.6 * len(panels), 2.1), dpi=100)
-    for ax, (title, image) in zip(np.atleast_1d(axes), panels):
-        ax.imshow(image, cmap="gray", vmin=0, vmax=255)
-        ax.set_title(title, fontsize=7)
+    columns = 8
+    rows = -(-len(panels) // columns)
+    fig, axes = plt.subplots(rows, columns, figsize=(1.8 * columns, 2.0 * rows), dpi=100, squeeze=False)
+    for ax in axes.flat:
         ax.axis("off")
+    for ax, (title, image) in zip(axes.flat, panels):
+        ax.imshow(image, cmap="gray", vmin=0, vmax=255)
+        ax.set_title(title, fontsize=8)
     fig.suptitle(f"{rig.object.name}: tap at r = {float(cfg.tap.r_mm):g} mm, θ = {float(cfg.tap.theta_deg):g}°"
                  " (depth below the top per frame)", fontsize=9)
     path = Path(cfg.paths.outputs) / "show" / "tap_strip.png"

@@ -1,0 +1,91 @@
+"""End to end on CPU: collect → train → evaluate through the real CLI, Lightning and an MLflow store."""
+import csv
+import signal
+import subprocess
+import time
+from pathlib import Path
+
+import mlflow
+import numpy as np
+import pytest
+
+from conftest import TOUCHLAB, cli_env
+from touchlab.config import compose
+from touchlab.dataset import open_dataset
+from touchlab.jobs.collect import draw_target
+
+pytestmark = pytest.mark.integration
+
+
+def touchlab(outputs: Path, *args: str, timeout: int = 600) -> subprocess.CompletedProcess:
+    proc = subprocess.run([TOUCHLAB, *args], capture_output=True, text=True, env=cli_env(outputs), timeout=timeout)
+    assert proc.returncode == 0, f"touchlab {' '.join(args)} failed:\n{proc.stdout}\n{proc.stderr}"
+    return proc
+
+
+def runs(outputs: Path, experiment: str):
+    mlflow.set_tracking_uri(f"sqlite:///{outputs}/mlflow.db")
+    return mlflow.search_runs(experiment_names=[experiment], output_format="list")
+
+
+def test_collect_train_evaluate_beats_constant_predictor(outputs):
+    touchlab(outputs, "collect", "taps=120", "dataset=train")
+    touchlab(outputs, "collect", "taps=40", "dataset=test", "seed=1")
+    train = touchlab(outputs, "train", "dataset=train", "max_epochs=25", "patience=25", "lr=2e-3", "batch_size=16")
+    model_path = next(line.split("model: ")[1] for line in train.stdout.splitlines() if "model: " in line)
+    touchlab(outputs, "evaluate", f"model_path={model_path}", "dataset=test")
+
+    (evaluation,) = runs(outputs, "evaluate")
+    assert evaluation.info.status == "FINISHED"
+    metrics = evaluation.data.metrics
+    with open_dataset(outputs / "datasets" / "train.h5") as data:
+        train_mean = data.targets().mean(0)
+    with open_dataset(outputs / "datasets" / "test.h5") as data:
+        constant_mae = np.abs(data.targets() - train_mean).mean(0)
+    assert metrics["mae_r_mm"] < 0.6 * constant_mae[0], (metrics, constant_mae)
+    assert metrics["mae_theta_deg"] < 0.8 * constant_mae[1], (metrics, constant_mae)
+
+    (training,) = runs(outputs, "train")
+    assert training.data.params["model.name"] == "cnn_a"
+    assert "val_loss" in training.data.metrics and training.data.metrics["epochs"] >= 2
+    collections = runs(outputs, "collect")
+    assert sorted(r.data.metrics["taps_total"] for r in collections) == [40, 120]
+    assert all(r.data.params["sensor.name"] == "tactip_sim" for r in collections)
+    artifacts = {a.path for a in mlflow.MlflowClient().list_artifacts(evaluation.info.run_id)}
+    assert {"error_heatmaps.png", "error_vs_r.png", "predictions.csv", "config.yaml"} <= artifacts
+
+
+def test_killed_collection_resumes_with_no_tap_lost_or_duplicated(outputs):
+    taps = 150
+    args = [TOUCHLAB, "collect", f"taps={taps}", "dataset=killed", "tracking.enabled=false"]
+    proc = subprocess.Popen(args, env=cli_env(outputs), stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    path = outputs / "datasets" / "killed.h5"
+    deadline = time.time() + 120
+    written = 0
+    while time.time() < deadline and proc.poll() is None:
+        try:
+            with open_dataset(path) as data:
+                written = len(data)
+        except Exception:
+            written = 0
+        if written >= 15:
+            break
+        time.sleep(0.05)
+    proc.send_signal(signal.SIGKILL)
+    proc.wait()
+    assert 15 <= written < taps, f"the collection was not killed mid-run (had {written} taps)"
+
+    touchlab(outputs, "collect", f"taps={taps}", "dataset=killed", "tracking.enabled=false")
+    cfg = compose("collect", [f"taps={taps}"])
+    expected = np.array([draw_target(cfg, k).r * 1e3 for k in range(taps)])
+    with open_dataset(path) as data:
+        assert len(data) == taps
+        np.testing.assert_allclose(data.labels["r_mm"], expected, rtol=0, atol=1e-9)
+        assert data.images.shape[0] == taps
+
+
+def test_collect_rejects_an_inverted_range(outputs):
+    proc = subprocess.run([TOUCHLAB, "collect", "taps=3", "r_range_mm=[9,-6]", "tracking.enabled=false"],
+                          capture_output=True, text=True, env=cli_env(outputs), timeout=120)
+    assert proc.returncode == 2
+    assert "r_range_mm=[9.0, -6.0]" in proc.stderr and "minimum must not exceed the maximum" in proc.stderr
