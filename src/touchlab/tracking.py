@@ -72,10 +72,28 @@ def _check_server(uri: str) -> None:
         ) from None
 
 
+_step_dirs: list[Path] = []
+
+
+@contextmanager
+def step_dir(path: Path) -> Iterator[Path]:
+    """Make :func:`run_dir` return ``path`` inside the block: a job run as one step of another
+    (``reproduce``) writes into its own folder instead of its parent's."""
+    path = Path(path)
+    path.mkdir(parents=True, exist_ok=True)
+    _step_dirs.append(path)
+    try:
+        yield path
+    finally:
+        _step_dirs.pop()
+
+
 def run_dir() -> Path:
-    """The Hydra output folder of the running job (the current folder outside a Hydra app)."""
+    """The output folder of the running job: a :func:`step_dir`, else Hydra's run folder, else cwd."""
     from hydra.core.hydra_config import HydraConfig
 
+    if _step_dirs:
+        return _step_dirs[-1]
     if HydraConfig.initialized():
         return Path(HydraConfig.get().runtime.output_dir)
     return Path.cwd()
@@ -87,15 +105,18 @@ def tracked_run(cfg: DictConfig, job: str, run_name: str | None = None,
     """Start an MLflow run for ``job`` with the config as params; yields the active run (or None).
 
     The run ends FAILED on an exception and KILLED on Ctrl-C, so no run is left RUNNING; its id
-    and the store are printed at the end.
+    and the store are printed at the end. Inside another active run (a ``reproduce`` step) the
+    run is nested under it.
     """
     if not cfg.tracking.get("enabled", True):
         yield None
         return
     import mlflow
 
+    nested = nested or mlflow.active_run() is not None
     uri = configure(cfg)
-    mlflow.set_experiment(str(cfg.tracking.experiment))
+    if not nested:
+        mlflow.set_experiment(str(cfg.tracking.experiment))
     tags = {"touchlab.job": job, "touchlab.version": __version__, "touchlab.run_dir": str(run_dir())}
     parent = os.environ.get(PARENT_RUN_ENV)
     if parent and not nested:

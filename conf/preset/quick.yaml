@@ -1,0 +1,8 @@
+# A first try in a few minutes: fewer taps and epochs (numbers are not the paper's).
+name: quick
+train_taps: 300
+test_taps: 200
+models: [cnn_a, pin_bayes]
+train:
+  max_epochs: 8
+  lr: 1.0e-3

@@ -1,0 +1,14 @@
+# touchlab reproduce: the paper's whole protocol on the default simulation, every step a child
+# MLflow run under one parent. `preset=quick` is a smaller first try.
+defaults:
+  - base
+  - preset: paper
+  - override hydra/launcher: joblib
+  - _self_
+hydra:
+  job:
+    name: reproduce
+tracking:
+  experiment: reproduce
+workdir: ${paths.outputs}/reproduce/${preset.name}   # datasets (reused by a re-run), models, reports
+overrides: []      # extra overrides given to every step (e.g. ["sensor=tactip_331"])

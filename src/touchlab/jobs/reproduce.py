@@ -1,0 +1,83 @@
+"""``touchlab reproduce``: the paper's protocol as one parent MLflow run with a child run per step.
+
+Steps: collect the training and test taps on the disk's 12 o'clock edge, train each model, evaluate
+each on the test taps. Each step is the ordinary job (``collect``, ``train``, ``evaluate``) composed
+from its own config plus the preset's overrides, writing into its own folder under ``workdir``.
+"""
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+from hydra import compose
+from omegaconf import DictConfig, OmegaConf
+
+from touchlab.jobs import collect, evaluate, train
+from touchlab.tracking import step_dir, tracked_run
+
+
+class Steps:
+    """Runs and times the protocol's steps, printing progress (step k of n) as it goes."""
+
+    def __init__(self, cfg: DictConfig, total: int) -> None:
+        self.cfg, self.total, self.done = cfg, total, 0
+        self.timings: dict[str, float] = {}
+        self.workdir = Path(str(cfg.workdir))
+
+    def run(self, label: str, job: Callable[[DictConfig], Any], job_name: str, overrides: list[str]) -> Any:
+        self.done += 1
+        print(f"\n[touchlab reproduce] step {self.done}/{self.total}: {label}", flush=True)
+        common = [f"tracking.uri={self.cfg.tracking.uri}", f"paths.outputs={self.cfg.paths.outputs}"]
+        sub_cfg = compose(job_name, overrides=common + list(self.cfg.overrides) + overrides)
+        began = time.perf_counter()
+        with step_dir(self.workdir / "steps" / label):
+            result = job(sub_cfg)
+        self.timings[label] = time.perf_counter() - began
+        return result
+
+
+def run(cfg: DictConfig) -> dict[str, dict[str, float]]:
+    preset = cfg.preset
+    datasets = Path(str(cfg.workdir)) / "datasets"
+    models = list(preset.models)
+    train_settings = [f"{key}={value}" for key, value in preset.train.items()]
+    steps = Steps(cfg, total=2 + 2 * len(models))
+    results: dict[str, dict[str, float]] = {}
+    began = time.perf_counter()
+    with tracked_run(cfg, "reproduce", run_name=f"reproduce-{preset.name}") as parent:
+        for name, taps, seed in (("train", preset.train_taps, cfg.seed), ("test", preset.test_taps, int(cfg.seed) + 1)):
+            steps.run(f"collect-{name}", collect.run, "collect",
+                      [f"dataset={name}", f"taps={taps}", f"seed={seed}", f"datasets_dir={datasets}"])
+        for model in models:
+            model_path = steps.run(f"train-{model}", train.run, "train",
+                                   [f"model={model}", f"datasets_dir={datasets}", "dataset=train", *train_settings])
+            results[model] = steps.run(f"evaluate-{model}", evaluate.run, "evaluate",
+                                       [f"model_path={model_path}", f"datasets_dir={datasets}", "dataset=test",
+                                        f"label=evaluate-{model}"])
+        total = time.perf_counter() - began
+        summary = _summary(results, steps.timings, total)
+        (Path(str(cfg.workdir)) / "summary.md").write_text(summary)
+        if parent is not None:
+            import mlflow
+
+            mlflow.log_text(summary, "summary.md")
+            mlflow.log_metrics({f"seconds_{k}".replace("-", "_"): v for k, v in steps.timings.items()})
+            mlflow.log_metrics({f"{m}_{k}": v for m, r in results.items() for k, v in r.items()})
+            mlflow.log_metric("seconds_total", total)
+    print(f"\n{summary}\n[touchlab reproduce] everything is in {cfg.workdir}")
+    return results
+
+
+def _summary(results: dict[str, dict[str, float]], timings: dict[str, float], total: float) -> str:
+    lines = ["## Edge perception on the test taps (paper: ~0.3 mm and ~2° in the central band)", "",
+             "| model | MAE r (mm) | MAE θ (°) | central MAE r (mm) | central MAE θ (°) |",
+             "|---|---|---|---|---|"]
+    for model, m in results.items():
+        lines.append(f"| {model} | {m['mae_r_mm']:.3f} | {m['mae_theta_deg']:.2f} | "
+                     f"{m['central_mae_r_mm']:.3f} | {m['central_mae_theta_deg']:.2f} |")
+    lines += ["", "## Time per step", "", "| step | seconds |", "|---|---|"]
+    lines += [f"| {label} | {seconds:.0f} |" for label, seconds in timings.items()]
+    lines.append(f"| **total** | **{total:.0f}** |")
+    return "\n".join(lines) + "\n"
