@@ -28,3 +28,20 @@ def cli_env(outputs: Path) -> dict[str, str]:
     env["TOUCHLAB_OUTPUTS"] = str(outputs)
     env.pop("MLFLOW_TRACKING_URI", None)
     return env
+
+
+@pytest.fixture(scope="module")
+def disk():
+    """The paper's 105 mm disk."""
+    from touchlab.object.disk import Disk
+
+    return Disk()
+
+
+@pytest.fixture(scope="module")
+def world(disk):
+    """A MuJoCo world holding the disk and the sensor body."""
+    from touchlab.world import World
+
+    with World(disk) as w:
+        yield w

@@ -19,17 +19,6 @@ from touchlab.world import World
 MM = 1e-3
 
 
-@pytest.fixture(scope="module")
-def disk() -> Disk:
-    return Disk()
-
-
-@pytest.fixture(scope="module")
-def world(disk: Disk):
-    with World(disk) as w:
-        yield w
-
-
 @pytest.fixture
 def robot(world: World) -> SimRobot:
     return SimRobot(world, frame_rate_hz=30.0, max_depth_mm=6.0, workspace_mm=[-300, 300, -300, 300, -20, 300])

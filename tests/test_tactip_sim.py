@@ -14,17 +14,6 @@ MM = 1e-3
 EDGE_ANGLE = np.pi / 2  # the disk's 12 o'clock edge: outward normal along +y
 
 
-@pytest.fixture(scope="module")
-def disk() -> Disk:
-    return Disk()
-
-
-@pytest.fixture(scope="module")
-def world(disk: Disk):
-    with World(disk) as w:
-        yield w
-
-
 def edge_pose(disk: Disk, r: float, theta: float, depth: float) -> Pose:
     """Sensor r off the 12 o'clock edge, turned θ, pad tip ``depth`` below the top (the collect convention)."""
     n = np.array([np.cos(EDGE_ANGLE), np.sin(EDGE_ANGLE)])
