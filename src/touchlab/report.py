@@ -1,0 +1,142 @@
+"""Reading tracked runs back from MLflow and laying them out as tables and figure grids."""
+from __future__ import annotations
+
+import csv
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from touchlab.errors import TouchlabError
+
+
+@dataclass
+class RunRow:
+    """One run as a table row: its label, the params it was grouped by, its metrics and tags."""
+
+    run_id: str
+    label: str
+    params: dict[str, str]
+    metrics: dict[str, float]
+    tags: dict[str, str] = field(default_factory=dict)
+
+
+def find_runs(experiments: list[str], parent_run: str | None = None, job: str | None = None,
+              extra_filter: str | None = None) -> list:
+    """Finished and failed runs of ``experiments`` (children of ``parent_run`` if given), oldest first."""
+    import mlflow
+
+    clauses = []
+    if parent_run:
+        clauses.append(f"tags.mlflow.parentRunId = '{parent_run}'")
+    if job:
+        clauses.append(f"tags.`touchlab.job` = '{job}'")
+    if extra_filter:
+        clauses.append(str(extra_filter))
+    known = [e for e in experiments if mlflow.get_experiment_by_name(e) is not None]
+    if not known:
+        raise TouchlabError(f"no MLflow experiment named {', '.join(experiments)} in {mlflow.get_tracking_uri()}; "
+                            "run some jobs first or set experiments=[NAME] and tracking.uri")
+    runs = mlflow.search_runs(experiment_names=known, filter_string=" and ".join(clauses),
+                              output_format="list", order_by=["attributes.start_time ASC"])
+    return [r for r in runs if r.info.status != "RUNNING"]
+
+
+def to_rows(runs: list, group_by: list[str]) -> list[RunRow]:
+    """Label each run by the first ``group_by`` param it has (else its run name)."""
+    rows = []
+    for run in runs:
+        params = dict(run.data.params)
+        label = next((params[k] for k in group_by if k in params), run.info.run_name or run.info.run_id[:8])
+        rows.append(RunRow(run.info.run_id, str(label), params, dict(run.data.metrics), dict(run.data.tags)))
+    return rows
+
+
+def _fmt(value: float | None, digits: int = 2) -> str:
+    if value is None or (isinstance(value, float) and math.isnan(value)):
+        return "–"
+    return f"{value:.{digits}f}"
+
+
+def ours(row: RunRow) -> str:
+    """The paper's Table 1 cell for our run: 'r mm, θ°' or 'fail (reason)'."""
+    m = row.metrics
+    if m.get("completed", 0.0) < 0.5:
+        reason = row.tags.get("failure_reason") or row.tags.get("touchlab.failure_reason") or ""
+        return f"fail{f' ({reason})' if reason else ''}"
+    return f"{m.get('mae_r_mm', float('nan')):.1f} mm, {m.get('mae_theta_deg', float('nan')):.0f}°"
+
+
+def table1(rows: list[RunRow]) -> tuple[list[str], list[list[str]]]:
+    """Table 1 layout: experiment, variation, the paper's probabilistic and deep-CNN cells, ours, completion."""
+    header = ["experiment", "variation", "paper: probabilistic", "paper: deep CNN", "ours", "completed", "steps"]
+    body = []
+    for row in rows:
+        p = row.params
+        body.append([
+            p.get("row.experiment", p.get("motion.name", "")), row.label,
+            p.get("paper.probabilistic", "–"), p.get("paper.cnn", "–"), ours(row),
+            "yes" if row.metrics.get("completed", 0) >= 0.5 else "no", _fmt(row.metrics.get("steps"), 0),
+        ])
+    return header, body
+
+
+def comparison(rows: list[RunRow], metrics: list[str]) -> tuple[list[str], list[list[str]]]:
+    """Mean (and count) of each metric per label: compares any runs (sensor variants, models, ...)."""
+    labels = list(dict.fromkeys(r.label for r in rows))
+    header = ["group", "runs", *metrics]
+    body = []
+    for label in labels:
+        group = [r for r in rows if r.label == label]
+        cells = []
+        for metric in metrics:
+            values = [r.metrics[metric] for r in group if metric in r.metrics]
+            cells.append(_fmt(float(np.mean(values)), 3) if values else "–")
+        body.append([label, str(len(group)), *cells])
+    return header, body
+
+
+def write_tables(header: list[str], body: list[list[str]], out: Path, stem: str, title: str) -> tuple[Path, Path]:
+    """The same table as Markdown and CSV."""
+    out.mkdir(parents=True, exist_ok=True)
+    md, csv_path = out / f"{stem}.md", out / f"{stem}.csv"
+    lines = [f"# {title}", "", "| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
+    lines += ["| " + " | ".join(cells) + " |" for cells in body]
+    md.write_text("\n".join(lines) + "\n")
+    with open(csv_path, "w", newline="") as fh:
+        writer = csv.writer(fh)
+        writer.writerow(header)
+        writer.writerows(body)
+    return md, csv_path
+
+
+def figure_grid(rows: list[RunRow], artifact: str, out: Path, columns: int = 4) -> Path | None:
+    """Tile each run's ``artifact`` image (e.g. its trajectory plot) into one PNG, titled by label."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    import mlflow
+
+    images = []
+    for row in rows:
+        try:
+            local = mlflow.artifacts.download_artifacts(run_id=row.run_id, artifact_path=artifact,
+                                                        dst_path=str(out / "artifacts" / row.run_id))
+        except Exception:  # a run without the image (e.g. killed early) is left out of the grid
+            continue
+        images.append((row, plt.imread(local)))
+    if not images:
+        return None
+    n_rows = math.ceil(len(images) / columns)
+    fig, axes = plt.subplots(n_rows, columns, figsize=(4 * columns, 4 * n_rows), squeeze=False)
+    for ax in axes.flat:
+        ax.axis("off")
+    for ax, (row, image) in zip(axes.flat, images):
+        ax.imshow(image)
+        ax.set_title(f"{row.label}: {ours(row)}", fontsize=9)
+    path = out / "trajectories.png"
+    fig.savefig(path, dpi=110, bbox_inches="tight")
+    plt.close(fig)
+    return path
