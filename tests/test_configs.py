@@ -8,7 +8,7 @@ from touchlab.rig import build_rig
 load_plugins()
 
 NEEDS_WORLD = {"robot", "sensor"}
-NEEDS_INPUT = {("sensor", "replay")}  # built in its own tests from a recorded dataset
+NEEDS_INPUT = {("sensor", "replay"), ("sensor", "camera")}  # need a dataset / a device: built in their own tests
 CASES = [(kind, option) for kind in KINDS for option in available_options(kind)
          if (kind, option) not in NEEDS_INPUT]
 

@@ -1,0 +1,10 @@
+# A real TacTip camera through OpenCV (a USB device index or a video file), with the paper's
+# preprocessing: crop to the pin region, grey, subsample to 128×128, optional adaptive threshold.
+_target_: touchlab.sensor.camera.CameraSensor
+name: camera
+source: 0                 # device index, or a path to a video file
+frame_size: [640, 480]    # requested capture size (devices only)
+crop: null                # [x, y, width, height] of the pin region in the captured frame
+image_size: [128, 128]
+threshold_block: 0        # 0 = off; odd block size for cv2.adaptiveThreshold
+threshold_offset: -5.0
