@@ -73,3 +73,29 @@ def error_against_r(r: np.ndarray, err_r: np.ndarray, err_theta: np.ndarray, win
         ax.set_title(label)
         ax.legend(loc="upper left", fontsize=8)
     return fig
+
+
+def follow_trajectory(outline: np.ndarray, closed: bool, xy: np.ndarray, yaw: np.ndarray, title: str,
+                      every: int = 4, tick_mm: float = 6.0) -> plt.Figure:
+    """A contour-following run like the paper's Figs 7–11: outline, contacts, orientation, start and end.
+
+    ``outline`` and ``xy`` are in metres (plotted in mm); ``yaw`` (radians) is drawn every
+    ``every`` contacts as a tick of ``tick_mm`` pointing along the sensor's (predicted) outward normal.
+    """
+    outline_mm, path_mm = np.asarray(outline) * 1e3, np.asarray(xy) * 1e3
+    if closed:
+        outline_mm = np.vstack([outline_mm, outline_mm[:1]])
+    fig, ax = plt.subplots(figsize=(6, 6), constrained_layout=True)
+    ax.plot(outline_mm[:, 0], outline_mm[:, 1], color="0.2", lw=2, label="object edge")
+    ax.plot(path_mm[:, 0], path_mm[:, 1], ".-", color="tab:blue", ms=3, lw=0.8, label="sensor path")
+    shown = np.arange(0, len(path_mm), max(1, int(every)))
+    ax.quiver(path_mm[shown, 0], path_mm[shown, 1], np.cos(yaw[shown]), np.sin(yaw[shown]), color="tab:red",
+              angles="xy", scale_units="xy", scale=1.0 / tick_mm, width=0.004, label="sensor orientation")
+    ax.plot(*path_mm[0], "o", color="tab:green", ms=9, label="start")
+    ax.plot(*path_mm[-1], "s", color="tab:orange", ms=9, label="end")
+    ax.set_aspect("equal")
+    ax.set_xlabel("x (mm)")
+    ax.set_ylabel("y (mm)")
+    ax.set_title(title, fontsize=9)
+    ax.legend(loc="best", fontsize=7)
+    return fig

@@ -1,0 +1,45 @@
+# touchlab follow: a trained model (or the ground-truth oracle) servoing around a contour
+# (paper §III-D, §IV-B..D). Table 1 rows and the object runs are experiments:
+#   touchlab follow +experiment=table1_tap_rinit_m6 model_path_tap=.../model.pt
+#   touchlab follow -m '+experiment=glob(table1_*)' model_path_tap=A.pt model_path_slide=B.pt
+defaults:
+  - base
+  - object: disk
+  - robot: sim
+  - sensor: tactip_sim
+  - motion: tap
+  - policy: servo
+  - override hydra/launcher: joblib
+  - _self_
+hydra:
+  job:
+    name: follow
+  sweep:
+    # base.yaml's ${hydra:job.name} resolver fails in a multirun (HydraConfig is not set yet when the
+    # sweeper resolves the folder); a plain interpolation of the same key works in both modes.
+    dir: ${paths.outputs}/multirun/${hydra.job.name}/${now:%Y-%m-%d_%H-%M-%S}
+  launcher:
+    n_jobs: 2                 # parallel jobs of a multirun (one per core here)
+  callbacks:
+    multirun_parent:          # a multirun's jobs become child runs of one MLflow parent run
+      _target_: touchlab.sweep.MultirunParent
+tracking:
+  experiment: follow
+perception: model             # model | oracle (ground-truth r, θ from the exact contour: no CNN)
+model_path: null              # explicit model.pt or runs:/RUN_ID/model/model.pt; wins over the two below
+model_path_tap: null          # used when motion=tap and model_path is null (the paper's cnn_a)
+model_path_slide: null        # used when motion=slide and model_path is null (the paper's cnn_b)
+threads: 1                    # torch threads for prediction (1 keeps parallel sweep jobs off each other's cores)
+r_init_mm: 0.0                # start this far off the edge at the contour's start point (+ = off the object)
+depth_offset_mm: 0.0          # contacts this much deeper (+) or shallower (-) than the trained depth (paper's Δ)
+frames_kept: 7                # tap: frames around the peak, each predicted, predictions averaged
+slide_frames_used: 2          # slide: predictions averaged over the last frames of each move (where the sensor now is)
+max_offset_mm: 15.0           # failure: the true offset from the contour exceeds this (the edge is lost)
+max_steps: null               # failure: step limit (null = 2.5 x the steps of one traversal)
+end_tolerance_mm: 3.0         # open contours complete within this arc length of their end
+video: false                  # also write tactile.mp4 (one image per contact)
+video_fps: 10.0
+arrow_every: 4                # draw the sensor orientation every this many contacts
+label: null                   # MLflow run name (default follow-<object>-<motion>-<perception>)
+row: null                     # set by experiments: {experiment, variation} of a Table 1 row
+paper: null                   # set by experiments: the paper's result for the row ({cnn, probabilistic})

@@ -1,0 +1,304 @@
+"""Contour following (paper §III-D): sense the edge, servo on the predicted pose, step along it.
+
+This module is the loop alone, free of Hydra and MLflow, so tests and benchmarks drive it
+directly; ``touchlab.jobs.follow`` builds its parts from a config and records the result.
+
+One step: *sense* (a tap at the current pose, or a slide to it with frames taken on the way),
+*perceive* (predicted edge pose r, θ), *plan* (the policy's action applied in the predicted edge
+frame, Eq. 1) and stop on completion or failure. Ground truth (the true offset and angle to the
+contour at every contact) is recorded beside the prediction, for the Table 1 metrics.
+"""
+from __future__ import annotations
+
+import copy
+import math
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Protocol
+
+import numpy as np
+
+from touchlab.contour import Contour
+from touchlab.errors import SafetyLimitError, TouchlabError
+from touchlab.model.base import EdgePoseModel
+from touchlab.motion import Slide, Tap, peak_frames
+from touchlab.policy.base import Action, Policy
+from touchlab.pose import Pose
+from touchlab.robot.base import RobotBackend
+from touchlab.sensor.base import SensorBackend
+
+MM = 1e-3
+
+
+def wrap_angle(angle: float) -> float:
+    """``angle`` (radians) wrapped into [−π, π)."""
+    return (angle + math.pi) % (2 * math.pi) - math.pi
+
+
+@dataclass(frozen=True)
+class EdgeEstimate:
+    """An edge pose relative to the sensor: r (m, + = sensor off the object), θ = yaw − normal angle (rad)."""
+
+    r: float
+    theta: float
+
+
+def edge_truth(contour: Contour, pose: Pose) -> tuple[int, EdgeEstimate]:
+    """Nearest contour index and the true edge pose of a sensor at ``pose`` (what a perfect model predicts)."""
+    idx, offset = contour.nearest(pose.xy)
+    index = int(idx[0])
+    return index, EdgeEstimate(float(offset[0]), wrap_angle(pose.yaw - contour.normal_angle(index)))
+
+
+def plan(pose: Pose, estimate: EdgeEstimate, action: Action) -> Pose:
+    """The next contact pose (Eq. 1): Δr along the predicted normal, Δe along the predicted tangent, yaw + Δθ.
+
+    The predicted outward normal points at φ = yaw − θ; the tangent (direction of travel) is the
+    normal turned +90° (counter-clockwise), as for every ``Contour``.
+    """
+    phi = pose.yaw - estimate.theta
+    normal = np.array([math.cos(phi), math.sin(phi)])
+    tangent = np.array([-normal[1], normal[0]])
+    x, y = pose.xy + action.dr * normal + action.de * tangent
+    return Pose(float(x), float(y), pose.z, pose.roll, pose.pitch, wrap_angle(pose.yaw + action.dtheta))
+
+
+class Perception(Protocol):
+    """Frames (and, for the oracle, the true pose) in, an edge estimate out."""
+
+    def __call__(self, frames: np.ndarray, pose: Pose) -> EdgeEstimate: ...
+
+
+class ModelPerception:
+    """A trained model's prediction, averaged over the frames of one contact."""
+
+    def __init__(self, model: EdgePoseModel) -> None:
+        self.model = model
+
+    def __call__(self, frames: np.ndarray, pose: Pose) -> EdgeEstimate:
+        r_mm, theta_deg = np.asarray(self.model.predict(frames), dtype=float).mean(axis=0)
+        return EdgeEstimate(r_mm * MM, math.radians(theta_deg))
+
+
+class OraclePerception:
+    """The true edge pose from the exact contour: checks geometry and metrics without a CNN."""
+
+    def __init__(self, contour: Contour) -> None:
+        self.contour = contour
+
+    def __call__(self, frames: np.ndarray, pose: Pose) -> EdgeEstimate:
+        return edge_truth(self.contour, pose)[1]
+
+
+def with_depth_offset(motion: Tap | Slide, offset: float) -> Tap | Slide:
+    """A copy of ``motion`` whose contact is ``offset`` metres deeper (+) or shallower (−) than configured.
+
+    A tap starts that much lower (the paper's Δ: a tap may start below the surface); a slide drops
+    that much further. The robot's depth limit still applies to the result.
+    """
+    deeper = copy.copy(motion)
+    if isinstance(motion, Tap):
+        deeper.start_above = motion.start_above - offset
+        if deeper.depth - deeper.start_above <= 0:
+            raise TouchlabError(f"depth_offset_mm={offset / MM:g} leaves the tap above the surface "
+                                f"(start {deeper.start_above / MM:g} mm above, down {deeper.depth / MM:g} mm); "
+                                "use a larger offset or a deeper tap (motion.depth_mm)")
+    elif isinstance(motion, Slide):
+        deeper.drop = motion.drop + offset
+        if deeper.drop - deeper.start_above <= 0:
+            raise TouchlabError(f"depth_offset_mm={offset / MM:g} leaves the slide above the surface "
+                                f"(drop {deeper.drop / MM:g} mm from {deeper.start_above / MM:g} mm above); "
+                                "use a larger offset or motion.drop_mm")
+    else:
+        raise TouchlabError(f"motion {type(motion).__name__} is neither a Tap nor a Slide")
+    return deeper
+
+
+class TapSensing:
+    """Tap at each contact: sensor reset (no shear history), full tap, the ``keep`` frames around the peak."""
+
+    def __init__(self, tap: Tap, keep: int = 7, seed: int = 0) -> None:
+        self.tap, self.keep, self.seed = tap, int(keep), int(seed)
+
+    def sense(self, robot: RobotBackend, sensor: SensorBackend, pose: Pose, step: int) -> tuple[np.ndarray, Pose]:
+        """Frames of one tap at ``pose`` and the pose at the deepest (peak) frame."""
+        sensor.reset(seed=self.seed * 1_000_003 + step)
+        result = self.tap.run(robot, sensor, pose)
+        kept, peak = peak_frames(result.frames, self.keep, return_peak=True)
+        return kept, result.poses[peak]
+
+    def finish(self, robot: RobotBackend, sensor: SensorBackend) -> None:
+        """Nothing to do: a tap ends above the surface."""
+
+
+class SlideSensing:
+    """Drop into contact once, then slide to each contact; perceive on the last ``use_frames`` frames of a move.
+
+    The last frames are taken where the sensor now is (the pose whose r, θ the policy needs);
+    earlier frames of the move lag behind it along the path. The sensor is reset only before the drop,
+    so shear builds up across moves as it does when sliding.
+    """
+
+    def __init__(self, slide: Slide, use_frames: int = 2, seed: int = 0) -> None:
+        if not 1 <= int(use_frames) <= slide.frames_per_move:
+            raise TouchlabError(f"slide_frames_used={use_frames} must be in [1, motion.frames_per_move="
+                                f"{slide.frames_per_move}]")
+        self.slide, self.use_frames, self.seed = slide, int(use_frames), int(seed)
+        self.in_contact = False
+
+    def sense(self, robot: RobotBackend, sensor: SensorBackend, pose: Pose, step: int) -> tuple[np.ndarray, Pose]:
+        """The first call lowers into contact at ``pose``; later calls slide there at constant depth."""
+        if not self.in_contact:
+            sensor.reset(seed=self.seed)
+            frame = self.slide.start(robot, sensor, pose)
+            self.in_contact = True
+            return frame[None], robot.pose
+        frames = self.slide.move(robot, sensor, pose)
+        return frames[-self.use_frames:], robot.pose
+
+    def finish(self, robot: RobotBackend, sensor: SensorBackend) -> None:
+        """Lift out of contact."""
+        if self.in_contact:
+            self.slide.lift(robot, sensor)
+            self.in_contact = False
+
+
+class Sensing(Protocol):
+    def sense(self, robot: RobotBackend, sensor: SensorBackend, pose: Pose, step: int) -> tuple[np.ndarray, Pose]: ...
+
+    def finish(self, robot: RobotBackend, sensor: SensorBackend) -> None: ...
+
+
+@dataclass(frozen=True)
+class FollowSettings:
+    """Where to start and when to stop (metres)."""
+
+    r_init: float = 0.0
+    max_offset: float = 15 * MM
+    max_steps: int = 300
+    end_tolerance: float = 3 * MM
+    keep_frames: bool = False
+
+
+def default_max_steps(contour: Contour, step: float, factor: float = 2.5) -> int:
+    """Step limit: ``factor`` times the steps one traversal of the contour needs."""
+    return max(1, math.ceil(contour.length / step * factor))
+
+
+@dataclass(frozen=True)
+class StepRecord:
+    """One contact: where the sensor was, the truth and prediction there, the action taken, timings (s)."""
+
+    step: int
+    pose: Pose
+    truth: EdgeEstimate
+    estimate: EdgeEstimate
+    action: Action
+    progress: float
+    sense_s: float
+    think_s: float
+
+
+@dataclass
+class FollowResult:
+    """A trajectory and how it ended; ``metrics`` gives the Table 1 numbers."""
+
+    contour: Contour
+    records: list[StepRecord]
+    completed: bool
+    reason: str
+    frames: list[np.ndarray] = field(default_factory=list)
+
+    def metrics(self, setpoint_r: float = 0.0) -> dict[str, float]:
+        """Completion, steps, distance and mean absolute errors relative to the true contour (mm, deg)."""
+        xy = np.array([rec.pose.xy for rec in self.records])
+        true = np.array([[rec.truth.r, rec.truth.theta] for rec in self.records])
+        pred = np.array([[rec.estimate.r, rec.estimate.theta] for rec in self.records])
+        step_s = np.array([rec.sense_s + rec.think_s for rec in self.records])
+        distance = float(np.linalg.norm(np.diff(xy, axis=0), axis=1).sum()) if len(xy) > 1 else 0.0
+        pred_err = np.abs(pred - true)
+        pred_err[:, 1] = np.abs([wrap_angle(a) for a in pred[:, 1] - true[:, 1]])
+        return {
+            "completed": float(self.completed),
+            "steps": float(len(self.records)),
+            "distance_mm": distance / MM,
+            "progress_mm": self.records[-1].progress / MM,
+            "contour_length_mm": self.contour.length / MM,
+            "mae_r_mm": float(np.abs(true[:, 0]).mean() / MM),
+            "mae_theta_deg": float(np.degrees(np.abs(true[:, 1]).mean())),
+            "mae_r_from_setpoint_mm": float(np.abs(true[:, 0] - setpoint_r).mean() / MM),
+            "max_abs_r_mm": float(np.abs(true[:, 0]).max() / MM),
+            "prediction_mae_r_mm": float(pred_err[:, 0].mean() / MM),
+            "prediction_mae_theta_deg": float(np.degrees(pred_err[:, 1].mean())),
+            "step_ms_median": float(np.median(step_s) * 1e3),
+        }
+
+
+def start_pose(contour: Contour, r_init: float) -> Pose:
+    """The contour's start point (index 0), ``r_init`` off the edge along its normal, yaw along the normal."""
+    return contour.edge_pose(0, r_init, 0.0)
+
+
+def follow(robot: RobotBackend, sensor: SensorBackend, contour: Contour, sensing: Sensing,
+           perception: Perception, policy: Policy, settings: FollowSettings,
+           on_step: Callable[[StepRecord], None] | None = None) -> FollowResult:
+    """Follow ``contour`` from its start until it is traversed, the edge is lost or the step limit is hit.
+
+    Closed contours complete when the progress (nearest-point arc length, unwrapped) reaches one
+    full length; open ones when the nearest point is within ``end_tolerance`` of the end. The
+    edge counts as lost when the true offset exceeds ``max_offset``.
+    """
+    policy.reset()
+    pose = start_pose(contour, settings.r_init)
+    records: list[StepRecord] = []
+    frames_kept: list[np.ndarray] = []
+    arc = contour.arc_length
+    last_arc, progress = 0.0, 0.0
+    completed, reason = False, ""
+    try:
+        for step in range(settings.max_steps):
+            began = time.perf_counter()
+            try:
+                frames, sensed = sensing.sense(robot, sensor, pose, step)
+            except SafetyLimitError as exc:
+                reason = f"robot refused the move at step {step}: {exc}"
+                break
+            sensed_at = time.perf_counter()
+            estimate = perception(frames, sensed)
+            action = policy.act(estimate.r, estimate.theta)
+            pose = plan(sensed, estimate, action)
+            think_s = time.perf_counter() - sensed_at
+
+            index, truth = edge_truth(contour, sensed)
+            delta = arc[index] - last_arc
+            if contour.closed:
+                delta = (delta + contour.length / 2) % contour.length - contour.length / 2
+            progress += delta
+            last_arc = arc[index]
+            record = StepRecord(step, sensed, truth, estimate, action, progress, sensed_at - began, think_s)
+            records.append(record)
+            if settings.keep_frames:
+                frames_kept.append(frames[len(frames) // 2] if len(frames) > 1 else frames[0])
+            if on_step is not None:
+                on_step(record)
+
+            if abs(truth.r) > settings.max_offset:
+                reason = (f"lost the edge at step {step}: true offset {truth.r / MM:+.1f} mm from the contour "
+                          f"exceeds max_offset_mm={settings.max_offset / MM:g} "
+                          f"after {progress / MM:.0f} of {contour.length / MM:.0f} mm")
+                break
+            if contour.closed and progress >= contour.length:
+                completed, reason = True, f"completed: closed contour traversed once in {step + 1} steps"
+                break
+            if not contour.closed and arc[index] >= contour.length - settings.end_tolerance and progress > 0:
+                completed, reason = True, f"completed: reached the end of the open contour in {step + 1} steps"
+                break
+        else:
+            reason = (f"step limit: max_steps={settings.max_steps} reached after {progress / MM:.0f} "
+                      f"of {contour.length / MM:.0f} mm")
+    finally:
+        sensing.finish(robot, sensor)
+    if not records:
+        raise TouchlabError(f"follow made no contact: {reason}")
+    return FollowResult(contour, records, completed, reason, frames_kept)
