@@ -225,6 +225,7 @@ def test_joblib_multirun_writes_two_child_runs_under_one_parent(outputs):
     parent, children, everything = parent_and_children(outputs)
     assert len(everything) == 3
     assert parent.info.status == "FINISHED" and parent.data.metrics["children"] == 2
+    assert parent.data.tags["touchlab.job"] == "multirun" and parent.data.tags["touchlab.multirun_job"] == "follow"
     assert sorted(float(c.data.params["r_init_mm"]) for c in children) == [-2.0, 3.0]
     assert all(c.info.status == "FINISHED" and c.data.metrics["steps"] == 8 for c in children)
     sweep_dir = Path(parent.data.tags["touchlab.sweep_dir"])

@@ -50,8 +50,9 @@ class MultirunParent(Callback):
         except InterpolationResolutionError:
             sweep_dir = ""
         run = client.create_run(self.experiment_id, run_name=self.run_name or f"{job}-multirun", tags={
-            "touchlab.job": job,
+            "touchlab.job": "multirun",  # not a run of the job itself: reports of ``job`` runs skip it
             "touchlab.multirun": "true",
+            "touchlab.multirun_job": job,
             "touchlab.version": __version__,
             "touchlab.sweep_dir": sweep_dir,
             "touchlab.overrides": " ".join(overrides)[:5000],
