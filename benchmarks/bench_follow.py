@@ -43,7 +43,7 @@ def time_steps(motion: str, model_path: str | None, steps: int) -> dict[str, flo
     with build_rig(cfg) as rig:
         contour = rig.object.contour
         perception = ModelPerception(load_model(model_path)) if model_path else OraclePerception(contour)
-        settings = FollowSettings(max_steps=steps + WARMUP)
+        settings = FollowSettings(step=float(cfg.policy.step_mm) * 1e-3, max_steps=steps + WARMUP)
         while len(records) < steps:
             result = follow(rig.robot, rig.sensor, contour, build_sensing(cfg), perception,
                             build_kind("policy", cfg.policy), settings)

@@ -16,6 +16,7 @@ from conftest import TOUCHLAB, cli_env
 from touchlab.config import CONF_DIR, compose
 from touchlab.errors import TouchlabError
 from touchlab.follow import (
+    ContourTracker,
     EdgeEstimate,
     FollowSettings,
     OraclePerception,
@@ -54,7 +55,7 @@ def run_loop(overrides: list[str], perception=None, **settings):  # noqa: ANN001
         contour = rig.object.contour
         return follow(rig.robot, rig.sensor, contour, follow_job.build_sensing(cfg),
                       perception or OraclePerception(contour), build_kind("policy", cfg.policy),
-                      FollowSettings(**settings))
+                      FollowSettings(step=cfg.policy.step_mm * MM, **settings))
 
 
 def test_servo_step_on_a_synthetic_prediction():
@@ -89,7 +90,7 @@ def test_oracle_follows_the_disk_with_only_the_step_geometry_error():
     assert m["mae_r_mm"] == pytest.approx((math.hypot(DISK_R, 3) - DISK_R) * (n - 1) / n, abs=0.005)
     assert m["mae_theta_deg"] == pytest.approx(math.degrees(math.atan(3 / DISK_R)) * (n - 1) / n, abs=0.05)
     assert m["distance_mm"] == pytest.approx(m["contour_length_mm"], rel=0.02)
-    assert m["prediction_mae_r_mm"] == pytest.approx(0, abs=1e-9)
+    assert m["prediction_mae_r_mm"] < 1e-3  # the oracle (nearest sample) and the tracked segment agree
 
 
 def test_oracle_sliding_with_small_steps_keeps_angle_error_under_two_degrees():
@@ -107,6 +108,19 @@ def test_blind_follower_loses_the_edge_and_stops_with_the_reason():
     assert result.reason.startswith("lost the edge") and "max_offset_mm=15" in result.reason, result.reason
     assert abs(result.records[-1].truth.r) > 15 * MM
     assert len(result.records) < 25  # walking the tangent line leaves a 52.5 mm circle by 15 mm in ~42 mm
+
+
+def test_tracker_does_not_count_a_shortcut_as_progress():
+    contour = build_kind("object", compose("follow").object).contour
+    tracker = ContourTracker(contour, step=3 * MM)
+    for k in range(4):
+        tracker.update(contour.edge_pose(contour.index_at(3 * MM * k), 0.0, 0.0))
+    assert tracker.progress == pytest.approx(9 * MM, abs=0.3 * MM)
+    # Jump 60 mm along the edge in one contact: the followed point moves at most 2·step + 5 mm,
+    # and the sensor is then far (a chord away) from it, which the follower reports as a lost edge.
+    _, truth = tracker.update(contour.edge_pose(contour.index_at(69 * MM), 0.0, 0.0))
+    assert tracker.progress <= (9 + 11 + 0.5) * MM
+    assert truth.r < -15 * MM
 
 
 def test_step_limit_is_a_failure_recorded_in_mlflow(outputs, monkeypatch, tmp_path):

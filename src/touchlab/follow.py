@@ -172,9 +172,10 @@ class Sensing(Protocol):
 
 @dataclass(frozen=True)
 class FollowSettings:
-    """Where to start and when to stop (metres)."""
+    """Where to start and when to stop (metres); ``step`` is the policy's tangential step."""
 
     r_init: float = 0.0
+    step: float = 3 * MM
     max_offset: float = 15 * MM
     max_steps: int = 300
     end_tolerance: float = 3 * MM
@@ -211,7 +212,12 @@ class FollowResult:
     frames: list[np.ndarray] = field(default_factory=list)
 
     def metrics(self, setpoint_r: float = 0.0) -> dict[str, float]:
-        """Completion, steps, distance and mean absolute errors relative to the true contour (mm, deg)."""
+        """Completion, steps, distance and mean absolute errors relative to the true contour (mm, deg).
+
+        The errors are those of the sensor at each contact relative to the followed contour point
+        (:class:`ContourTracker`): the paper's Table 1 numbers; ``prediction_*`` compare the
+        perception with that truth.
+        """
         xy = np.array([rec.pose.xy for rec in self.records])
         true = np.array([[rec.truth.r, rec.truth.theta] for rec in self.records])
         pred = np.array([[rec.estimate.r, rec.estimate.theta] for rec in self.records])
@@ -235,6 +241,55 @@ class FollowResult:
         }
 
 
+class ContourTracker:
+    """The contour point the sensor is following, found near the last one, and the progress along it.
+
+    The nearest point of the whole contour can jump across a narrow feature (the tip of the banana,
+    a neighbouring turn of the spiral) when the sensor cuts across it, which would count a skipped
+    stretch as followed. So after the first contact the search is limited to an arc window of
+    ``2·step + margin`` each way around the last point: room for a step and the jump of the nearest
+    point across a corner at a few mm offset, but not for a shortcut, which then shows as a growing
+    offset until the edge counts as lost. The offset is the signed distance to the followed point
+    (+ off the object), θ the yaw relative to its normal.
+    """
+
+    def __init__(self, contour: Contour, step: float, margin: float = 5 * MM) -> None:
+        self.contour, self.step, self.margin = contour, step, margin
+        self.index: int | None = None
+        self.progress = 0.0
+
+    def update(self, pose: Pose) -> tuple[int, EdgeEstimate]:
+        """Track ``pose``: the followed point's index and the true edge pose there; advances ``progress``."""
+        contour, arc = self.contour, self.contour.arc_length
+        if self.index is None:
+            index, truth = edge_truth(contour, pose)
+        else:
+            along = arc - arc[self.index]
+            if contour.closed:
+                along = (along + contour.length / 2) % contour.length - contour.length / 2
+            window = 2 * self.step + self.margin
+            index, distance = self._nearest_segment(pose.xy, np.flatnonzero(np.abs(along) <= window))
+            side = 1.0 if (pose.xy - contour.points[index]) @ contour.normals[index] >= 0 else -1.0
+            truth = EdgeEstimate(side * distance, wrap_angle(pose.yaw - contour.normal_angle(index)))
+            self.progress += float(along[index])
+        self.index = index
+        return index, truth
+
+    def _nearest_segment(self, xy: np.ndarray, candidates: np.ndarray) -> tuple[int, float]:
+        """Among the polyline segments starting at ``candidates``: the nearer end's index and the exact distance."""
+        points = self.contour.points
+        ends = (candidates + 1) % len(points)
+        if not self.contour.closed:
+            keep = candidates < len(points) - 1
+            candidates, ends = candidates[keep], ends[keep]
+        start, seg = points[candidates], points[ends] - points[candidates]
+        t = np.clip(np.einsum("ij,ij->i", xy - start, seg) / np.einsum("ij,ij->i", seg, seg), 0.0, 1.0)
+        gaps = xy - (start + t[:, None] * seg)
+        best = int(np.argmin(np.einsum("ij,ij->i", gaps, gaps)))
+        index = int(candidates[best] if t[best] < 0.5 else ends[best])
+        return index, float(np.linalg.norm(gaps[best]))
+
+
 def start_pose(contour: Contour, r_init: float) -> Pose:
     """The contour's start point (index 0), ``r_init`` off the edge along its normal, yaw along the normal."""
     return contour.edge_pose(0, r_init, 0.0)
@@ -245,16 +300,16 @@ def follow(robot: RobotBackend, sensor: SensorBackend, contour: Contour, sensing
            on_step: Callable[[StepRecord], None] | None = None) -> FollowResult:
     """Follow ``contour`` from its start until it is traversed, the edge is lost or the step limit is hit.
 
-    Closed contours complete when the progress (nearest-point arc length, unwrapped) reaches one
-    full length; open ones when the nearest point is within ``end_tolerance`` of the end. The
-    edge counts as lost when the true offset exceeds ``max_offset``.
+    Closed contours complete when the progress (arc length of the followed point, unwrapped; see
+    :class:`ContourTracker`) reaches one full length; open ones when the followed point is within
+    ``end_tolerance`` of the end. The edge counts as lost when the true offset exceeds ``max_offset``.
     """
     policy.reset()
     pose = start_pose(contour, settings.r_init)
     records: list[StepRecord] = []
     frames_kept: list[np.ndarray] = []
     arc = contour.arc_length
-    last_arc, progress = 0.0, 0.0
+    tracker = ContourTracker(contour, settings.step)
     completed, reason = False, ""
     try:
         for step in range(settings.max_steps):
@@ -270,12 +325,8 @@ def follow(robot: RobotBackend, sensor: SensorBackend, contour: Contour, sensing
             pose = plan(sensed, estimate, action)
             think_s = time.perf_counter() - sensed_at
 
-            index, truth = edge_truth(contour, sensed)
-            delta = arc[index] - last_arc
-            if contour.closed:
-                delta = (delta + contour.length / 2) % contour.length - contour.length / 2
-            progress += delta
-            last_arc = arc[index]
+            index, truth = tracker.update(sensed)
+            progress = tracker.progress
             record = StepRecord(step, sensed, truth, estimate, action, progress, sensed_at - began, think_s)
             records.append(record)
             if settings.keep_frames:
@@ -295,7 +346,7 @@ def follow(robot: RobotBackend, sensor: SensorBackend, contour: Contour, sensing
                 completed, reason = True, f"completed: reached the end of the open contour in {step + 1} steps"
                 break
         else:
-            reason = (f"step limit: max_steps={settings.max_steps} reached after {progress / MM:.0f} "
+            reason = (f"step limit: max_steps={settings.max_steps} reached after {tracker.progress / MM:.0f} "
                       f"of {contour.length / MM:.0f} mm")
     finally:
         sensing.finish(robot, sensor)

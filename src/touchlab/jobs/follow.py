@@ -104,6 +104,7 @@ def run(cfg: DictConfig) -> dict[str, float]:
         step = float(cfg.policy.step_mm) * MM
         settings = FollowSettings(
             r_init=float(cfg.r_init_mm) * MM,
+            step=step,
             max_offset=float(cfg.max_offset_mm) * MM,
             max_steps=int(cfg.max_steps) if cfg.max_steps is not None else default_max_steps(contour, step),
             end_tolerance=float(cfg.end_tolerance_mm) * MM,
