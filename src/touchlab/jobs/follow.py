@@ -133,7 +133,7 @@ def record(cfg: DictConfig, result: FollowResult, metrics: dict[str, float], lab
         writer = csv.writer(fh)
         writer.writerow(STEP_COLUMNS)
         writer.writerows(np.round(rows, 4).tolist())
-    outcome = "completed" if result.completed else "failed"
+    outcome = "completed" if result.completed else f"failed, {result.reason.split(':')[0]}"
     title = (f"{label}: {outcome} ({int(metrics['steps'])} steps)\n"
              f"MAE r {metrics['mae_r_mm']:.2f} mm, θ {metrics['mae_theta_deg']:.1f}°")
     xy = np.array([rec.pose.xy for rec in result.records])
