@@ -12,9 +12,14 @@ tracking:
 seed: 0
 hydra:
   run:
-    dir: ${paths.outputs}/runs/${hydra:job.name}/${now:%Y-%m-%d_%H-%M-%S_%f}
+    dir: ${paths.outputs}/runs/${hydra.job.name}/${now:%Y-%m-%d_%H-%M-%S_%f}
   sweep:
-    dir: ${paths.outputs}/multirun/${hydra:job.name}/${now:%Y-%m-%d_%H-%M-%S}
-    subdir: ${hydra:job.num}
+    dir: ${paths.outputs}/multirun/${hydra.job.name}/${now:%Y-%m-%d_%H-%M-%S}
+    subdir: ${hydra.job.num}
+  launcher:
+    n_jobs: 2                 # parallel jobs of a multirun (joblib; one per core here)
+  callbacks:
+    multirun_parent:          # a multirun's jobs become child runs of one MLflow parent run
+      _target_: touchlab.sweep.MultirunParent
   job:
     chdir: false

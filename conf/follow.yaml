@@ -14,15 +14,6 @@ defaults:
 hydra:
   job:
     name: follow
-  sweep:
-    # base.yaml's ${hydra:job.name} resolver fails in a multirun (HydraConfig is not set yet when the
-    # sweeper resolves the folder); a plain interpolation of the same key works in both modes.
-    dir: ${paths.outputs}/multirun/${hydra.job.name}/${now:%Y-%m-%d_%H-%M-%S}
-  launcher:
-    n_jobs: 2                 # parallel jobs of a multirun (one per core here)
-  callbacks:
-    multirun_parent:          # a multirun's jobs become child runs of one MLflow parent run
-      _target_: touchlab.sweep.MultirunParent
 tracking:
   experiment: follow
 perception: model             # model | oracle (ground-truth r, θ from the exact contour: no CNN)

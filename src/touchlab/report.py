@@ -75,7 +75,7 @@ def table1(rows: list[RunRow]) -> tuple[list[str], list[list[str]]]:
     for row in rows:
         p = row.params
         body.append([
-            p.get("row.experiment", p.get("motion.name", "")), row.label,
+            p.get("row.experiment", p.get("motion.name", "")), p.get("row.variation", row.label),
             p.get("paper.probabilistic", "–"), p.get("paper.cnn", "–"), ours(row),
             "yes" if row.metrics.get("completed", 0) >= 0.5 else "no", _fmt(row.metrics.get("steps"), 0),
         ])
