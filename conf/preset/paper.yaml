@@ -4,4 +4,7 @@ train_taps: 2000
 test_taps: 2000
 models: [cnn_a, cnn_b, pin_bayes]
 train:                      # settings for every `touchlab train` step
-  max_epochs: 60
+  max_epochs: 30
+tap_model: cnn_a                  # follows by tapping use this model (the paper's Fig. 3a)
+slide_model: cnn_b                # follows by sliding use this one (Fig. 3b)
+follow: ["table1_*", "object_*"]  # experiments (conf/experiment globs): all Table 1 rows and object runs

@@ -6,3 +6,6 @@ models: [cnn_a, pin_bayes]
 train:
   max_epochs: 8
   lr: 1.0e-3
+tap_model: cnn_a
+slide_model: cnn_a                # quick: no cnn_b, slides use cnn_a too
+follow: ["table1_tap_rinit_0", "table1_slide_rinit_0", "object_tap_clover"]

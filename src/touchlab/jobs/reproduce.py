@@ -1,8 +1,10 @@
 """``touchlab reproduce``: the paper's protocol as one parent MLflow run with a child run per step.
 
 Steps: collect the training and test taps on the disk's 12 o'clock edge, train each model, evaluate
-each on the test taps. Each step is the ordinary job (``collect``, ``train``, ``evaluate``) composed
-from its own config plus the preset's overrides, writing into its own folder under ``workdir``.
+each on the test taps, follow contours for every Table 1 row and object run (tapping with cnn_a,
+sliding with cnn_b), then report. Each step is the ordinary job (``collect``, ``train``,
+``evaluate``, ``follow``, ``report``) composed from its own config plus the preset's overrides,
+writing into its own folder under ``workdir``.
 """
 from __future__ import annotations
 
@@ -14,7 +16,8 @@ from typing import Any
 from hydra import compose
 from omegaconf import DictConfig, OmegaConf
 
-from touchlab.jobs import collect, evaluate, train
+from touchlab.config import CONF_DIR
+from touchlab.jobs import collect, evaluate, follow, report, train
 from touchlab.tracking import step_dir, tracked_run
 
 
@@ -43,21 +46,35 @@ def run(cfg: DictConfig) -> dict[str, dict[str, float]]:
     datasets = Path(str(cfg.workdir)) / "datasets"
     models = list(preset.models)
     train_settings = [f"{key}={value}" for key, value in preset.train.items()]
-    steps = Steps(cfg, total=2 + 2 * len(models))
+    experiments = follow_experiments(list(preset.follow))
+    steps = Steps(cfg, total=2 + 2 * len(models) + len(experiments) + 1)
     results: dict[str, dict[str, float]] = {}
+    model_paths: dict[str, Path] = {}
     began = time.perf_counter()
     with tracked_run(cfg, "reproduce", run_name=f"reproduce-{preset.name}") as parent:
         for name, taps, seed in (("train", preset.train_taps, cfg.seed), ("test", preset.test_taps, int(cfg.seed) + 1)):
             steps.run(f"collect-{name}", collect.run, "collect",
                       [f"dataset={name}", f"taps={taps}", f"seed={seed}", f"datasets_dir={datasets}"])
         for model in models:
-            model_path = steps.run(f"train-{model}", train.run, "train",
-                                   [f"model={model}", f"datasets_dir={datasets}", "dataset=train", *train_settings])
+            model_paths[model] = steps.run(f"train-{model}", train.run, "train",
+                                           [f"model={model}", f"datasets_dir={datasets}", "dataset=train",
+                                            *train_settings])
             results[model] = steps.run(f"evaluate-{model}", evaluate.run, "evaluate",
-                                       [f"model_path={model_path}", f"datasets_dir={datasets}", "dataset=test",
-                                        f"label=evaluate-{model}"])
+                                       [f"model_path={model_paths[model]}", f"datasets_dir={datasets}",
+                                        "dataset=test", f"label=evaluate-{model}"])
+        tap_model = model_paths.get(str(preset.tap_model))
+        slide_model = model_paths.get(str(preset.slide_model), tap_model)
+        for name in experiments:
+            steps.run(name, follow.run, "follow",
+                      [f"+experiment={name}", f"model_path_tap={tap_model}", f"model_path_slide={slide_model}"])
+        if parent is not None:
+            table = steps.run("report", report.run, "report",
+                              [f"experiments=[{cfg.tracking.experiment}]", f"parent_run={parent.info.run_id}",
+                               f"out={Path(str(cfg.workdir)) / 'report'}"])
         total = time.perf_counter() - began
         summary = _summary(results, steps.timings, total)
+        if parent is not None:
+            summary += "\n" + table.read_text()
         (Path(str(cfg.workdir)) / "summary.md").write_text(summary)
         if parent is not None:
             import mlflow
@@ -68,6 +85,15 @@ def run(cfg: DictConfig) -> dict[str, dict[str, float]]:
             mlflow.log_metric("seconds_total", total)
     print(f"\n{summary}\n[touchlab reproduce] everything is in {cfg.workdir}")
     return results
+
+
+def follow_experiments(patterns: list[str]) -> list[str]:
+    """Experiment names in ``conf/experiment`` matching the preset's glob patterns, in order."""
+    names: list[str] = []
+    for pattern in patterns:
+        found = sorted(p.stem for p in (CONF_DIR / "experiment").glob(f"{pattern}.yaml"))
+        names += [n for n in found if n not in names]
+    return names
 
 
 def _summary(results: dict[str, dict[str, float]], timings: dict[str, float], total: float) -> str:
