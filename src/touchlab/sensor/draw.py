@@ -71,6 +71,10 @@ class PinCamera:
         """Blur and add noise to a uint8 image (shared by the pin and the depth outputs)."""
         if self.blur_px > 0:
             image = cv2.GaussianBlur(image, (0, 0), self.blur_px)
+        return self.add_noise(image, rng)
+
+    def add_noise(self, image: np.ndarray, rng: np.random.Generator | None) -> np.ndarray:
+        """``image`` plus Gaussian pixel noise (unchanged if ``rng`` is None or noise is off)."""
         if rng is not None and self.noise_std > 0:
             noise = self.noise(rng)
             noisy = cv2.scaleAdd(noise, self.noise_std, image.astype(np.float32) + 0.5)
