@@ -33,16 +33,16 @@ class _RunLogger(MLFlowLogger):
 class _EpochReport(pl.Callback):
     """One line per epoch: losses, validation MAE and time, so a long training shows progress."""
 
-    def on_validation_epoch_end(self, trainer: pl.Trainer, module: pl.LightningModule) -> None:
-        if trainer.sanity_checking:
-            return
+    def on_train_epoch_start(self, trainer: pl.Trainer, module: pl.LightningModule) -> None:
+        self._start = time.perf_counter()
+
+    def on_train_epoch_end(self, trainer: pl.Trainer, module: pl.LightningModule) -> None:
         m = {k: float(v) for k, v in trainer.callback_metrics.items()}
-        now = time.perf_counter()
-        start = getattr(self, "_start", now)
-        self._start = now
-        print(f"[touchlab train] epoch {trainer.current_epoch:3d}  train_loss {m.get('train_loss', float('nan')):.4f}"
-              f"  val_loss {m.get('val_loss', float('nan')):.4f}  val MAE r {m.get('val_mae_r_mm', float('nan')):.3f} mm"
-              f"  θ {m.get('val_mae_theta_deg', float('nan')):.2f}°  ({now - start:.1f} s)", flush=True)
+        seconds = time.perf_counter() - getattr(self, "_start", time.perf_counter())
+        print(f"[touchlab train] epoch {trainer.current_epoch + 1:3d}/{trainer.max_epochs}"
+              f"  train_loss {m.get('train_loss', float('nan')):.4f}  val_loss {m.get('val_loss', float('nan')):.4f}"
+              f"  val MAE r {m.get('val_mae_r_mm', float('nan')):.3f} mm  θ {m.get('val_mae_theta_deg', float('nan')):.2f}°"
+              f"  ({seconds:.1f} s)", flush=True)
 
 
 def training_path(cfg: DictConfig) -> Path:
