@@ -89,3 +89,14 @@ def test_collect_rejects_an_inverted_range(outputs):
                           capture_output=True, text=True, env=cli_env(outputs), timeout=120)
     assert proc.returncode == 2
     assert "r_range_mm=[9.0, -6.0]" in proc.stderr and "minimum must not exceed the maximum" in proc.stderr
+
+
+def test_import_a_bristol_folder_then_train_on_it_without_code(outputs, tmp_path):
+    from test_dataset import bristol_folder
+
+    folder = bristol_folder(tmp_path / "published", n=6)
+    touchlab(outputs, "import", f"folder={folder}", "dataset=published", "theta_sign=-1")
+    with open_dataset(outputs / "datasets" / "published.h5") as data:
+        assert len(data) == 6 and data.image_shape == (128, 128)
+        np.testing.assert_allclose(data.labels["theta_deg"], [0, 10, 20, 30, 40, 50])
+    touchlab(outputs, "train", "dataset=published", "max_epochs=1", "tracking.enabled=false")

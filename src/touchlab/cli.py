@@ -4,7 +4,7 @@ from __future__ import annotations
 import importlib
 import sys
 
-from touchlab.config import CONF_DIR, JOBS, check_group_choices
+from touchlab.config import CONF_DIR, JOB_MODULES, JOBS, check_group_choices
 from touchlab.errors import TouchlabError
 
 USAGE = f"""usage: touchlab JOB [key=value ...] [-m]   (Hydra overrides; -m runs a multirun sweep)
@@ -26,7 +26,7 @@ def run_job(job: str, argv: list[str]) -> int:
     from touchlab.plugins import load_plugins
 
     load_plugins()
-    module = importlib.import_module(f"touchlab.jobs.{job}")
+    module = importlib.import_module(f"touchlab.jobs.{JOB_MODULES.get(job, job)}")
     multirun = _is_multirun(argv)
 
     @hydra.main(config_path=str(CONF_DIR), config_name=job, version_base="1.3")

@@ -24,7 +24,8 @@ def _find_conf_dir() -> Path:
 
 CONF_DIR: Path = _find_conf_dir()
 
-JOBS = ("show", "collect", "train", "evaluate", "follow", "reproduce", "report")
+JOBS = ("show", "collect", "import", "train", "evaluate", "follow", "reproduce", "report")
+JOB_MODULES = {"import": "import_data"}  # job names that are Python keywords
 
 
 def check_group_choices(overrides: list[str]) -> None:
