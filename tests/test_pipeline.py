@@ -28,6 +28,20 @@ def runs(outputs: Path, experiment: str):
     return mlflow.search_runs(experiment_names=[experiment], output_format="list")
 
 
+def wait_for_taps(path: Path, taps: int, proc: subprocess.Popen, timeout: float = 300) -> int:
+    """Poll a dataset being written by ``proc`` until it holds ``taps`` taps; returns the count seen."""
+    deadline = time.time() + timeout
+    written = 0
+    while time.time() < deadline and proc.poll() is None and written < taps:
+        try:
+            with open_dataset(path) as data:
+                written = len(data)
+        except Exception:  # not created yet, or mid-write: try again
+            written = 0
+        time.sleep(0.05)
+    return written
+
+
 def test_collect_train_evaluate_beats_constant_predictor(outputs):
     touchlab(outputs, "collect", "taps=120", "dataset=train")
     touchlab(outputs, "collect", "taps=40", "dataset=test", "seed=1")
@@ -60,17 +74,7 @@ def test_killed_collection_resumes_with_no_tap_lost_or_duplicated(outputs):
     args = [TOUCHLAB, "collect", f"taps={taps}", "dataset=killed", "tracking.enabled=false"]
     proc = subprocess.Popen(args, env=cli_env(outputs), stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     path = outputs / "datasets" / "killed.h5"
-    deadline = time.time() + 120
-    written = 0
-    while time.time() < deadline and proc.poll() is None:
-        try:
-            with open_dataset(path) as data:
-                written = len(data)
-        except Exception:
-            written = 0
-        if written >= 15:
-            break
-        time.sleep(0.05)
+    written = wait_for_taps(path, 15, proc)
     proc.send_signal(signal.SIGKILL)
     proc.wait()
     assert 15 <= written < taps, f"the collection was not killed mid-run (had {written} taps)"
@@ -100,3 +104,17 @@ def test_import_a_bristol_folder_then_train_on_it_without_code(outputs, tmp_path
         assert len(data) == 6 and data.image_shape == (128, 128)
         np.testing.assert_allclose(data.labels["theta_deg"], [0, 10, 20, 30, 40, 50])
     touchlab(outputs, "train", "dataset=published", "max_epochs=1", "tracking.enabled=false")
+
+
+def test_a_terminated_job_is_marked_killed_not_left_running(outputs):
+    args = [TOUCHLAB, "collect", "taps=5000", "dataset=terminated"]
+    proc = subprocess.Popen(args, env=cli_env(outputs), stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    path = outputs / "datasets" / "terminated.h5"
+    assert wait_for_taps(path, 5, proc) >= 5
+    proc.send_signal(signal.SIGTERM)
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode != 0
+    (run,) = runs(outputs, "collect")
+    assert run.info.status == "KILLED", err
+    with open_dataset(path) as data:
+        assert 0 < len(data) < 5000  # what was collected before the signal is kept

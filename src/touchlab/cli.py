@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import importlib
+import signal
 import sys
 
 from touchlab.config import CONF_DIR, JOB_MODULES, JOBS, check_group_choices
@@ -19,6 +20,11 @@ def _is_multirun(argv: list[str]) -> bool:
     return "-m" in argv or "--multirun" in argv
 
 
+def _terminate_as_interrupt(signum: int, frame: object) -> None:
+    """SIGTERM (a scheduler's time limit, ``kill``) unwinds like Ctrl-C, so open MLflow runs end KILLED."""
+    raise KeyboardInterrupt(f"terminated by signal {signum}")
+
+
 def run_job(job: str, argv: list[str]) -> int:
     """Run one job as a Hydra app, turning ``TouchlabError`` into one clear line and exit code 2."""
     import hydra
@@ -26,6 +32,7 @@ def run_job(job: str, argv: list[str]) -> int:
     from touchlab.plugins import load_plugins
 
     load_plugins()
+    signal.signal(signal.SIGTERM, _terminate_as_interrupt)
     module = importlib.import_module(f"touchlab.jobs.{JOB_MODULES.get(job, job)}")
     multirun = _is_multirun(argv)
 
