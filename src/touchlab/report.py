@@ -59,12 +59,12 @@ def _fmt(value: float | None, digits: int = 2) -> str:
     return f"{value:.{digits}f}"
 
 
-def ours(row: RunRow) -> str:
+def ours(row: RunRow, with_reason: bool = True) -> str:
     """The paper's Table 1 cell for our run: 'r mm, θ°' or 'fail (reason)'."""
     m = row.metrics
     if m.get("completed", 0.0) < 0.5:
         reason = row.tags.get("failure_reason") or row.tags.get("touchlab.failure_reason") or ""
-        return f"fail{f' ({reason})' if reason else ''}"
+        return f"fail{f' ({reason})' if reason and with_reason else ''}"
     return f"{m.get('mae_r_mm', float('nan')):.1f} mm, {m.get('mae_theta_deg', float('nan')):.0f}°"
 
 
@@ -135,7 +135,7 @@ def figure_grid(rows: list[RunRow], artifact: str, out: Path, columns: int = 4) 
         ax.axis("off")
     for ax, (row, image) in zip(axes.flat, images):
         ax.imshow(image)
-        ax.set_title(f"{row.label}: {ours(row)}", fontsize=9)
+        ax.set_title(f"{row.label}: {ours(row, with_reason=False)}", fontsize=9)
     path = out / "trajectories.png"
     fig.savefig(path, dpi=110, bbox_inches="tight")
     plt.close(fig)
