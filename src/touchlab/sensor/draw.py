@@ -29,6 +29,7 @@ class PinCamera:
         self.camera_height = camera_height
         self.dot_radius = dot_radius
         self.blur_px = blur_px
+        self._blur_kernel = 2 * int(np.ceil(2.5 * blur_px)) + 1  # Gaussian cut at 2.5 σ (OpenCV's default is wider, slower)
         self.noise_std = noise_std
         self.focal_px = 1.0
         self._bank = np.random.default_rng(NOISE_BANK_SEED).standard_normal(NOISE_BANK, dtype=np.float32)
@@ -70,7 +71,7 @@ class PinCamera:
     def finish(self, image: np.ndarray, rng: np.random.Generator | None) -> np.ndarray:
         """Blur and add noise to a uint8 image (shared by the pin and the depth outputs)."""
         if self.blur_px > 0:
-            image = cv2.GaussianBlur(image, (0, 0), self.blur_px)
+            image = cv2.GaussianBlur(image, (self._blur_kernel, self._blur_kernel), self.blur_px)
         return self.add_noise(image, rng)
 
     def add_noise(self, image: np.ndarray, rng: np.random.Generator | None) -> np.ndarray:

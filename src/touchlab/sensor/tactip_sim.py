@@ -137,6 +137,8 @@ class TactipSim(SensorBackend):
         self._operator = self._membrane_operator(sigma * (1.0 + 2.0 * compliance), cell)
 
         self._height_map = world.obj.height_map(RASTER_RESOLUTION) if self.height_source == "raster" else None
+        self._top = float(world.obj.height_map(RASTER_RESOLUTION).heights.max())
+        self._sample_reach = float(np.sqrt(self._sample_x**2 + self._sample_y**2).max())
         self.reference_pins, self._reference_radius = self.camera.project(self.lattice.rest_tips)
         self._clean_reference: np.ndarray | None = None
         self.last_pins = self.reference_pins.copy()
@@ -196,6 +198,8 @@ class TactipSim(SensorBackend):
         """Penetration h of the object into the pad at each sample (m), tilt and compliance included."""
         roll = pose.roll + self.tilt[0]
         pitch = pose.pitch + self.tilt[1]
+        if pose.z - (abs(roll) + abs(pitch)) * self._sample_reach > self._top:
+            return np.zeros(len(self._pad_surface), dtype=np.float32)  # above the highest point: no contact
         pad = self._pad_surface + np.float32(pose.z)
         if roll or pitch:
             pad = pad + (roll * self._sample_y - pitch * self._sample_x).astype(np.float32)
