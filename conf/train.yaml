@@ -22,3 +22,7 @@ shift_augmentation: null   # fraction of the image (0.02 = the paper's 0–2 %);
 accelerator: auto          # CPU here, GPU when present
 threads: null              # torch intra-op threads (null = all cores)
 log_mlflow_model: true     # also log the best model as an MLflow pytorch model
+resume: false              # true: checkpoint into checkpoint_dir and continue a killed training from its
+                           # last.ckpt in the same MLflow run (rerun with the same overrides); the folder
+                           # is removed once the training completes
+checkpoint_dir: ${paths.outputs}/checkpoints/${model.name}-${dataset}   # used when resume=true

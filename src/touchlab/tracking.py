@@ -101,12 +101,13 @@ def run_dir() -> Path:
 
 @contextmanager
 def tracked_run(cfg: DictConfig, job: str, run_name: str | None = None,
-                nested: bool = False) -> Iterator[Any]:
+                nested: bool = False, run_id: str | None = None) -> Iterator[Any]:
     """Start an MLflow run for ``job`` with the config as params; yields the active run (or None).
 
     The run ends FAILED on an exception and KILLED on Ctrl-C, so no run is left RUNNING; its id
     and the store are printed at the end. Inside another active run (a ``reproduce`` step) the
-    run is nested under it.
+    run is nested under it. ``run_id`` reopens an existing run (a resumed training) instead of
+    starting one: only params it does not have yet are logged, since MLflow params are write-once.
     """
     if not cfg.tracking.get("enabled", True):
         yield None
@@ -121,11 +122,15 @@ def tracked_run(cfg: DictConfig, job: str, run_name: str | None = None,
     parent = os.environ.get(PARENT_RUN_ENV)
     if parent and not nested:
         tags["mlflow.parentRunId"] = parent
-    run = mlflow.start_run(run_name=run_name or job, tags=tags, nested=nested)
+    if run_id is not None:
+        run = mlflow.start_run(run_id=run_id, nested=nested)
+        mlflow.set_tags(tags)
+    else:
+        run = mlflow.start_run(run_name=run_name or job, tags=tags, nested=nested)
     status = "FAILED"
     try:
         params = flatten_config(cfg)
-        items = list(params.items())
+        items = [(k, v) for k, v in params.items() if k not in run.data.params]
         for start in range(0, len(items), 100):
             mlflow.log_params(dict(items[start:start + 100]))
         mlflow.log_text(OmegaConf.to_yaml(cfg, resolve=True), "config.yaml")

@@ -5,6 +5,7 @@ integer shifts (0–2 % of the image) as augmentation; early stopping on ``val_l
 """
 from __future__ import annotations
 
+import os
 from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
@@ -14,6 +15,7 @@ import pytorch_lightning as pl
 import torch
 import torch.nn.functional as F
 from pytorch_lightning.callbacks import EarlyStopping, ModelCheckpoint
+from pytorch_lightning.plugins.io import TorchCheckpointIO
 from omegaconf import DictConfig, OmegaConf
 from torch.utils.data import DataLoader
 
@@ -111,6 +113,16 @@ def make_loader(frames: FrameDataset, batch_size: int = 32, shuffle: bool = Fals
     return DataLoader(frames, batch_size=batch_size, shuffle=shuffle, num_workers=0, generator=generator)
 
 
+class AtomicCheckpointIO(TorchCheckpointIO):
+    """Checkpoints written to a temp file and renamed into place: a training killed mid-save keeps
+    its previous ``last.ckpt`` intact instead of a truncated one, so ``resume=true`` can load it."""
+
+    def save_checkpoint(self, checkpoint: dict[str, Any], path: str | Path, storage_options: Any = None) -> None:
+        tmp = f"{path}.tmp"
+        super().save_checkpoint(checkpoint, tmp, storage_options)
+        os.replace(tmp, path)
+
+
 def make_trainer(
     max_epochs: int,
     patience: int = 5,
@@ -119,7 +131,7 @@ def make_trainer(
     accelerator: str = "auto",
     **kwargs: Any,
 ) -> pl.Trainer:
-    """A Trainer with early stopping and best/last checkpoints, both on ``val_loss``."""
+    """A Trainer with early stopping and best/last checkpoints on ``val_loss``, written atomically."""
     callbacks = [
         EarlyStopping(monitor="val_loss", patience=patience, mode="min"),
         ModelCheckpoint(dirpath=checkpoint_dir, monitor="val_loss", mode="min", save_last=True, save_top_k=1),
@@ -127,6 +139,7 @@ def make_trainer(
     options: dict[str, Any] = dict(
         max_epochs=max_epochs, accelerator=accelerator, devices=1, logger=logger, callbacks=callbacks,
         enable_progress_bar=False, enable_model_summary=False, log_every_n_steps=10,
+        plugins=[AtomicCheckpointIO()],
     )
     options.update(kwargs)
     return pl.Trainer(**options)

@@ -1,10 +1,14 @@
 """``touchlab train``: fit an edge-pose model to a dataset; the best model is saved and logged to MLflow.
 
 Torch models train with Lightning (early stopping on validation loss, best checkpoint kept);
-other models (``pin_bayes``) are fitted directly on the same train split.
+other models (``pin_bayes``) are fitted directly on the same train split. With ``resume=true``
+checkpoints go to the stable ``checkpoint_dir`` instead of the run folder, so a killed training
+rerun with the same settings continues from ``last.ckpt`` in the same MLflow run.
 """
 from __future__ import annotations
 
+import os
+import shutil
 import time
 from pathlib import Path
 
@@ -45,6 +49,40 @@ class _EpochReport(pl.Callback):
               f"  ({seconds:.1f} s)", flush=True)
 
 
+RUN_ID_FILE = "mlflow_run_id.txt"
+LAST_CHECKPOINT = "last.ckpt"
+
+
+def checkpoint_folder(cfg: DictConfig, out: Path) -> Path:
+    """``checkpoint_dir`` when resuming (the same folder for every rerun), else ``<run folder>/checkpoints``."""
+    return Path(str(cfg.checkpoint_dir)) if cfg.get("resume") else out / "checkpoints"
+
+
+def resumed_run_id(folder: Path) -> str | None:
+    """The MLflow run of the training that wrote ``folder``, if it recorded one and that run still exists."""
+    path = folder / RUN_ID_FILE
+    if not path.is_file():
+        return None
+    import mlflow
+    from mlflow.exceptions import MlflowException
+
+    run_id = path.read_text().strip()
+    try:
+        mlflow.MlflowClient().get_run(run_id)
+    except MlflowException:
+        print(f"[touchlab train] MLflow run {run_id} of {folder} is gone; starting a new run")
+        return None
+    return run_id
+
+
+def _record_run_id(folder: Path, run_id: str) -> None:
+    """Write the run id next to the checkpoints (temp file + rename, so a kill never leaves half of it)."""
+    folder.mkdir(parents=True, exist_ok=True)
+    tmp = folder / f"{RUN_ID_FILE}.tmp"
+    tmp.write_text(run_id)
+    os.replace(tmp, folder / RUN_ID_FILE)
+
+
 def training_path(cfg: DictConfig) -> Path:
     if cfg.get("path"):
         return Path(str(cfg.path)).expanduser().resolve()
@@ -61,8 +99,12 @@ def _check_trainable(data: TactileDataset) -> None:
 
 
 def fit_torch(model: TorchEdgePoseModel, data: TactileDataset, train_taps: np.ndarray, val_taps: np.ndarray,
-              cfg: DictConfig, out: Path, mlrun: object) -> tuple[TorchEdgePoseModel, dict[str, float]]:
-    """Lightning training with early stopping; returns the model with the best validation weights."""
+              cfg: DictConfig, checkpoints: Path, mlrun: object) -> tuple[TorchEdgePoseModel, dict[str, float]]:
+    """Lightning training with early stopping; returns the model with the best validation weights.
+
+    With ``resume=true`` and a ``last.ckpt`` in ``checkpoints``, Lightning restores the weights,
+    optimiser, early-stopping state and epoch counter from it and carries on with the next epoch.
+    """
     train_frames, val_frames = data.frame_dataset(train_taps), data.frame_dataset(val_taps)
     shift = cfg.get("shift_augmentation")
     regressor = EdgePoseRegressor(model, lr=float(cfg.lr), decay=float(cfg.decay),
@@ -73,19 +115,23 @@ def fit_torch(model: TorchEdgePoseModel, data: TactileDataset, train_taps: np.nd
         logger = _RunLogger(experiment_name=str(cfg.tracking.experiment), tracking_uri=str(cfg.tracking.uri),
                             run_id=mlrun.info.run_id)
     trainer = make_trainer(int(cfg.max_epochs), patience=int(cfg.patience), logger=logger,
-                           checkpoint_dir=out / "checkpoints", accelerator=str(cfg.accelerator))
+                           checkpoint_dir=checkpoints, accelerator=str(cfg.accelerator))
     trainer.callbacks.append(_EpochReport())
     seed = int(cfg.seed)
     pl.seed_everything(seed, workers=True, verbose=False)
+    last = checkpoints / LAST_CHECKPOINT
+    ckpt_path = str(last) if cfg.get("resume") and last.is_file() else None
+    if ckpt_path:
+        print(f"[touchlab train] resuming from {last}")
     trainer.fit(regressor, make_loader(train_frames, int(cfg.batch_size), shuffle=True, seed=seed),
-                make_loader(val_frames, int(cfg.batch_size) * 4))
+                make_loader(val_frames, int(cfg.batch_size) * 4), ckpt_path=ckpt_path)
     best = trainer.checkpoint_callback.best_model_path
     if best:
         state = torch.load(best, map_location="cpu", weights_only=False)["state_dict"]
         model.load_state_dict({k.removeprefix("model."): v for k, v in state.items() if k.startswith("model.")})
     model = model.cpu().eval()
     score = trainer.checkpoint_callback.best_model_score
-    return model, {"epochs": float(trainer.current_epoch + 1),
+    return model, {"epochs": float(trainer.current_epoch),  # epochs completed (resumed ones included)
                    "best_val_loss": float(score) if score is not None else float("nan")}
 
 
@@ -97,20 +143,33 @@ def run(cfg: DictConfig) -> Path:
     out.mkdir(parents=True, exist_ok=True)
     model = build_kind("model", cfg.model)
     name = str(cfg.model.get("name", type(model).__name__))
-    with open_dataset(path) as data, tracked_run(cfg, "train", run_name=f"train-{name}-{path.stem}") as mlrun:
+    checkpoints = checkpoint_folder(cfg, out)
+    resumable = bool(cfg.get("resume")) and isinstance(model, TorchEdgePoseModel)
+    run_id = None
+    if resumable and cfg.tracking.get("enabled", True):
+        from touchlab.tracking import configure
+
+        configure(cfg)
+        run_id = resumed_run_id(checkpoints)
+    with open_dataset(path) as data, tracked_run(cfg, "train", run_name=f"train-{name}-{path.stem}",
+                                                 run_id=run_id) as mlrun:
+        if resumable and mlrun is not None:
+            _record_run_id(checkpoints, mlrun.info.run_id)
         _check_trainable(data)
         train_taps, val_taps = split_taps(len(data), float(cfg.val_fraction), seed=int(cfg.seed))
         print(f"[touchlab train] {name} on {path.name}: {len(train_taps)} train / {len(val_taps)} validation taps "
               f"× {data.frames} frames")
         began = time.perf_counter()
         if isinstance(model, TorchEdgePoseModel):
-            model, metrics = fit_torch(model, data, train_taps, val_taps, cfg, out, mlrun)
+            model, metrics = fit_torch(model, data, train_taps, val_taps, cfg, checkpoints, mlrun)
         else:
             model, metrics = _fit_direct(model, data, train_taps, val_taps)
         metrics["train_seconds"] = time.perf_counter() - began
         model_path = save_model(model, cfg.model, out / "model.pt")
         if mlrun is not None:
             _log_model(model, model_path, metrics, bool(cfg.log_mlflow_model))
+    if resumable:  # done: the next resume=true run with these settings trains afresh
+        shutil.rmtree(checkpoints, ignore_errors=True)
     print(f"[touchlab train] done in {metrics['train_seconds']:.0f} s; model: {model_path}")
     if mlrun is not None:
         print(f"[touchlab train] MLflow: runs:/{mlrun.info.run_id}/model/model.pt")
