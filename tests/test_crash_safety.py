@@ -1,7 +1,9 @@
 """Crash safety: a SIGKILLed training resumes from its last checkpoint in the same MLflow run, and a
 SIGKILLed job's run is not left RUNNING."""
+import os
 import re
 import signal
+import socket
 import subprocess
 import time
 from pathlib import Path
@@ -53,9 +55,55 @@ def test_a_killed_training_resumes_from_its_last_checkpoint_in_the_same_run(outp
 
     (run,) = runs(outputs, "train")
     assert run.info.run_id == killed.info.run_id and run.info.status == "FINISHED"
+    assert "touchlab.failure" not in run.data.tags  # marked FAILED as dead at the start, then resumed
     client = mlflow.MlflowClient()
     final = client.get_metric_history(run.info.run_id, "epochs")
     assert [m.value for m in final] == [EPOCHS]
     val_steps = {m.step for m in client.get_metric_history(run.info.run_id, "val_loss")}
     assert len(val_steps) == EPOCHS  # one validation per epoch, before and after the kill
     assert not folder.exists()  # a completed training clears its checkpoints: the next resume starts afresh
+
+
+def test_runs_left_running_by_dead_processes_are_failed_and_live_ones_kept(outputs):
+    from touchlab.tracking import fail_dead_runs
+
+    mlflow.set_tracking_uri(f"sqlite:///{outputs}/mlflow.db")
+    experiment = mlflow.set_experiment("reaper")
+    dead = subprocess.Popen(["true"])
+    dead.wait()
+    client = mlflow.MlflowClient()
+    host = socket.gethostname()
+
+    def running(pid: int, job: str = "follow", on: str = host) -> str:
+        tags = {"touchlab.job": job, "touchlab.pid": str(pid), "touchlab.host": on}
+        return client.create_run(experiment.experiment_id, tags=tags).info.run_id
+
+    gone, alive = running(dead.pid), running(os.getppid())
+    other_job, other_host = running(dead.pid, job="train"), running(dead.pid, on="elsewhere")
+    assert fail_dead_runs(experiment.experiment_id, "follow") == [gone]
+    status = {run_id: client.get_run(run_id).info.status for run_id in (gone, alive, other_job, other_host)}
+    assert status == {gone: "FAILED", alive: "RUNNING", other_job: "RUNNING", other_host: "RUNNING"}
+    assert f"process {dead.pid}" in client.get_run(gone).data.tags["touchlab.failure"]
+
+
+def test_a_sigkilled_follow_run_is_marked_failed_by_the_next_follow(outputs):
+    args = [TOUCHLAB, "follow", "perception=oracle", "max_steps=100000", "object=spiral"]
+    proc = subprocess.Popen(args, env=cli_env(outputs), stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    deadline = time.time() + 120
+    started = []
+    while not started and time.time() < deadline and proc.poll() is None:
+        try:
+            started = runs(outputs, "follow")
+        except Exception:  # store or experiment not created yet
+            pass
+        time.sleep(0.2)
+    assert started, "the follow run did not start"
+    proc.send_signal(signal.SIGKILL)
+    proc.wait()
+    (killed,) = runs(outputs, "follow")
+    assert killed.info.status == "RUNNING" and killed.data.tags["touchlab.pid"] == str(proc.pid)
+
+    touchlab(outputs, "follow", "perception=oracle", "max_steps=2")
+    status = {run.info.run_id: run.info.status for run in runs(outputs, "follow")}
+    assert len(status) == 2 and status.pop(killed.info.run_id) == "FAILED"
+    assert list(status.values()) == ["FINISHED"]

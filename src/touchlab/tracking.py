@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import logging
 import os
+import socket
 import sys
 from collections.abc import Iterator
 from contextlib import contextmanager
@@ -99,13 +100,56 @@ def run_dir() -> Path:
     return Path.cwd()
 
 
+def _process_alive(pid: int) -> bool:
+    """Whether a process ``pid`` exists on this host (signal 0 checks without sending anything)."""
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:  # it exists, under another user
+        return True
+    return True
+
+
+def fail_dead_runs(experiment_id: str, job: str) -> list[str]:
+    """End FAILED the RUNNING ``job`` runs of this host whose process is gone; returns their ids.
+
+    A SIGKILL (or the OOM killer, a power cut) ends a job without unwinding, so its run would stay
+    RUNNING for ever. Every run records ``touchlab.pid`` and ``touchlab.host``; a run of another
+    host is left alone, since its process cannot be checked from here.
+    """
+    from mlflow.tracking import MlflowClient
+
+    client = MlflowClient()
+    stale = client.search_runs(
+        [experiment_id],
+        filter_string=f"attributes.status = 'RUNNING' and tags.`touchlab.job` = '{job}' "
+                      f"and tags.`touchlab.host` = '{socket.gethostname()}'",
+        max_results=10000,
+    )
+    ended = []
+    for run in stale:
+        pid = run.data.tags.get("touchlab.pid", "")
+        if not pid.isdigit() or int(pid) == os.getpid() or _process_alive(int(pid)):
+            continue
+        client.set_tag(run.info.run_id, "touchlab.failure",
+                       f"process {pid} on {socket.gethostname()} ended without closing the run (killed or crashed)")
+        client.set_terminated(run.info.run_id, "FAILED")
+        ended.append(run.info.run_id)
+        print(f"[touchlab {job}] MLflow run {run.info.run_id} was left RUNNING by dead process {pid}; marked FAILED",
+              file=sys.stderr)
+    return ended
+
+
 @contextmanager
 def tracked_run(cfg: DictConfig, job: str, run_name: str | None = None,
                 nested: bool = False, run_id: str | None = None) -> Iterator[Any]:
     """Start an MLflow run for ``job`` with the config as params; yields the active run (or None).
 
-    The run ends FAILED on an exception and KILLED on Ctrl-C, so no run is left RUNNING; its id
-    and the store are printed at the end. Inside another active run (a ``reproduce`` step) the
+    The run ends FAILED on an exception and KILLED on Ctrl-C (and SIGTERM), so no run is left
+    RUNNING; its id and the store are printed at the end. A SIGKILL cannot be caught, so the run
+    records its process (``touchlab.pid``, ``touchlab.host``) and the next run of the same job
+    ends it FAILED (:func:`fail_dead_runs`). Inside another active run (a ``reproduce`` step) the
     run is nested under it. ``run_id`` reopens an existing run (a resumed training) instead of
     starting one: only params it does not have yet are logged, since MLflow params are write-once.
     """
@@ -117,14 +161,18 @@ def tracked_run(cfg: DictConfig, job: str, run_name: str | None = None,
     nested = nested or mlflow.active_run() is not None
     uri = configure(cfg)
     if not nested:
-        mlflow.set_experiment(str(cfg.tracking.experiment))
-    tags = {"touchlab.job": job, "touchlab.version": __version__, "touchlab.run_dir": str(run_dir())}
+        experiment = mlflow.set_experiment(str(cfg.tracking.experiment))
+        fail_dead_runs(experiment.experiment_id, job)
+    tags = {"touchlab.job": job, "touchlab.version": __version__, "touchlab.run_dir": str(run_dir()),
+            "touchlab.pid": str(os.getpid()), "touchlab.host": socket.gethostname()}
     parent = os.environ.get(PARENT_RUN_ENV)
     if parent and not nested:
         tags["mlflow.parentRunId"] = parent
     if run_id is not None:
         run = mlflow.start_run(run_id=run_id, nested=nested)
         mlflow.set_tags(tags)
+        if "touchlab.failure" in run.data.tags:  # the kill it resumes after is no longer its outcome
+            mlflow.delete_tag("touchlab.failure")
     else:
         run = mlflow.start_run(run_name=run_name or job, tags=tags, nested=nested)
     status = "FAILED"
