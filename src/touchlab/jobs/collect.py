@@ -20,6 +20,9 @@ from touchlab.motion import Tap, peak_frames
 from touchlab.plugins import build
 from touchlab.rig import build_rig
 from touchlab.tracking import run_dir, tracked_run
+from touchlab.validate import check_number, check_range
+
+R_LIMIT_MM = 20.0  # |r| of a collected tap: further off the edge than the pad radius touches nothing
 
 
 @dataclass(frozen=True)
@@ -47,10 +50,7 @@ def draw_target(cfg: DictConfig, tap_index: int) -> TapTarget:
 
 
 def _range(cfg: DictConfig, key: str) -> tuple[float, float]:
-    lo, hi = (float(v) for v in cfg[key])
-    if not lo <= hi:
-        raise TouchlabError(f"{key}=[{lo}, {hi}]: the minimum must not exceed the maximum")
-    return lo, hi
+    return check_range(key, cfg[key])
 
 
 def dataset_path(cfg: DictConfig) -> Path:
@@ -61,14 +61,15 @@ def dataset_path(cfg: DictConfig) -> Path:
 
 
 def validate(cfg: DictConfig) -> None:
-    if int(cfg.taps) < 1:
-        raise TouchlabError(f"taps={cfg.taps}: must be at least 1")
-    if int(cfg.frames_kept) < 1:
-        raise TouchlabError(f"frames_kept={cfg.frames_kept}: must be at least 1")
-    if not 0 <= float(cfg.tilt_jitter_deg) <= 10:
-        raise TouchlabError(f"tilt_jitter_deg={cfg.tilt_jitter_deg}: must be in [0, 10]")
-    _range(cfg, "r_range_mm")
-    _range(cfg, "theta_range_deg")
+    """Every numeric key of the job in its allowed range, before the rig is built or a file touched."""
+    check_number("taps", cfg.taps, 1, integer=True)
+    check_number("frames_kept", cfg.frames_kept, 1, integer=True)
+    check_number("tilt_jitter_deg", cfg.tilt_jitter_deg, 0, 10)
+    check_range("r_range_mm", cfg.r_range_mm, -R_LIMIT_MM, R_LIMIT_MM)
+    check_range("theta_range_deg", cfg.theta_range_deg, -90, 90)
+    check_number("contour_angle_deg", cfg.contour_angle_deg, -360, 360)
+    check_number("preview_taps", cfg.preview_taps, 0, integer=True)
+    check_number("seed", cfg.seed, 0, integer=True)
 
 
 def run(cfg: DictConfig) -> Path:

@@ -25,6 +25,7 @@ from touchlab.model.store import save_model
 from touchlab.plugins import build_kind
 from touchlab.tracking import run_dir, tracked_run
 from touchlab.training import EdgePoseRegressor, make_loader, make_trainer, split_taps
+from touchlab.validate import check_number, check_optional
 
 
 class _RunLogger(MLFlowLogger):
@@ -135,7 +136,21 @@ def fit_torch(model: TorchEdgePoseModel, data: TactileDataset, train_taps: np.nd
                    "best_val_loss": float(score) if score is not None else float("nan")}
 
 
+def validate(cfg: DictConfig) -> None:
+    """Every numeric key of the job in its allowed range, before the dataset is opened."""
+    check_number("val_fraction", cfg.val_fraction, 0, 1, open_lo=True, open_hi=True)
+    check_number("max_epochs", cfg.max_epochs, 1, integer=True)
+    check_number("patience", cfg.patience, 1, integer=True)
+    check_number("batch_size", cfg.batch_size, 1, integer=True)
+    check_number("lr", cfg.lr, 0, open_lo=True)
+    check_number("decay", cfg.decay, 0)
+    check_optional("shift_augmentation", cfg.shift_augmentation, 0, 0.5, open_hi=True)
+    check_optional("threads", cfg.threads, 1, integer=True)
+    check_number("seed", cfg.seed, 0, integer=True)
+
+
 def run(cfg: DictConfig) -> Path:
+    validate(cfg)
     if cfg.get("threads"):
         torch.set_num_threads(int(cfg.threads))
     path = training_path(cfg)

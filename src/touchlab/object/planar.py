@@ -27,6 +27,7 @@ RASTER_MARGIN = 0.03  # metres of table around the outline in the height raster
 EDGE_SOFTENING = 6e-3  # fillet radius (metres) of the height-map edge per unit of compliance
 CORNER_ANGLE = math.radians(20.0)  # a ring vertex turning more than this is kept as a corner
 OBJECT_GEOM_GROUP = 1  # MuJoCo geom group of object geoms (a depth camera can select it)
+MIN_AREA_RATIO = 1e-6  # area / perimeter² below this is a degenerate sliver (a 0.1 × 10 mm strip is 2.5e-3)
 
 
 @dataclass(frozen=True)
@@ -131,7 +132,7 @@ class PlanarObject(TactileObject):
 
     rgba: tuple[float, float, float, float] = (0.85, 0.85, 0.8, 1.0)
 
-    def __init__(self, outline: Polygon, height: float, name: str = "object", compliance: float = 0.0,
+    def __init__(self, outline: Polygon | np.ndarray, height: float, name: str = "object", compliance: float = 0.0,
                  rgba: tuple[float, float, float, float] | None = None) -> None:
         if not isinstance(name, str) or not name:
             raise TouchlabError(f"object name must be a non-empty string, got {name!r}")
@@ -146,10 +147,17 @@ class PlanarObject(TactileObject):
             self.rgba = tuple(float(c) for c in rgba)
         self.outline = self._validated(outline)
 
-    def _validated(self, outline: Polygon) -> Polygon:
+    def _validated(self, outline: Polygon | np.ndarray) -> Polygon:
+        """The outline as a counter-clockwise Polygon, or a TouchlabError saying what is wrong with it.
+
+        Plugins may pass a shapely Polygon or an (N, 2) sequence of vertices (metres); either must be
+        one closed, finite, simple ring of at least 3 vertices with positive area and no holes.
+        """
         label = f"outline of {self.name!r}"
+        if outline is not None and not isinstance(outline, shapely.Geometry):
+            outline = _polygon_from_vertices(label, outline)
         if outline is None or not isinstance(outline, shapely.Geometry):
-            raise TouchlabError(f"{label} must be a shapely Polygon, got {type(outline).__name__}")
+            raise TouchlabError(f"{label} must be a shapely Polygon or (x, y) vertices, got {type(outline).__name__}")
         if outline.is_empty:
             raise TouchlabError(f"{label} is empty; give at least 3 distinct vertices")
         if not isinstance(outline, Polygon):
@@ -163,8 +171,9 @@ class PlanarObject(TactileObject):
         reason = shapely.is_valid_reason(outline)
         if reason != "Valid Geometry":
             raise TouchlabError(f"{label} is {_describe_invalid(reason)}")
-        if outline.area <= 0:
-            raise TouchlabError(f"{label} has zero area")
+        if outline.area <= MIN_AREA_RATIO * outline.length**2:
+            raise TouchlabError(f"{label} has (near) zero area: {outline.area * 1e6:.3g} mm² inside a "
+                                f"{outline.length * 1e3:.3g} mm outline; its vertices are (nearly) collinear")
         return orient(outline, sign=1.0)
 
     # ----- ground truth --------------------------------------------------------------------
@@ -314,6 +323,23 @@ def _resample_ring(ring: np.ndarray, spacing: float) -> np.ndarray:
         t = np.arange(n) * (s[-1] / n)
         pieces.append(np.column_stack([np.interp(t, s, part[:, 0]), np.interp(t, s, part[:, 1])]))
     return np.concatenate(pieces)
+
+
+def _polygon_from_vertices(label: str, vertices: object) -> Polygon:
+    """A Polygon through (x, y) vertices (metres; the ring closes itself), checked before shapely sees them."""
+    try:
+        points = np.asarray(vertices, dtype=float)
+    except (TypeError, ValueError):
+        raise TouchlabError(f"{label} must be a shapely Polygon or (x, y) vertices, got {vertices!r:.80}") from None
+    if points.ndim != 2 or points.shape[1] != 2:
+        raise TouchlabError(f"{label} must be an (N, 2) array of (x, y) vertices, got shape {points.shape}")
+    finite = np.all(np.isfinite(points), axis=1)
+    if not np.all(finite):
+        raise TouchlabError(f"{label} has a non-finite vertex {tuple(points[~finite][0])}; every coordinate must be finite")
+    distinct = len(np.unique(points, axis=0))
+    if distinct < 3:
+        raise TouchlabError(f"{label} has {distinct} distinct vertices; a closed outline needs at least 3")
+    return Polygon(points)
 
 
 def _describe_invalid(reason: str) -> str:
