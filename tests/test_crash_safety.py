@@ -9,10 +9,12 @@ import time
 from pathlib import Path
 
 import mlflow
+import numpy as np
 import pytest
 import torch
 
 from conftest import TOUCHLAB, cli_env
+from touchlab.dataset import DatasetWriter
 from test_pipeline import runs, touchlab
 
 pytestmark = pytest.mark.integration
@@ -20,6 +22,17 @@ pytestmark = pytest.mark.integration
 EPOCHS = 8
 TRAIN = ["train", "dataset=tiny", "resume=true", f"max_epochs={EPOCHS}", f"patience={EPOCHS}", "batch_size=8",
          "log_mlflow_model=false"]
+
+
+def tiny_dataset(path: Path, taps: int = 40, frames: int = 3) -> Path:
+    """Random 128×128 taps with labels: enough for epochs of a fraction of a second, without a collection."""
+    rng = np.random.default_rng(0)
+    with DatasetWriter(path, (128, 128), frames, planned_taps=taps, attrs={"seed": 0, "object": "disk"}) as writer:
+        for k in range(taps):
+            writer.write_tap(rng.integers(0, 256, (frames, 128, 128), dtype=np.uint8),
+                             dict(r_mm=rng.uniform(-6, 9), theta_deg=rng.uniform(-45, 45), roll_deg=0.0,
+                                  pitch_deg=0.0, depth_mm=5.0, contour_index=0, object="disk"))
+    return path
 
 
 def wait_for_checkpoint(path: Path, proc: subprocess.Popen, timeout: float = 240) -> int:
@@ -36,7 +49,7 @@ def wait_for_checkpoint(path: Path, proc: subprocess.Popen, timeout: float = 240
 
 
 def test_a_killed_training_resumes_from_its_last_checkpoint_in_the_same_run(outputs):
-    touchlab(outputs, "collect", "taps=40", "dataset=tiny", "tracking.enabled=false")
+    tiny_dataset(outputs / "datasets" / "tiny.h5")
     folder = outputs / "checkpoints" / "cnn_a-tiny"
     proc = subprocess.Popen([TOUCHLAB, *TRAIN], env=cli_env(outputs), stdout=subprocess.DEVNULL,
                             stderr=subprocess.DEVNULL)

@@ -39,6 +39,10 @@ def run_job(job: str, argv: list[str]) -> int:
     @hydra.main(config_path=str(CONF_DIR), config_name=job, version_base="1.3")
     def _app(cfg):  # noqa: ANN001 - Hydra passes a DictConfig
         try:
+            if cfg.get("tracking") is not None and cfg.tracking.get("enabled", True):
+                from touchlab.tracking import configure
+
+                configure(cfg)  # an unreachable tracking server stops the job here, before any work
             return module.run(cfg)
         except TouchlabError as exc:
             if multirun:
