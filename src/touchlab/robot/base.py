@@ -13,6 +13,9 @@ class RobotBackend(ABC):
     """Moves the sensor. Use as a context manager so a real arm is always released."""
 
     frame_rate: float = 30.0
+    #: Height (m, work frame) of the object top that taps and slides measure depth from; a real
+    #: arm's plugin sets it from its calibration (the sim robot takes it from the object).
+    surface_z: float = 0.0
 
     @property
     @abstractmethod
