@@ -120,3 +120,39 @@ def test_a_sigkilled_follow_run_is_marked_failed_by_the_next_follow(outputs):
     status = {run.info.run_id: run.info.status for run in runs(outputs, "follow")}
     assert len(status) == 2 and status.pop(killed.info.run_id) == "FAILED"
     assert list(status.values()) == ["FINISHED"]
+
+
+def test_a_damaged_checkpoint_is_one_clear_error(tmp_path):
+    from touchlab.errors import TouchlabError
+    from touchlab.jobs.train import _check_loadable
+
+    damaged = tmp_path / "last.ckpt"
+    damaged.write_bytes(b"PK\x03\x04 half a checkpoint")
+    with pytest.raises(TouchlabError, match=f"cannot resume from {damaged}.*delete {tmp_path} to train afresh"):
+        _check_loadable(damaged)
+
+
+@pytest.mark.slow
+def test_a_sigkilled_sweep_leaves_no_run_running_after_the_next_sweep(outputs):
+    args = [TOUCHLAB, "follow", "-m", "perception=oracle", "max_steps=100000", "object=spiral", "policy.step_mm=0.3",
+            "r_init_mm=0,1"]
+    proc = subprocess.Popen(args, env=cli_env(outputs), stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+                            start_new_session=True)
+    deadline = time.time() + 180
+    started = []
+    while len(started) < 3 and time.time() < deadline and proc.poll() is None:
+        try:
+            started = runs(outputs, "follow")
+        except Exception:  # store or experiment not created yet
+            pass
+        time.sleep(0.2)
+    assert len(started) == 3, "the parent and both child runs did not start"
+    assert {run.info.status for run in started} == {"RUNNING"}
+    os.killpg(proc.pid, signal.SIGKILL)  # the launcher and its joblib workers, as when a node dies
+    proc.wait()
+
+    touchlab(outputs, "follow", "-m", "perception=oracle", "max_steps=2", "r_init_mm=0,1")
+    status = {run.info.run_id: run.info.status for run in runs(outputs, "follow")}
+    assert len(status) == 6
+    assert sorted(status[run.info.run_id] for run in started) == ["FAILED"] * 3
+    assert sorted(status.values()) == ["FAILED"] * 3 + ["FINISHED"] * 3

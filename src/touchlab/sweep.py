@@ -6,11 +6,13 @@ config). Before the launcher starts any worker it creates the parent run and exp
 and :func:`touchlab.tracking.tracked_run` tags each job's run as its child. The parent ends
 FINISHED when every child finished, FAILED otherwise. Hydra skips ``on_multirun_end`` when a job
 raised (its sweeper re-raises the first failure), so an exit handler ends the parent FAILED then.
+A SIGKILLed sweep runs no handler: the next multirun ends its parent FAILED (its process is gone).
 """
 from __future__ import annotations
 
 import atexit
 import os
+import socket
 import sys
 from typing import Any
 
@@ -20,7 +22,7 @@ from omegaconf.errors import InterpolationResolutionError
 
 import touchlab.config  # noqa: F401  (registers the tl.abspath resolver the tracking URI uses)
 from touchlab import __version__
-from touchlab.tracking import PARENT_RUN_ENV, configure
+from touchlab.tracking import PARENT_RUN_ENV, configure, fail_dead_runs
 
 
 class MultirunParent(Callback):
@@ -49,8 +51,11 @@ class MultirunParent(Callback):
             sweep_dir = str(config.hydra.sweep.dir)
         except InterpolationResolutionError:
             sweep_dir = ""
+        fail_dead_runs(self.experiment_id, "multirun")
         run = client.create_run(self.experiment_id, run_name=self.run_name or f"{job}-multirun", tags={
             "touchlab.job": "multirun",  # not a run of the job itself: reports of ``job`` runs skip it
+            "touchlab.pid": str(os.getpid()),
+            "touchlab.host": socket.gethostname(),
             "touchlab.multirun": "true",
             "touchlab.multirun_job": job,
             "touchlab.version": __version__,

@@ -84,6 +84,16 @@ def _record_run_id(folder: Path, run_id: str) -> None:
     os.replace(tmp, folder / RUN_ID_FILE)
 
 
+def _check_loadable(checkpoint: Path) -> None:
+    """A checkpoint to resume from must load; a damaged one (copied half, disk full) is one clear error."""
+    try:
+        state = torch.load(checkpoint, map_location="cpu", weights_only=False)
+        int(state["epoch"])
+    except Exception as exc:  # torch raises several types for a damaged file
+        raise TouchlabError(f"cannot resume from {checkpoint} ({type(exc).__name__}: {str(exc)[:120]}); "
+                            f"delete {checkpoint.parent} to train afresh, or pass resume=false") from None
+
+
 def training_path(cfg: DictConfig) -> Path:
     if cfg.get("path"):
         return Path(str(cfg.path)).expanduser().resolve()
@@ -123,6 +133,7 @@ def fit_torch(model: TorchEdgePoseModel, data: TactileDataset, train_taps: np.nd
     last = checkpoints / LAST_CHECKPOINT
     ckpt_path = str(last) if cfg.get("resume") and last.is_file() else None
     if ckpt_path:
+        _check_loadable(last)
         print(f"[touchlab train] resuming from {last}")
     trainer.fit(regressor, make_loader(train_frames, int(cfg.batch_size), shuffle=True, seed=seed),
                 make_loader(val_frames, int(cfg.batch_size) * 4), ckpt_path=ckpt_path)
