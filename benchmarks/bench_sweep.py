@@ -1,0 +1,68 @@
+"""Sweep scaling: the same 4 follow jobs as a Hydra multirun with 1 and with 2 joblib workers.
+
+Each sweep is the real command (``touchlab follow -m ...``, oracle perception so no model is
+needed, one torch thread per job) against a fresh local MLflow store in a temp folder, timed from
+launch to exit; the speed-up is the 1-worker wall time over the 2-worker one (target ≥ 1.7× on
+2 cores). Every sweep must end with 4 FINISHED child runs, or the timing is not reported.
+
+    .venv/bin/python benchmarks/bench_sweep.py
+    .venv/bin/python benchmarks/bench_sweep.py --steps 300 --repeats 3
+"""
+from __future__ import annotations
+
+import argparse
+import os
+import platform
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import mlflow
+
+TOUCHLAB = str(Path(sys.executable).with_name("touchlab"))
+TARGET = 1.7
+
+
+def time_sweep(workers: int, steps: int) -> float:
+    """Wall seconds of a 4-job follow sweep with ``workers`` joblib workers; checks its 4 child runs."""
+    with tempfile.TemporaryDirectory() as tmp:
+        env = dict(os.environ, TOUCHLAB_OUTPUTS=tmp)
+        env.pop("MLFLOW_TRACKING_URI", None)
+        args = [TOUCHLAB, "follow", "-m", "perception=oracle", "object=spiral", "policy.step_mm=1",
+                "r_init_mm=-2,-1,1,2", f"max_steps={steps}",
+                f"hydra.launcher.n_jobs={workers}"]
+        began = time.perf_counter()
+        proc = subprocess.run(args, env=env, capture_output=True, text=True)
+        seconds = time.perf_counter() - began
+        if proc.returncode != 0:
+            raise SystemExit(f"sweep with {workers} workers failed:\n{proc.stderr[-2000:]}")
+        mlflow.set_tracking_uri(f"sqlite:///{tmp}/mlflow.db")
+        children = [r for r in mlflow.search_runs(experiment_names=["follow"], output_format="list")
+                    if "mlflow.parentRunId" in r.data.tags]
+        finished = sum(r.info.status == "FINISHED" for r in children)
+        if len(children) != 4 or finished != 4:
+            raise SystemExit(f"sweep with {workers} workers: {len(children)} child runs, {finished} FINISHED")
+    return seconds
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--steps", type=int, default=650, help="follow steps per job (1 mm steps: the spiral ends after ~660)")
+    parser.add_argument("--repeats", type=int, default=1, help="timed sweeps per worker count (median)")
+    args = parser.parse_args()
+    times = {}
+    for workers in (1, 2):
+        times[workers] = statistics.median(time_sweep(workers, args.steps) for _ in range(args.repeats))
+    speedup = times[1] / times[2]
+    print(f"machine: {platform.machine()}, {os.cpu_count()} cores, Python {platform.python_version()}")
+    print(f"4 follow jobs x {args.steps} steps (oracle, spiral, 1 mm steps), median of {args.repeats}:")
+    print(f"  1 worker : {times[1]:6.1f} s")
+    print(f"  2 workers: {times[2]:6.1f} s")
+    print(f"  speed-up : {speedup:.2f}x (target >= {TARGET}x) {'OK' if speedup >= TARGET else 'BELOW TARGET'}")
+
+
+if __name__ == "__main__":
+    main()
