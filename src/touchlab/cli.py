@@ -2,10 +2,10 @@
 from __future__ import annotations
 
 import importlib
-import signal
 import sys
 
 from touchlab.config import CONF_DIR, JOB_MODULES, JOBS, check_group_choices
+from touchlab import interrupts
 from touchlab.errors import TouchlabError
 
 USAGE = f"""usage: touchlab JOB [key=value ...] [-m]   (Hydra overrides; -m runs a multirun sweep)
@@ -20,11 +20,6 @@ def _is_multirun(argv: list[str]) -> bool:
     return "-m" in argv or "--multirun" in argv
 
 
-def _terminate_as_interrupt(signum: int, frame: object) -> None:
-    """SIGTERM (a scheduler's time limit, ``kill``) unwinds like Ctrl-C, so open MLflow runs end KILLED."""
-    raise KeyboardInterrupt(f"terminated by signal {signum}")
-
-
 def run_job(job: str, argv: list[str]) -> int:
     """Run one job as a Hydra app, turning ``TouchlabError`` into one clear line and exit code 2."""
     import hydra
@@ -32,7 +27,7 @@ def run_job(job: str, argv: list[str]) -> int:
     from touchlab.plugins import load_plugins
 
     load_plugins()
-    signal.signal(signal.SIGTERM, _terminate_as_interrupt)
+    interrupts.install()  # SIGTERM (a scheduler's time limit, `kill`) unwinds like Ctrl-C
     module = importlib.import_module(f"touchlab.jobs.{JOB_MODULES.get(job, job)}")
     multirun = _is_multirun(argv)
 
@@ -49,6 +44,10 @@ def run_job(job: str, argv: list[str]) -> int:
                 raise
             print(f"touchlab {job}: error: {exc}", file=sys.stderr)
             sys.exit(2)
+        except KeyboardInterrupt:
+            interrupts.acknowledge()
+            print(f"touchlab {job}: interrupted; what was written so far is kept", file=sys.stderr)
+            raise
 
     saved = sys.argv
     sys.argv = [f"touchlab-{job}", *argv]

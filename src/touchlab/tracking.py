@@ -17,7 +17,7 @@ from typing import Any
 
 from omegaconf import DictConfig, OmegaConf
 
-from touchlab import __version__
+from touchlab import __version__, interrupts
 from touchlab.errors import TouchlabError
 
 log = logging.getLogger(__name__)
@@ -185,6 +185,7 @@ def tracked_run(cfg: DictConfig, job: str, run_name: str | None = None,
         yield run
         status = "FINISHED"
     except KeyboardInterrupt:
+        interrupts.acknowledge()
         status = "KILLED"
         raise
     finally:
