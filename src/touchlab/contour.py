@@ -89,7 +89,9 @@ class Contour:
     def index_facing(self, angle: float) -> int:
         """Index of the point whose outward normal points closest to ``angle`` (radians, work frame)."""
         angles = np.arctan2(self.normals[:, 1], self.normals[:, 0])
-        return int(np.argmin(np.abs(np.angle(np.exp(1j * (angles - angle))))))
+        from touchlab.pose import wrap_angle
+
+        return int(np.argmin(np.abs(wrap_angle(angles - angle))))
 
     def edge_pose(self, index: int, r: float, theta: float, z: float = 0.0,
                   roll: float = 0.0, pitch: float = 0.0) -> "Pose":

@@ -24,16 +24,11 @@ from touchlab.errors import SafetyLimitError, TouchlabError
 from touchlab.model.base import EdgePoseModel
 from touchlab.motion import Slide, Tap, peak_frames
 from touchlab.policy.base import Action, Policy
-from touchlab.pose import Pose
+from touchlab.pose import Pose, wrap_angle
 from touchlab.robot.base import RobotBackend
 from touchlab.sensor.base import SensorBackend
 
 MM = 1e-3
-
-
-def wrap_angle(angle: float) -> float:
-    """``angle`` (radians) wrapped into [−π, π)."""
-    return (angle + math.pi) % (2 * math.pi) - math.pi
 
 
 @dataclass(frozen=True)

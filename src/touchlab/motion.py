@@ -13,15 +13,14 @@ from touchlab.errors import TouchlabError
 from touchlab.pose import Pose
 from touchlab.robot.base import RobotBackend
 from touchlab.sensor.base import SensorBackend
+from touchlab.validate import check_number
 
 MM = 1e-3
 
 
 def _positive(kind: str, key: str, value: float, allow_zero: bool = False) -> float:
-    number = float(value)
-    if not (number >= 0 if allow_zero else number > 0):
-        raise TouchlabError(f"{kind} key {key}={value!r} must be {'>=' if allow_zero else '>'} 0")
-    return number
+    """``value`` as a float, positive (or ≥ 0), else an error naming the key."""
+    return check_number(f"{kind} key {key}", value, 0, open_lo=not allow_zero)
 
 
 @dataclass(frozen=True)

@@ -6,6 +6,11 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 
+def wrap_angle(angle):
+    """Angle(s) in radians wrapped into [−π, π) (floats or numpy arrays)."""
+    return (angle + np.pi) % (2 * np.pi) - np.pi
+
+
 @dataclass(frozen=True)
 class Pose:
     """A sensor pose in the work frame (z up; z is the height of the pad tip).
@@ -40,7 +45,7 @@ class Pose:
         """Linear interpolation towards ``other`` (yaw along the shorter way round)."""
         a, b = self.as_array(), other.as_array()
         delta = b - a
-        delta[5] = (delta[5] + np.pi) % (2 * np.pi) - np.pi
+        delta[5] = wrap_angle(delta[5])
         return Pose.from_array(a + fraction * delta)
 
     def quaternion(self) -> np.ndarray:

@@ -38,8 +38,8 @@ class TapTarget:
 def draw_target(cfg: DictConfig, tap_index: int) -> TapTarget:
     """The random pose of tap ``tap_index``, reproducible from (seed, index) alone."""
     rng = np.random.default_rng([int(cfg.seed), tap_index])
-    r_lo, r_hi = _range(cfg, "r_range_mm")
-    t_lo, t_hi = _range(cfg, "theta_range_deg")
+    r_lo, r_hi = check_range("r_range_mm", cfg.r_range_mm)
+    t_lo, t_hi = check_range("theta_range_deg", cfg.theta_range_deg)
     jitter = float(cfg.tilt_jitter_deg)
     return TapTarget(
         r=rng.uniform(r_lo, r_hi) / 1e3,
@@ -47,10 +47,6 @@ def draw_target(cfg: DictConfig, tap_index: int) -> TapTarget:
         roll=math.radians(rng.uniform(-jitter, jitter)),
         pitch=math.radians(rng.uniform(-jitter, jitter)),
     )
-
-
-def _range(cfg: DictConfig, key: str) -> tuple[float, float]:
-    return check_range(key, cfg[key])
 
 
 def dataset_path(cfg: DictConfig) -> Path:
