@@ -1,10 +1,11 @@
 """Time per contour-following step in simulation: sense + predict + plan (target ≤ 10 ms).
 
 Follows the 105 mm disk with the real loop (``touchlab.follow.follow``) built from
-``conf/follow.yaml`` exactly as ``touchlab follow`` builds it, with one torch thread, and reports
+``conf/follow.yaml`` exactly as ``touchlab follow`` builds it, with torch's default threads (what
+a lone ``touchlab follow`` uses) and with one (what each job of a 2-worker sweep gets), and reports
 the median over the timed steps (after a few warm-up steps) of each part:
-*sense* = the robot motion and every simulated sensor frame of the contact (a tap: 21 frames;
-a slide move: 5), *think* = model prediction on the contact's frames + the servo policy + the
+*sense* = the robot motion and every simulated sensor frame of the contact (a tap: up to the
+3rd frame after its peak, 14 of its 21; a slide move: 5), *think* = model prediction on the contact's frames + the servo policy + the
 next pose. Ground-truth bookkeeping and logging are outside the timed step.
 
     .venv/bin/python benchmarks/bench_follow.py --model-tap A/model.pt --model-slide B/model.pt
@@ -67,21 +68,25 @@ def main() -> None:
     args = parser.parse_args()
     if args.steps < 30:
         parser.error("--steps must be at least 30")
-    torch.set_num_threads(1)
-    cases = [("tap", "oracle (no CNN)", None), ("tap", "model", args.model_tap),
-             ("slide", "oracle (no CNN)", None), ("slide", "model", args.model_slide)]
+    cores = torch.get_num_threads()
+    cases = [("tap", "oracle (no CNN)", None, cores), ("tap", "model", args.model_tap, cores),
+             ("tap", "model", args.model_tap, 1), ("slide", "oracle (no CNN)", None, cores),
+             ("slide", "model", args.model_slide, cores), ("slide", "model", args.model_slide, 1)]
     results: dict[tuple[str, str], dict[str, float]] = {}
-    lines = [f"{'motion':<7}{'perception':<17}{'model':<8}{'steps':>6}{'sense ms':>10}{'think ms':>10}"
-             f"{'step ms':>9}{'p90':>7}"]
-    for motion, label, path in cases:
+    lines = [f"{'motion':<7}{'perception':<17}{'model':<8}{'threads':>8}{'steps':>6}{'sense ms':>10}"
+             f"{'think ms':>10}{'step ms':>9}{'p90':>7}"]
+    for motion, label, path, threads in cases:
         if label == "model" and not path:
             continue
+        torch.set_num_threads(threads)
         name = load_model(path).__class__.__name__.lower().replace("cnn", "cnn_") if path else "-"
-        t = results[motion, label] = time_steps(motion, path, args.steps)
-        lines.append(f"{motion:<7}{label:<17}{name:<8}{t['steps']:>6}{t['sense']:>10.2f}{t['think']:>10.2f}"
-                     f"{t['total']:>9.2f}{t['p90']:>7.2f}")
+        t = time_steps(motion, path, args.steps)
+        results.setdefault((motion, label), t)
+        lines.append(f"{motion:<7}{label:<17}{name:<8}{threads:>8}{t['steps']:>6}{t['sense']:>10.2f}"
+                     f"{t['think']:>10.2f}{t['total']:>9.2f}{t['p90']:>7.2f}")
     table = "\n".join(lines)
-    setup = (f"{platform.machine()}, {os.cpu_count()} cores, torch {torch.__version__}, 1 torch thread; "
+    setup = (f"{platform.machine()}, {os.cpu_count()} cores, torch {torch.__version__}; torch threads as "
+             f"`touchlab follow` runs alone ({cores}) and as each job of a 2-worker sweep (1); "
              f"median over {args.steps} steps after {WARMUP} warm-up steps, disk, default configs")
     verdict = judge(results)
     print(setup)
@@ -98,11 +103,10 @@ def judge(results: dict[tuple[str, str], dict[str, float]]) -> str:
         t = results.get((motion, "model"))
         if t is None:
             continue
-        frames = 21 if motion == "tap" else 5
+        contact = "tap (up to the 3rd frame after the peak)" if motion == "tap" else "slide move (5 frames)"
         status = "meets" if t["total"] <= TARGET_MS else "misses"
         lines.append(f"- {motion}: {t['total']:.1f} ms per step {status} the {TARGET_MS:g} ms target; the simulated "
-                     f"contact ({frames} frames) takes {t['sense']:.1f} ms ({t['sense'] / frames:.2f} ms/frame), "
-                     f"prediction + plan {t['think']:.1f} ms.")
+                     f"{contact} takes {t['sense']:.1f} ms, prediction + plan {t['think']:.1f} ms.")
     return "\n".join(lines)
 
 

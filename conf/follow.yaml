@@ -20,10 +20,11 @@ perception: model             # model | oracle (ground-truth r, θ from the exac
 model_path: null              # explicit model.pt or runs:/RUN_ID/model/model.pt; wins over the two below
 model_path_tap: null          # used when motion=tap and model_path is null (the paper's cnn_a)
 model_path_slide: null        # used when motion=slide and model_path is null (the paper's cnn_b)
-threads: 1                    # torch threads for prediction (1 keeps parallel sweep jobs off each other's cores)
+threads: null                 # torch threads for prediction (null = torch's default: all cores alone, cores/n_jobs in a joblib sweep)
 r_init_mm: 0.0                # start this far off the edge at the contour's start point (+ = off the object)
 depth_offset_mm: 0.0          # contacts this much deeper (+) or shallower (-) than the trained depth (paper's Δ)
 frames_kept: 7                # tap: frames around the peak, each predicted, predictions averaged
+tap_early_stop: true          # tap: stop taking frames once those after the peak are in (same kept frames; the lift is not rendered)
 slide_frames_used: 2          # slide: predictions averaged over the last frames of each move (where the sensor now is)
 max_offset_mm: 15.0           # failure: the true offset from the contour exceeds this (the edge is lost)
 max_steps: null               # failure: step limit (null = 2.5 x the steps of one traversal)

@@ -87,6 +87,23 @@ def test_peak_frames_are_the_seven_around_the_deepest(disk: Disk, robot: SimRobo
     np.testing.assert_array_equal(kept, result.frames[7:14])
 
 
+@pytest.mark.parametrize(("r", "keep"), [(-2 * MM, 7), (4 * MM, 7), (-5 * MM, 5), (0.0, 1)])
+def test_early_stopped_tap_keeps_the_same_frames_as_a_full_tap(disk: Disk, robot: SimRobot, world: World,
+                                                               r: float, keep: int) -> None:
+    noisy = TactipSim(world, noise_std=3.0)
+    noisy.reset(5)
+    full = Tap().run(robot, noisy, at_edge(disk, r))
+    noisy.reset(5)
+    after = keep - 1 - keep // 2
+    short = Tap().run(robot, noisy, at_edge(disk, r), stop_after_peak=after)
+    kept, peak = peak_frames(full.frames, keep, return_peak=True)
+    first_up = 12  # frames 0..10 start and go down; the stop is checked from the first frame of the lift
+    assert len(short.frames) == max(peak + after + 1, first_up) < len(full.frames)  # the lift is not rendered
+    np.testing.assert_array_equal(short.frames, full.frames[:len(short.frames)])
+    np.testing.assert_array_equal(peak_frames(short.frames, keep), kept)
+    assert robot.pose.z == pytest.approx(disk.surface_z() + 1.5 * MM)  # back above the surface
+
+
 def test_peak_frames_window_is_clipped_at_the_ends() -> None:
     frames = np.zeros((10, 4, 4), dtype=np.uint8)
     frames[1] = 200

@@ -111,15 +111,20 @@ def with_depth_offset(motion: Tap | Slide, offset: float) -> Tap | Slide:
 
 
 class TapSensing:
-    """Tap at each contact: sensor reset (no shear history), full tap, the ``keep`` frames around the peak."""
+    """Tap at each contact: sensor reset (no shear history), a tap, the ``keep`` frames around the peak.
 
-    def __init__(self, tap: Tap, keep: int = 7, seed: int = 0) -> None:
+    With ``early_stop`` the tap's frames end as soon as the window after the peak is complete
+    (:meth:`Tap.run`'s ``stop_after_peak``): the same kept frames, without rendering the lift.
+    """
+
+    def __init__(self, tap: Tap, keep: int = 7, seed: int = 0, early_stop: bool = True) -> None:
         self.tap, self.keep, self.seed = tap, int(keep), int(seed)
+        self.after_peak = self.keep - 1 - self.keep // 2 if early_stop else None
 
     def sense(self, robot: RobotBackend, sensor: SensorBackend, pose: Pose, step: int) -> tuple[np.ndarray, Pose]:
         """Frames of one tap at ``pose`` and the pose at the deepest (peak) frame."""
         sensor.reset(seed=self.seed * 1_000_003 + step)
-        result = self.tap.run(robot, sensor, pose)
+        result = self.tap.run(robot, sensor, pose, stop_after_peak=self.after_peak)
         kept, peak = peak_frames(result.frames, self.keep, return_peak=True)
         return kept, result.poses[peak]
 

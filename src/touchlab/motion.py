@@ -5,8 +5,10 @@ poses given here supply x, y, roll, pitch and yaw, and their z is replaced.
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
+import cv2
 import numpy as np
 
 from touchlab.errors import TouchlabError
@@ -41,9 +43,14 @@ class Tap:
         self.depth = _positive("motion", "depth_mm", depth_mm) * MM
         self.duration = _positive("motion", "duration_s", duration_s)
 
-    def run(self, robot: RobotBackend, sensor: SensorBackend, contact: Pose) -> TapResult:
+    def run(self, robot: RobotBackend, sensor: SensorBackend, contact: Pose,
+            stop_after_peak: int | None = None) -> TapResult:
         """Tap at ``contact`` (its z is ignored), one frame at the start and one per robot frame after.
 
+        With ``stop_after_peak = k`` the frames stop once the sensor is rising and ``k`` frames
+        have followed the largest RMS change so far (the peak of :func:`peak_frames`); the robot
+        then goes straight back up. On the way up the contact only lessens, so a window of up to
+        2k + 1 frames around the peak is the same as a full tap's; the frames of the lift are saved.
         The sensor is not reset here: the caller decides when contact history and noise restart.
         """
         top = contact.moved(z=robot.surface_z + self.start_above)
@@ -51,10 +58,19 @@ class Tap:
         robot.check(bottom)
         robot.move_to(top)
         frames, poses = [sensor.read()], [top]
+        changes, peak = [0.0], 0
         for target in (bottom, top):
             for pose in robot.move_linear(target, self.duration / 2):
                 frames.append(sensor.read())
                 poses.append(pose)
+                if stop_after_peak is None:
+                    continue
+                changes.append(rms_change(frames[-1], frames[0]))
+                if changes[-1] > changes[peak]:
+                    peak = len(changes) - 1
+                if target is top and len(frames) - 1 - peak >= stop_after_peak:
+                    robot.move_to(top)
+                    return TapResult(np.stack(frames), poses)
         return TapResult(np.stack(frames), poses)
 
 
@@ -98,9 +114,12 @@ def peak_frames(frames: np.ndarray, keep: int = 7, return_peak: bool = False):
     frames = np.asarray(frames)
     if not 1 <= keep <= len(frames):
         raise TouchlabError(f"cannot keep {keep} frames of a {len(frames)}-frame sequence")
-    change = frames.astype(np.float32) - frames[0].astype(np.float32)
-    rms = np.sqrt(np.mean(change.reshape(len(frames), -1) ** 2, axis=1))
-    peak = int(np.argmax(rms))
+    peak = int(np.argmax([rms_change(frame, frames[0]) for frame in frames]))
     start = int(np.clip(peak - keep // 2, 0, len(frames) - keep))
     kept = frames[start:start + keep]
     return (kept, peak) if return_peak else kept
+
+
+def rms_change(frame: np.ndarray, first: np.ndarray) -> float:
+    """RMS pixel change of ``frame`` from ``first``: how displaced a tap's frame is (paper §III-C)."""
+    return cv2.norm(frame, first, cv2.NORM_L2) / math.sqrt(frame.size)

@@ -17,6 +17,7 @@ import numpy as np
 from omegaconf import DictConfig, OmegaConf
 
 from touchlab.errors import TouchlabError
+from touchlab.files import atomic_open
 from touchlab.follow import (
     FollowResult,
     FollowSettings,
@@ -89,7 +90,8 @@ def build_sensing(cfg: DictConfig) -> TapSensing | SlideSensing:
     motion = build(cfg.motion, object, kind="motion")
     motion = with_depth_offset(motion, float(cfg.depth_offset_mm) * MM)
     if isinstance(motion, Tap):
-        return TapSensing(motion, keep=int(cfg.frames_kept), seed=int(cfg.seed))
+        return TapSensing(motion, keep=int(cfg.frames_kept), seed=int(cfg.seed),
+                          early_stop=bool(cfg.tap_early_stop))
     if isinstance(motion, Slide):
         return SlideSensing(motion, use_frames=int(cfg.slide_frames_used), seed=int(cfg.seed))
     raise TouchlabError(f"motion={cfg.motion.name} builds a {type(motion).__name__}; follow needs a Tap or a Slide")
@@ -137,7 +139,7 @@ def record(cfg: DictConfig, result: FollowResult, metrics: dict[str, float], lab
 
     rows = step_rows(result)
     csv_path = out / "steps.csv"
-    with open(csv_path, "w", newline="") as fh:
+    with atomic_open(csv_path, "w", newline="") as fh:
         writer = csv.writer(fh)
         writer.writerow(STEP_COLUMNS)
         writer.writerows(np.round(rows, 4).tolist())

@@ -95,8 +95,12 @@ class _EdgeCnn(TorchEdgePoseModel):
                     f"{name}: {len(conv_channels)} pooling stages shrink a {self.image_size} image below "
                     "one pixel; use fewer conv_channels"
                 )
-            layers += _conv(in_channels, channels, kernel_size, batch_norm)
-            layers.append(_MaxPool2())
+            stage = _conv(in_channels, channels, kernel_size, batch_norm)
+            if batch_norm:
+                stage.append(_MaxPool2())
+            else:  # max-pool before ReLU: the same values (ReLU is monotone), ReLU on a quarter of them
+                stage.insert(1, _MaxPool2())
+            layers += stage
             in_channels, size = channels, [s // 2 for s in size]
         # The 1-channel input convolves fastest in NCHW; after the first pool, channels-last is faster.
         first_pool = next(i for i, layer in enumerate(layers) if isinstance(layer, _MaxPool2))

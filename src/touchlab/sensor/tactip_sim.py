@@ -192,7 +192,7 @@ class TactipSim(SensorBackend):
         c, s = np.cos(pose.yaw), np.sin(pose.yaw)
         x = pose.x + c * self._sample_x - s * self._sample_y
         y = pose.y + s * self._sample_x + c * self._sample_y
-        return self._height_map.sample(x, y).astype(np.float32)
+        return self._height_map.sample(x, y)
 
     def indentation(self, pose: Pose) -> np.ndarray:
         """Penetration h of the object into the pad at each sample (m), tilt and compliance included."""
