@@ -16,8 +16,8 @@ hydra:
   sweep:
     dir: ${paths.outputs}/multirun/${hydra.job.name}/${now:%Y-%m-%d_%H-%M-%S}
     subdir: ${hydra.job.num}
-  launcher:
-    n_jobs: 2                 # parallel jobs of a multirun (joblib; one per core here)
+  # A multirun's launcher: joblib (every job config sets it) runs one job per local core
+  # (hydra.launcher.n_jobs=N to change); hydra/launcher=submitit_slurm or ray for clusters (README).
   callbacks:
     multirun_parent:          # a multirun's jobs become child runs of one MLflow parent run
       _target_: touchlab.sweep.MultirunParent

@@ -235,8 +235,10 @@ def parent_and_children(outputs: Path) -> tuple:
 def test_joblib_multirun_writes_two_child_runs_under_one_parent(outputs):
     proc = sweep(outputs, "r_init_mm=-2,3", "max_steps=8")
     assert proc.returncode == 0, proc.stderr[-4000:]
-    assert "Joblib.Parallel(n_jobs=2" in proc.stdout + proc.stderr
+    assert "Joblib.Parallel(n_jobs=-1" in proc.stdout + proc.stderr  # one worker per core
     parent, children, everything = parent_and_children(outputs)
+    pids = {c.data.tags["touchlab.pid"] for c in children}
+    assert len(pids) == 2 and parent.data.tags["touchlab.pid"] not in pids  # two worker processes
     assert len(everything) == 3
     assert parent.info.status == "FINISHED" and parent.data.metrics["children"] == 2
     assert parent.data.tags["touchlab.job"] == "multirun" and parent.data.tags["touchlab.multirun_job"] == "follow"

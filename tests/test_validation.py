@@ -8,13 +8,15 @@ from hypothesis import strategies as st
 from omegaconf import OmegaConf
 from shapely.geometry import Polygon
 
-from touchlab.config import compose
+from touchlab.config import check_overrides, compose
 from touchlab.errors import TouchlabError
-from touchlab.jobs import collect, follow, train
+from touchlab.jobs import collect, evaluate, follow, import_data, report, reproduce, show, train
 from touchlab.object.planar import PlanarObject
 from touchlab.validate import check_number, check_range
 
-VALIDATORS = {"collect": collect.validate, "train": train.validate, "follow": follow.validate}
+VALIDATORS = {"collect": collect.validate, "train": train.validate, "follow": follow.validate,
+              "evaluate": evaluate.validate, "import": import_data.validate, "report": report.validate,
+              "show": show.validate, "reproduce": reproduce.validate}
 CONFIGS = {job: compose(job, ["perception=oracle"] if job == "follow" else []) for job in VALIDATORS}
 PROPERTY = settings(max_examples=50, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 
@@ -37,6 +39,15 @@ NUMERIC = {
     ("follow", "end_tolerance_mm"): (0, None, False, True, False),
     ("follow", "policy.step_mm"): (0, None, False, True, False),
     ("follow", "arrow_every"): (1, None, True, False, False),
+    ("evaluate", "central_band_mm"): (0, None, False, True, False),
+    ("evaluate", "moving_average_points"): (1, None, True, False, False),
+    ("evaluate", "batch_size"): (1, None, True, False, False),
+    ("import", "r_offset_mm"): (None, None, False, False, False),
+    ("show", "normals_every_mm"): (0, None, False, True, False),
+    ("show", "render_size_px"): (16, 4096, True, False, False),
+    ("show", "tap.r_mm"): (-20, 20, False, False, False),
+    ("reproduce", "preset.train_taps"): (10, None, True, False, False),
+    ("reproduce", "preset.test_taps"): (1, None, True, False, False),
 }
 OPTIONAL = {("train", "shift_augmentation"): (0, 0.5, False, False, True),
             ("train", "threads"): (1, None, True, False, False),
@@ -134,3 +145,51 @@ def test_a_bad_outline_gives_one_clear_error(outline):
 def test_a_vertex_list_is_an_outline():
     square = PlanarObject([(0, 0), (0.02, 0), (0.02, 0.02), (0, 0.02)], height=0.01, name="square")
     assert square.outline.area == pytest.approx(4e-4)
+
+
+@pytest.mark.parametrize(("job", "override", "message"), [
+    ("follow", "fram_kept=3", r"^fram_kept: not a key of the follow config \(did you mean frames_kept\?\)$"),
+    ("follow", "sensor.nois_std=1", r"did you mean sensor\.noise_std\?"),
+    ("follow", "+fooo=1", r"^\+fooo: the follow config has no key 'fooo'"),
+    ("follow", "video=abc", r"^video='abc': must be true or false \(the follow default is false\)$"),
+    ("follow", "frames_kept=1.5", r"^frames_kept=1.5: must be an integer \(the follow default is 7\)$"),
+    ("follow", "r_init_mm=[1,2]", r"^r_init_mm=\[1, 2\]: must be a number"),
+    ("follow", "r_init_mm=0,2,abc", r"^r_init_mm='abc': must be a number"),  # every value of a sweep
+    ("follow", "+experiment=glob(nothing*)", r"the glob matches no option of 'experiment'"),
+    ("collect", "sensor=tactip_nope", r"valid options for 'sensor'"),
+    ("train", "model.conv_channels=8", r"must be a list"),
+    ("report", "group_by=abc", r"must be a list"),
+    ("evaluate", "r_init_mm=1", r"not a key of the evaluate config"),
+    ("follow", "r_init_mm=[1,", r"could not parse the overrides"),
+])
+def test_bad_overrides_give_one_clear_error_before_the_job_runs(job, override, message):
+    with pytest.raises(TouchlabError, match=message):
+        check_overrides(job, [override])
+
+
+@pytest.mark.parametrize(("job", "overrides"), [
+    ("follow", ["r_init_mm=-6,0,9", "perception=oracle", "+experiment=glob([table1_*,object_*])", "-m"]),
+    ("follow", ["sensor=tactip_331", "sensor.noise_std=2", "video=true", "label=mine", "max_steps=null"]),
+    ("train", ["model=cnn_b", "max_epochs=3", "lr=1e-3", "threads=2", "hydra.launcher.n_jobs=1"]),
+    ("collect", ["taps=20", "r_range_mm=[-6,9]", "datasets_dir=${paths.outputs}/elsewhere"]),
+    ("report", ["experiments=[follow,other]", "parent_run=abc123", "filter=\"params.x = '1'\""]),
+])
+def test_good_overrides_pass(job, overrides):
+    check_overrides(job, overrides)
+
+
+FOLLOW_KEYS = sorted(k for k, v in CONFIGS["follow"].items() if k != "hydra" and not isinstance(v, dict))
+OVERRIDE_VALUES = st.one_of(st.integers(-10**6, 10**6), st.floats(allow_nan=False, allow_infinity=False),
+                            st.booleans(), st.text("abcxyz_", min_size=1, max_size=5), st.just("null"),
+                            st.lists(st.integers(-5, 5), max_size=3))
+
+
+@PROPERTY
+@given(st.one_of(st.sampled_from(FOLLOW_KEYS), st.text("abcdefghijklmnopqrstuvwxyz_", min_size=1, max_size=8)),
+       OVERRIDE_VALUES, st.booleans())
+def test_random_overrides_pass_or_give_the_clear_error(key, value, add):
+    text = ("[" + ",".join(map(str, value)) + "]") if isinstance(value, list) else str(value).lower()
+    try:
+        check_overrides("follow", [f"{'+' if add else ''}{key}={text}"])
+    except TouchlabError as error:
+        assert key in str(error)

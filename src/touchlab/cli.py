@@ -4,7 +4,7 @@ from __future__ import annotations
 import importlib
 import sys
 
-from touchlab.config import CONF_DIR, JOB_MODULES, JOBS, check_group_choices
+from touchlab.config import CONF_DIR, JOB_MODULES, JOBS, check_overrides
 from touchlab import interrupts
 from touchlab.errors import TouchlabError
 
@@ -34,6 +34,7 @@ def run_job(job: str, argv: list[str]) -> int:
     @hydra.main(config_path=str(CONF_DIR), config_name=job, version_base="1.3")
     def _app(cfg):  # noqa: ANN001 - Hydra passes a DictConfig
         try:
+            check_required(job, cfg)
             if cfg.get("tracking") is not None and cfg.tracking.get("enabled", True):
                 from touchlab.tracking import configure
 
@@ -58,6 +59,16 @@ def run_job(job: str, argv: list[str]) -> int:
     return 0
 
 
+def check_required(job: str, cfg) -> None:  # noqa: ANN001 - a DictConfig
+    """Keys marked ``???`` in the job's YAML must be given on the command line."""
+    from omegaconf import OmegaConf
+
+    missing = sorted(k for k in OmegaConf.missing_keys(cfg) if not k.startswith("hydra"))
+    if missing:
+        example = " ".join(f"{key}=..." for key in missing)
+        raise TouchlabError(f"touchlab {job} needs {', '.join(missing)}: pass {example}")
+
+
 def main(argv: list[str] | None = None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
     if not argv or argv[0] in {"-h", "--help", "help"}:
@@ -75,7 +86,7 @@ def main(argv: list[str] | None = None) -> int:
         from touchlab.plugins import load_plugins
 
         load_plugins()
-        check_group_choices(rest)
+        check_overrides(job, rest)
     except TouchlabError as exc:
         print(f"touchlab: error: {exc}", file=sys.stderr)
         return 2

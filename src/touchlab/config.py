@@ -1,8 +1,13 @@
-"""Where the YAML configs live, composing them outside a Hydra app, and checking group choices."""
+"""Where the YAML configs live, composing them outside a Hydra app, and checking command-line overrides."""
 from __future__ import annotations
 
+import difflib
+import json
+from fnmatch import fnmatch
 import os
+from functools import lru_cache
 from pathlib import Path
+from typing import Any
 
 from omegaconf import DictConfig, OmegaConf
 
@@ -34,7 +39,7 @@ def check_group_choices(overrides: list[str]) -> None:
 
     groups = set(config_groups())
     for item in overrides:
-        if "=" not in item or item.startswith(("+", "~", "hydra")):
+        if "=" not in item or item.startswith(("~", "hydra")):
             continue
         key, value = item.split("=", 1)
         key = key.lstrip("+")
@@ -59,3 +64,136 @@ def compose(job: str, overrides: list[str] | None = None) -> DictConfig:
     check_group_choices(overrides)
     with initialize_config_dir(config_dir=str(CONF_DIR), version_base="1.3", job_name=job):
         return hydra_compose(config_name=job, overrides=overrides, return_hydra_config=True)
+
+
+def check_overrides(job: str, overrides: list[str]) -> None:
+    """Check a job's command-line overrides before Hydra runs it: one clear error naming the key.
+
+    Catches what Hydra would accept silently or report as a stack trace: group options that do not
+    exist, keys the job does not have (with the closest names), ``+key`` adding a top-level key no
+    job reads, and values whose type differs from the key's default (``video=abc``, ``taps=1.5``,
+    ``r_init_mm=[1,2]``), every value of a sweep included. Ranges are checked by each job's
+    ``validate`` and each plugin's constructor.
+    """
+    from hydra.core.override_parser.overrides_parser import OverridesParser
+    from hydra.errors import HydraException
+
+    from touchlab.plugins import config_groups
+
+    items = [o for o in overrides if not o.startswith("-") and ("=" in o or o.startswith("~"))]
+    try:
+        parsed = OverridesParser.create().parse_overrides(items)
+    except HydraException as exc:
+        raise TouchlabError(f"could not parse the overrides {items}: {exc}") from None
+    check_group_choices(items)
+    groups = set(config_groups())
+    choices = []
+    for override in parsed:
+        if override.key_or_group in groups and not override.is_delete():
+            first = _first_choice(override)
+            choices.append(f"{'+' if override.is_add() else ''}{override.key_or_group}={first}")
+    reference = _reference(job, tuple(choices))
+    for override in parsed:
+        key = override.key_or_group
+        if key.startswith("hydra") or key in groups or override.package or override.is_delete():
+            continue
+        values = list(override.sweep_iterator()) if override.is_sweep_override() else [override.value()]
+        found, default = _lookup(reference, key)
+        if not found:
+            if override.is_add() or override.is_force_add():
+                if "." in key:
+                    continue  # a new key inside a plugin's section: its constructor accepts or names it
+                raise TouchlabError(f"+{key}: the {job} config has no key {key!r} and no job step would read it "
+                                    f"({_suggest(key, reference)})")
+            raise TouchlabError(f"{key}: not a key of the {job} config ({_suggest(key, reference)})")
+        for value in values:
+            _check_type(job, key, value, default)
+
+
+def _first_choice(override: Any) -> str:
+    """The first option a group override selects (a glob is matched against the group's options)."""
+    from hydra.core.override_parser.types import Glob
+
+    from touchlab.plugins import available_options
+
+    if not override.is_sweep_override():
+        return str(override.value())
+    value = override.value()
+    if isinstance(value, Glob):
+        options = available_options(override.key_or_group)
+        matches = [o for o in options if any(fnmatch(o, p) for p in value.include)
+                   and not any(fnmatch(o, p) for p in value.exclude)]
+        if not matches:
+            raise TouchlabError(f"{override.input_line}: the glob matches no option of {override.key_or_group!r}; "
+                                f"options: {', '.join(options)}")
+        return matches[0]
+    return str(next(iter(override.sweep_iterator())))
+
+
+@lru_cache(maxsize=32)
+def _reference(job: str, choices: tuple[str, ...]) -> dict[str, Any]:
+    """The job's config with only the group choices applied, as plain containers (hydra section dropped)."""
+    from hydra.errors import HydraException
+
+    try:
+        cfg = compose(job, list(choices))
+    except HydraException as exc:
+        raise TouchlabError(f"the {job} config does not compose with {list(choices)}: {exc}") from None
+    container = OmegaConf.to_container(cfg, resolve=False)
+    container.pop("hydra", None)
+    return container
+
+
+def _lookup(tree: dict[str, Any], dotted: str) -> tuple[bool, Any]:
+    node: Any = tree
+    for part in dotted.split("."):
+        if not isinstance(node, dict) or part not in node:
+            return False, None
+        node = node[part]
+    return True, node
+
+
+def _suggest(key: str, reference: dict[str, Any]) -> str:
+    """'did you mean …' from the keys at the same level, or the list of them."""
+    parent, _, leaf = key.rpartition(".")
+    found, node = _lookup(reference, parent) if parent else (True, reference)
+    keys = sorted(node) if found and isinstance(node, dict) else sorted(reference)
+    close = difflib.get_close_matches(leaf, keys, n=3, cutoff=0.6)
+    prefix = f"{parent}." if parent and found else ""
+    if close:
+        return "did you mean " + " or ".join(f"{prefix}{c}" for c in close) + "?"
+    return f"its keys{' under ' + parent if prefix else ''} are: {', '.join(keys)}"
+
+
+def _check_type(job: str, key: str, value: Any, default: Any) -> None:
+    """``value`` must have the type of ``default`` (ints pass for floats; null and ${...} always pass)."""
+    if value is None or default is None or (isinstance(value, str) and "${" in value):
+        return
+    if isinstance(default, str) and default.startswith("${"):
+        return
+    if isinstance(default, str) and default == "???":
+        return
+    if isinstance(default, bool):
+        ok, wanted = isinstance(value, bool), "true or false"
+    elif isinstance(default, int):
+        ok = not isinstance(value, bool) and (isinstance(value, int) or (isinstance(value, float) and value.is_integer()))
+        wanted = "an integer"
+    elif isinstance(default, float):
+        ok, wanted = isinstance(value, (int, float)) and not isinstance(value, bool), "a number"
+    elif isinstance(default, str):
+        ok, wanted = isinstance(value, (str, int, float)) and not isinstance(value, bool), "a string"
+    elif isinstance(default, list):
+        ok, wanted = isinstance(value, list), "a list, e.g. [1, 2]"
+    elif isinstance(default, dict):
+        ok, wanted = isinstance(value, dict), "a mapping, e.g. {a: 1}"
+    else:
+        return
+    if not ok:
+        raise TouchlabError(f"{key}={_yaml(value)}: must be {wanted} (the {job} default is {_yaml(default)})")
+
+
+def _yaml(value: Any) -> str:
+    """A value as it is written on the command line (true, null, 'text', [1, 2])."""
+    if isinstance(value, str):
+        return repr(value)
+    return json.dumps(value)

@@ -7,7 +7,6 @@ taps). The writer uses HDF5 SWMR mode so a SIGKILLed collection leaves a readabl
 """
 from __future__ import annotations
 
-import fcntl
 import os
 from collections.abc import Mapping, Sequence
 from pathlib import Path
@@ -19,6 +18,7 @@ import torch
 from omegaconf import DictConfig, OmegaConf
 
 import touchlab
+from touchlab.files import ExclusiveLock
 from touchlab.errors import TouchlabError
 
 LABEL_COLUMNS: dict[str, Any] = {
@@ -54,7 +54,7 @@ class DatasetWriter:
         self.path = Path(path)
         self.tap_shape = (int(frames), *map(int, image_shape))
         attrs = {k: _attr_value(v) for k, v in (attrs or {}).items()}
-        self._lock_fd: int | None = None
+        self._held: ExclusiveLock | None = None
         if self.path.exists():
             self._lock()
             _clear_write_flags(self.path)
@@ -104,15 +104,8 @@ class DatasetWriter:
         self.close()
 
     def _lock(self, path: Path | None = None) -> None:
-        fd = os.open(path or self.path, os.O_RDONLY)
-        try:
-            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
-        except BlockingIOError:
-            os.close(fd)
-            raise TouchlabError(
-                f"dataset {self.path} is being written by another process; wait for it or use a new path"
-            ) from None
-        self._lock_fd = fd
+        busy = f"dataset {self.path} is being written by another process; wait for it or use a new path"
+        self._held = ExclusiveLock(path or self.path, busy).acquire()
 
     def _create(self, attrs: dict[str, Any], planned_taps: int, compression: str) -> h5py.File:
         # Built under a temporary name and renamed once complete, so a kill here leaves no half file.
@@ -163,9 +156,9 @@ class DatasetWriter:
         return f
 
     def _release_lock(self) -> None:
-        if self._lock_fd is not None:
-            os.close(self._lock_fd)
-            self._lock_fd = None
+        if self._held is not None:
+            self._held.release()
+            self._held = None
 
 
 class _TapView:

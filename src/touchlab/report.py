@@ -9,6 +9,7 @@ from pathlib import Path
 import numpy as np
 
 from touchlab.errors import TouchlabError
+from touchlab.files import atomic_open, atomic_write_text, save_figure
 
 
 @dataclass
@@ -103,8 +104,8 @@ def write_tables(header: list[str], body: list[list[str]], out: Path, stem: str,
     md, csv_path = out / f"{stem}.md", out / f"{stem}.csv"
     lines = [f"# {title}", "", "| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
     lines += ["| " + " | ".join(cells) + " |" for cells in body]
-    md.write_text("\n".join(lines) + "\n")
-    with open(csv_path, "w", newline="") as fh:
+    atomic_write_text(md, "\n".join(lines) + "\n")
+    with atomic_open(csv_path, "w", newline="") as fh:
         writer = csv.writer(fh)
         writer.writerow(header)
         writer.writerows(body)
@@ -137,6 +138,6 @@ def figure_grid(rows: list[RunRow], artifact: str, out: Path, columns: int = 4) 
         ax.imshow(image)
         ax.set_title(f"{row.label}: {ours(row, with_reason=False)}", fontsize=9)
     path = out / "trajectories.png"
-    fig.savefig(path, dpi=110, bbox_inches="tight")
+    save_figure(fig, path, dpi=110, bbox_inches="tight")
     plt.close(fig)
     return path

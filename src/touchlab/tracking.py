@@ -19,6 +19,7 @@ from omegaconf import DictConfig, OmegaConf
 
 from touchlab import __version__, interrupts
 from touchlab.errors import TouchlabError
+from touchlab.files import save_figure
 
 log = logging.getLogger(__name__)
 
@@ -141,6 +142,30 @@ def fail_dead_runs(experiment_id: str, job: str) -> list[str]:
     return ended
 
 
+def multirun_parent(experiment_id: str) -> str | None:
+    """The parent run of the multirun this job is part of, or None outside a multirun.
+
+    Workers that inherit the launching process's environment (joblib, submitit's sbatch) find its
+    id in ``TOUCHLAB_PARENT_RUN_ID``; others (a Ray cluster) look it up by the sweep folder, which
+    :class:`touchlab.sweep.MultirunParent` records as the parent's ``touchlab.sweep_dir`` tag.
+    """
+    parent = os.environ.get(PARENT_RUN_ENV)
+    if parent:
+        return parent
+    from hydra.core.hydra_config import HydraConfig
+    from hydra.types import RunMode
+
+    if not HydraConfig.initialized() or HydraConfig.get().mode != RunMode.MULTIRUN:
+        return None
+    import mlflow
+
+    sweep_dir = str(HydraConfig.get().sweep.dir).replace("'", "\\'")
+    found = mlflow.search_runs([experiment_id], filter_string=f"tags.`touchlab.sweep_dir` = '{sweep_dir}' and "
+                               "tags.`touchlab.multirun` = 'true'", order_by=["attributes.start_time DESC"],
+                               max_results=1, output_format="list")
+    return found[0].info.run_id if found else None
+
+
 @contextmanager
 def tracked_run(cfg: DictConfig, job: str, run_name: str | None = None,
                 nested: bool = False, run_id: str | None = None) -> Iterator[Any]:
@@ -165,8 +190,8 @@ def tracked_run(cfg: DictConfig, job: str, run_name: str | None = None,
         fail_dead_runs(experiment.experiment_id, job)
     tags = {"touchlab.job": job, "touchlab.version": __version__, "touchlab.run_dir": str(run_dir()),
             "touchlab.pid": str(os.getpid()), "touchlab.host": socket.gethostname()}
-    parent = os.environ.get(PARENT_RUN_ENV)
-    if parent and not nested:
+    parent = None if nested else multirun_parent(experiment.experiment_id)
+    if parent:
         tags["mlflow.parentRunId"] = parent
     if run_id is not None:
         run = mlflow.start_run(run_id=run_id, nested=nested)
@@ -199,9 +224,7 @@ def log_figure(fig: Any, artifact_file: str, local_dir: Path | None = None) -> P
 
     path = None
     if local_dir is not None:
-        path = Path(local_dir) / artifact_file
-        path.parent.mkdir(parents=True, exist_ok=True)
-        fig.savefig(path, dpi=120, bbox_inches="tight")
+        path = save_figure(fig, Path(local_dir) / artifact_file, dpi=120, bbox_inches="tight")
     if mlflow.active_run() is not None:
         mlflow.log_figure(fig, artifact_file)
     return path

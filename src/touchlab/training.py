@@ -21,6 +21,7 @@ from torch.utils.data import DataLoader
 
 from touchlab.dataset import FrameDataset
 from touchlab.errors import TouchlabError
+from touchlab.files import temporary_sibling
 from touchlab.model.cnn import TorchEdgePoseModel
 from touchlab.plugins import build_kind
 
@@ -118,7 +119,7 @@ class AtomicCheckpointIO(TorchCheckpointIO):
     its previous ``last.ckpt`` intact instead of a truncated one, so ``resume=true`` can load it."""
 
     def save_checkpoint(self, checkpoint: dict[str, Any], path: str | Path, storage_options: Any = None) -> None:
-        tmp = f"{path}.tmp"
+        tmp = temporary_sibling(Path(path))
         super().save_checkpoint(checkpoint, tmp, storage_options)
         os.replace(tmp, path)
 

@@ -16,6 +16,7 @@ from tqdm import tqdm
 
 from touchlab.dataset import DatasetWriter
 from touchlab.errors import TouchlabError
+from touchlab.files import save_figure
 from touchlab.motion import Tap, peak_frames
 from touchlab.plugins import build
 from touchlab.rig import build_rig
@@ -127,7 +128,7 @@ def _log_results(cfg: DictConfig, path: Path, mlrun: object, done: int, rate: fl
         n = len(data)
     out = run_dir()
     if mlrun is None:
-        fig.savefig(out / "preview.png", dpi=110, bbox_inches="tight")
+        save_figure(fig, out / "preview.png", dpi=110, bbox_inches="tight")
         return
     import mlflow
 

@@ -9,9 +9,11 @@ import numpy as np
 from omegaconf import DictConfig
 
 from touchlab.dataset import open_dataset
+from touchlab.files import atomic_open
 from touchlab.model.base import EdgePoseModel
 from touchlab.model.store import load_model
 from touchlab.tracking import log_figure, run_dir, tracked_run
+from touchlab.validate import check_number
 
 
 @dataclass(frozen=True)
@@ -50,6 +52,13 @@ def predict_dataset(model: EdgePoseModel, path: Path, batch_size: int = 512) -> 
     return np.repeat(targets, n_frames, axis=0), preds
 
 
+def validate(cfg: DictConfig) -> None:
+    """The job's numeric keys in range, before the model and the dataset are loaded."""
+    check_number("central_band_mm", cfg.central_band_mm, 0, open_lo=True)
+    check_number("moving_average_points", cfg.moving_average_points, 1, integer=True)
+    check_number("batch_size", cfg.batch_size, 1, integer=True)
+
+
 def test_path(cfg: DictConfig) -> Path:
     if cfg.get("path"):
         return Path(str(cfg.path)).expanduser().resolve()
@@ -71,7 +80,7 @@ def evaluate(model: EdgePoseModel, path: Path, cfg: DictConfig, out: Path) -> di
     for name, fig in figures.items():
         log_figure(fig, name, local_dir=out)
     csv_path = out / "predictions.csv"
-    with open(csv_path, "w", newline="") as fh:
+    with atomic_open(csv_path, "w", newline="") as fh:
         writer = csv.writer(fh)
         writer.writerow(["true_r_mm", "true_theta_deg", "pred_r_mm", "pred_theta_deg"])
         writer.writerows(np.column_stack([true, pred]).round(4).tolist())
@@ -84,6 +93,7 @@ def evaluate(model: EdgePoseModel, path: Path, cfg: DictConfig, out: Path) -> di
 
 
 def run(cfg: DictConfig) -> dict[str, float]:
+    validate(cfg)
     model = load_model(str(cfg.model_path))
     path = test_path(cfg)
     label = cfg.get("label") or f"evaluate-{type(model).__name__}-{path.stem}"

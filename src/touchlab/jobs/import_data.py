@@ -7,10 +7,30 @@ from omegaconf import DictConfig
 
 from touchlab.dataset import open_dataset
 from touchlab.importers.bristol import import_bristol
+from touchlab.errors import TouchlabError
 from touchlab.tracking import tracked_run
+from touchlab.validate import check_number
+
+
+def validate(cfg: DictConfig) -> None:
+    """Column names, signs, offsets and image size checked before any file is read."""
+    for key in ("r_column", "theta_column", "dataset"):
+        if not isinstance(cfg[key], str) or not cfg[key].strip():
+            raise TouchlabError(f"{key}={cfg[key]!r}: must be a non-empty name")
+    for key in ("r_sign", "theta_sign"):
+        if check_number(key, cfg[key]) == 0:
+            raise TouchlabError(f"{key}=0: must be non-zero (1 or -1 flips the axis)")
+    for key in ("r_offset_mm", "theta_offset_deg"):
+        check_number(key, cfg[key])
+    size = cfg.image_size
+    if not hasattr(size, "__len__") or isinstance(size, str) or len(size) != 2:
+        raise TouchlabError(f"image_size={size!r}: must be [height, width] in pixels")
+    for axis, value in zip(("height", "width"), size):
+        check_number(f"image_size {axis}", value, 8, 4096, integer=True)
 
 
 def run(cfg: DictConfig) -> Path:
+    validate(cfg)
     out = Path(str(cfg.datasets_dir)) / f"{cfg.dataset}.h5"
     with tracked_run(cfg, "import", run_name=f"import-{cfg.dataset}") as mlrun:
         import_bristol(str(cfg.folder), out, str(cfg.r_column), str(cfg.theta_column),

@@ -17,8 +17,29 @@ from hydra import compose
 from omegaconf import DictConfig, OmegaConf
 
 from touchlab.config import CONF_DIR
+from touchlab.errors import TouchlabError
+from touchlab.files import atomic_write_text
 from touchlab.jobs import collect, evaluate, follow, report, train
 from touchlab.tracking import step_dir, tracked_run
+from touchlab.validate import check_number
+
+
+def validate(cfg: DictConfig) -> None:
+    """The preset's counts, models and follow patterns, before 30 minutes of work start."""
+    from touchlab.plugins import available_options
+
+    preset = cfg.preset
+    check_number("preset.train_taps", preset.train_taps, 10, integer=True)
+    check_number("preset.test_taps", preset.test_taps, 1, integer=True)
+    options = available_options("model")
+    models = list(preset.models)
+    if not models or any(m not in options for m in models):
+        raise TouchlabError(f"preset.models={models}: must list models from: {', '.join(options)}")
+    for key in ("tap_model", "slide_model"):
+        if str(preset[key]) not in models:
+            raise TouchlabError(f"preset.{key}={preset[key]!r}: must be one of preset.models={models}")
+    if not follow_experiments(list(preset.follow)):
+        raise TouchlabError(f"preset.follow={list(preset.follow)}: matches no config in {CONF_DIR / 'experiment'}")
 
 
 class Steps:
@@ -42,6 +63,7 @@ class Steps:
 
 
 def run(cfg: DictConfig) -> dict[str, dict[str, float]]:
+    validate(cfg)
     preset = cfg.preset
     datasets = Path(str(cfg.workdir)) / "datasets"
     models = list(preset.models)
@@ -75,7 +97,7 @@ def run(cfg: DictConfig) -> dict[str, dict[str, float]]:
         summary = _summary(results, steps.timings, total)
         if parent is not None:
             summary += "\n" + table.read_text()
-        (Path(str(cfg.workdir)) / "summary.md").write_text(summary)
+        atomic_write_text(Path(str(cfg.workdir)) / "summary.md", summary)
         if parent is not None:
             import mlflow
 

@@ -8,16 +8,30 @@ import numpy as np
 from omegaconf import DictConfig
 
 from touchlab.errors import TouchlabError
+from touchlab.files import save_figure
 from touchlab.object.base import TactileObject
+from touchlab.validate import check_number
+
+MODES = ("object", "tap")
+
+
+def validate(cfg: DictConfig) -> None:
+    """``what`` one of the modes; sizes positive; the tap pose finite."""
+    what = str(cfg.get("what", "object"))
+    if what not in MODES:
+        raise TouchlabError(f"show what={what!r} is unknown; choose one of: {', '.join(MODES)}")
+    check_number("normals_every_mm", cfg.normals_every_mm, 0, open_lo=True)
+    check_number("render_size_px", cfg.render_size_px, 16, 4096, integer=True)
+    check_number("tap.r_mm", cfg.tap.r_mm, -20, 20)
+    check_number("tap.theta_deg", cfg.tap.theta_deg, -180, 180)
+    check_number("tap.contour_angle_deg", cfg.tap.contour_angle_deg, -360, 360)
 
 
 def run(cfg: DictConfig) -> Path:
     """Dispatch on ``cfg.what``; returns the path of the picture written."""
+    validate(cfg)
     modes = {"object": show_object, "tap": _show_tap}
-    what = str(cfg.get("what", "object"))
-    if what not in modes:
-        raise TouchlabError(f"show what={what!r} is unknown; choose one of: {', '.join(modes)}")
-    path = modes[what](cfg)
+    path = modes[str(cfg.get("what", "object"))](cfg)
     print(f"touchlab show: wrote {path}")
     return path
 
@@ -64,8 +78,7 @@ def _show_tap(cfg: DictConfig) -> Path:
     fig.suptitle(f"{rig.object.name}: tap at r = {float(cfg.tap.r_mm):g} mm, θ = {float(cfg.tap.theta_deg):g}°"
                  " (depth below the top per frame)", fontsize=9)
     path = Path(cfg.paths.outputs) / "show" / "tap_strip.png"
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, bbox_inches="tight")
+    save_figure(fig, path, bbox_inches="tight")
     plt.close(fig)
     return path
 
@@ -89,8 +102,7 @@ def show_object(cfg: DictConfig) -> Path:
     ax_render.axis("off")
     fig.tight_layout()
     path = Path(cfg.paths.outputs) / "show" / f"object_{obj.name}.png"
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path)
+    save_figure(fig, path)
     plt.close(fig)
     return path
 

@@ -7,7 +7,7 @@ rerun with the same settings continues from ``last.ckpt`` in the same MLflow run
 """
 from __future__ import annotations
 
-import os
+import contextlib
 import shutil
 import time
 from pathlib import Path
@@ -20,6 +20,7 @@ from pytorch_lightning.loggers import MLFlowLogger
 
 from touchlab.dataset import TactileDataset, open_dataset
 from touchlab.errors import TouchlabError
+from touchlab.files import ExclusiveLock, atomic_write_text
 from touchlab.model.cnn import TorchEdgePoseModel
 from touchlab.model.store import save_model
 from touchlab.plugins import build_kind
@@ -59,6 +60,13 @@ def checkpoint_folder(cfg: DictConfig, out: Path) -> Path:
     return Path(str(cfg.checkpoint_dir)) if cfg.get("resume") else out / "checkpoints"
 
 
+def checkpoint_lock(folder: Path) -> ExclusiveLock:
+    """Held while a resumable training writes ``folder``: a second training on it stops at once."""
+    folder.mkdir(parents=True, exist_ok=True)
+    return ExclusiveLock(folder / ".lock", f"checkpoint_dir={folder} is in use by another training; wait for it "
+                                           "to finish, or give this one its own checkpoint_dir=PATH")
+
+
 def resumed_run_id(folder: Path) -> str | None:
     """The MLflow run of the training that wrote ``folder``, if it recorded one and that run still exists."""
     path = folder / RUN_ID_FILE
@@ -78,10 +86,7 @@ def resumed_run_id(folder: Path) -> str | None:
 
 def _record_run_id(folder: Path, run_id: str) -> None:
     """Write the run id next to the checkpoints (temp file + rename, so a kill never leaves half of it)."""
-    folder.mkdir(parents=True, exist_ok=True)
-    tmp = folder / f"{RUN_ID_FILE}.tmp"
-    tmp.write_text(run_id)
-    os.replace(tmp, folder / RUN_ID_FILE)
+    atomic_write_text(folder / RUN_ID_FILE, run_id)
 
 
 def _check_loadable(checkpoint: Path) -> None:
@@ -177,8 +182,9 @@ def run(cfg: DictConfig) -> Path:
 
         configure(cfg)
         run_id = resumed_run_id(checkpoints)
-    with open_dataset(path) as data, tracked_run(cfg, "train", run_name=f"train-{name}-{path.stem}",
-                                                 run_id=run_id) as mlrun:
+    lock = checkpoint_lock(checkpoints) if resumable else contextlib.nullcontext()
+    with lock, open_dataset(path) as data, tracked_run(cfg, "train", run_name=f"train-{name}-{path.stem}",
+                                                       run_id=run_id) as mlrun:
         if resumable and mlrun is not None:
             _record_run_id(checkpoints, mlrun.info.run_id)
         _check_trainable(data)

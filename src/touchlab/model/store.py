@@ -5,7 +5,6 @@ is pickled whole. ``runs:/`` and ``models:/`` MLflow URIs are downloaded first.
 """
 from __future__ import annotations
 
-import os
 from pathlib import Path
 
 import torch
@@ -13,6 +12,7 @@ from omegaconf import DictConfig, OmegaConf
 
 from touchlab import __version__
 from touchlab.errors import TouchlabError
+from touchlab.files import atomic_open
 from touchlab.model.base import EdgePoseModel
 
 FORMAT = 1
@@ -28,9 +28,8 @@ def save_model(model: EdgePoseModel, model_cfg: DictConfig | dict, path: str | P
         payload["state_dict"] = {k: v.detach().cpu() for k, v in model.state_dict().items()}
     else:
         payload["object"] = model
-    tmp = path.with_name(f".{path.name}.tmp")
-    torch.save(payload, tmp)
-    os.replace(tmp, path)
+    with atomic_open(path, "wb") as fh:
+        torch.save(payload, fh)
     return path
 
 

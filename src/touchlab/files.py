@@ -1,0 +1,85 @@
+"""Writing output files atomically: a temporary sibling renamed onto the target only once complete.
+
+A job killed mid-write (SIGKILL, a full disk, an exception) leaves the previous file, or none,
+never a truncated one that a later read or report would take as real.
+"""
+from __future__ import annotations
+
+import os
+from collections.abc import Iterator
+from contextlib import contextmanager
+from pathlib import Path
+from typing import IO, Any
+
+
+def temporary_sibling(path: Path) -> Path:
+    """A hidden name next to ``path``, unique per process (parallel writers never share one)."""
+    return path.with_name(f".{path.name}.{os.getpid()}.tmp")
+
+
+@contextmanager
+def atomic_open(path: str | Path, mode: str = "w", **kwargs: Any) -> Iterator[IO[Any]]:
+    """``open`` for writing whose file appears at ``path`` only if the block finishes without error."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = temporary_sibling(path)
+    try:
+        with open(tmp, mode, **kwargs) as fh:
+            yield fh
+            fh.flush()
+            os.fsync(fh.fileno())
+        os.replace(tmp, path)
+    finally:
+        tmp.unlink(missing_ok=True)
+
+
+def atomic_write_text(path: str | Path, text: str) -> Path:
+    """Write ``text`` to ``path`` atomically; returns the path."""
+    with atomic_open(path, "w", encoding="utf-8") as fh:
+        fh.write(text)
+    return Path(path)
+
+
+def save_figure(fig: Any, path: str | Path, **kwargs: Any) -> Path:
+    """``fig.savefig`` to ``path`` atomically, the format taken from the suffix."""
+    path = Path(path)
+    with atomic_open(path, "wb") as fh:
+        fig.savefig(fh, format=path.suffix.lstrip(".") or "png", **kwargs)
+    return path
+
+
+class ExclusiveLock:
+    """An advisory ``flock`` on ``path`` (created if missing) held by one process at a time.
+
+    The kernel drops it when the holder exits, however it dies, so a killed job never leaves a
+    stale lock. A second taker gets ``busy`` as a TouchlabError at once instead of waiting.
+    """
+
+    def __init__(self, path: str | Path, busy: str) -> None:
+        self.path, self.busy = Path(path), busy
+        self._fd: int | None = None
+
+    def acquire(self) -> "ExclusiveLock":
+        import fcntl
+
+        from touchlab.errors import TouchlabError
+
+        fd = os.open(self.path, os.O_RDWR | os.O_CREAT, 0o644)
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            os.close(fd)
+            raise TouchlabError(self.busy) from None
+        self._fd = fd
+        return self
+
+    def release(self) -> None:
+        if self._fd is not None:
+            os.close(self._fd)
+            self._fd = None
+
+    def __enter__(self) -> "ExclusiveLock":
+        return self.acquire()
+
+    def __exit__(self, *exc: object) -> None:
+        self.release()
