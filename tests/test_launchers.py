@@ -1,0 +1,67 @@
+"""Cluster launchers through Hydra's plugins: submitit (run locally) and the parent-run lookup Ray needs."""
+import subprocess
+from pathlib import Path
+
+import mlflow
+import pytest
+from hydra.core.hydra_config import HydraConfig
+from hydra.types import RunMode
+from mlflow.tracking import MlflowClient
+from omegaconf import open_dict
+
+from conftest import TOUCHLAB, cli_env
+from touchlab.config import compose
+from touchlab.tracking import PARENT_RUN_ENV, multirun_parent
+
+pytestmark = pytest.mark.integration
+
+
+def test_a_submitit_sweep_writes_its_jobs_as_children_of_one_parent(outputs):
+    proc = subprocess.run([TOUCHLAB, "follow", "-m", "perception=oracle", "r_init_mm=-2,3", "max_steps=5",
+                           "hydra/launcher=submitit_local", "hydra.launcher.timeout_min=5"],
+                          capture_output=True, text=True, env=cli_env(outputs), timeout=300)
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    assert "Submitit 'local' sweep output dir" in proc.stdout + proc.stderr
+    mlflow.set_tracking_uri(f"sqlite:///{outputs}/mlflow.db")
+    everything = mlflow.search_runs(experiment_names=["follow"], output_format="list")
+    parents = [r for r in everything if r.data.tags.get("touchlab.multirun") == "true"]
+    assert len(parents) == 1 and parents[0].info.status == "FINISHED"
+    children = [r for r in everything if r.data.tags.get("mlflow.parentRunId") == parents[0].info.run_id]
+    assert sorted(float(c.data.params["r_init_mm"]) for c in children) == [-2.0, 3.0]
+    assert all(c.info.status == "FINISHED" and c.data.metrics["steps"] == 5 for c in children)
+    assert all(Path(c.data.tags["touchlab.run_dir"]).parent == Path(parents[0].data.tags["touchlab.sweep_dir"])
+               for c in children)
+
+
+@pytest.fixture
+def multirun_job(outputs):
+    """HydraConfig as a multirun job sees it (mode MULTIRUN), reset afterwards."""
+    cfg = compose("follow", ["perception=oracle"])
+    with open_dict(cfg):
+        cfg.hydra.mode = RunMode.MULTIRUN
+    HydraConfig.instance().set_config(cfg)
+    yield cfg
+    HydraConfig.instance().cfg = None
+
+
+def test_a_job_that_does_not_inherit_the_environment_finds_its_parent_by_sweep_folder(multirun_job, outputs,
+                                                                                     monkeypatch):
+    monkeypatch.delenv(PARENT_RUN_ENV, raising=False)
+    uri = f"sqlite:///{outputs}/mlflow.db"
+    outputs.mkdir(parents=True, exist_ok=True)
+    mlflow.set_tracking_uri(uri)
+    client = MlflowClient(uri)
+    experiment = client.create_experiment("follow")
+    sweep_dir = str(multirun_job.hydra.sweep.dir)
+    client.create_run(experiment, tags={"touchlab.multirun": "true", "touchlab.sweep_dir": sweep_dir + "_other"})
+    parent = client.create_run(experiment, tags={"touchlab.multirun": "true", "touchlab.sweep_dir": sweep_dir})
+    client.create_run(experiment, tags={"touchlab.sweep_dir": sweep_dir})  # a child, not a parent
+    assert multirun_parent(experiment) == parent.info.run_id
+    monkeypatch.setenv(PARENT_RUN_ENV, "from-the-environment")
+    assert multirun_parent(experiment) == "from-the-environment"  # the inherited id wins
+
+
+def test_a_single_run_has_no_parent(outputs, monkeypatch):
+    monkeypatch.delenv(PARENT_RUN_ENV, raising=False)
+    assert not HydraConfig.initialized()
+    assert multirun_parent("0") is None
