@@ -38,17 +38,32 @@ class PinLattice:
         return len(self.base)
 
 
-def pin_lattice(pad_radius: float, rings: int, max_polar: float, length: float) -> PinLattice:
-    """Map ``hex_lattice(rings)`` onto the hemisphere: planar radius ∝ arc length, outermost ring at ``max_polar``."""
-    flat = hex_lattice(rings)
+def hex_ring(points: np.ndarray) -> np.ndarray:
+    """Which hexagonal ring (0 = centre) each point of a unit-spacing ``hex_lattice`` lies on."""
+    r = np.rint(points[:, 1] / (np.sqrt(3.0) / 2.0))
+    q = np.rint(points[:, 0] - r / 2.0)
+    return np.maximum.reduce([np.abs(q), np.abs(r), np.abs(q + r)]).astype(int)
+
+
+def on_hemisphere(flat: np.ndarray, pad_radius: float, rings: int, max_polar: float) -> tuple[np.ndarray, np.ndarray]:
+    """Planar lattice points → points on the hemisphere (tip at the origin) and their inward normals.
+
+    Planar radius maps to polar angle (arc length): radius ``rings`` lands at ``max_polar``.
+    """
     radius = np.hypot(flat[:, 0], flat[:, 1])
     azimuth = np.arctan2(flat[:, 1], flat[:, 0])
     polar = radius / rings * max_polar
     sin_p, cos_p = np.sin(polar), np.cos(polar)
-    base = np.stack([
+    points = np.stack([
         pad_radius * sin_p * np.cos(azimuth),
         pad_radius * sin_p * np.sin(azimuth),
         pad_radius * (1.0 - cos_p),
     ], axis=1)
-    normal = np.stack([-sin_p * np.cos(azimuth), -sin_p * np.sin(azimuth), cos_p], axis=1)
+    normals = np.stack([-sin_p * np.cos(azimuth), -sin_p * np.sin(azimuth), cos_p], axis=1)
+    return points, normals
+
+
+def pin_lattice(pad_radius: float, rings: int, max_polar: float, length: float) -> PinLattice:
+    """Map ``hex_lattice(rings)`` onto the hemisphere: planar radius ∝ arc length, outermost ring at ``max_polar``."""
+    base, normal = on_hemisphere(hex_lattice(rings), pad_radius, rings, max_polar)
     return PinLattice(base, normal, float(length))
