@@ -1,9 +1,10 @@
 """Images per second of the simulated TacTip during taps on the disk's 12 o'clock edge.
 
-Usage: .venv/bin/python benchmarks/bench_sensor.py [--taps 50] [--repeats 7]
+Usage: .venv/bin/python benchmarks/bench_sensor.py [--taps 50] [--repeats 7] [--flex-taps 10] [--flex-repeats 3]
 Each repeat runs ``--taps`` full taps (robot moves + one sensor read per frame, ~21 frames each) at
 random (r, θ) on the edge; the rate counts every frame of the tap, so it includes the robot and
-MuJoCo kinematics, not just the sensor model.
+MuJoCo kinematics, not just the sensor model. The soft-pad reference ``tactip_flex`` is timed the
+same way with fewer taps and reported in taps/s as well (``--flex-taps 0`` skips it).
 """
 from __future__ import annotations
 
@@ -21,9 +22,9 @@ from touchlab.pose import Pose
 from touchlab.rig import build_rig
 
 
-def bench(height_source: str, taps: int, repeats: int) -> list[float]:
-    """Images/s of each repeat for one height source."""
-    cfg = compose("show", [f"sensor.height_source={height_source}"])
+def bench(overrides: list[str], taps: int, repeats: int) -> list[float]:
+    """Images/s of each repeat for one sensor configuration."""
+    cfg = compose("show", overrides)
     tap = Tap()
     rates = []
     with build_rig(cfg) as rig:
@@ -46,12 +47,19 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--taps", type=int, default=50, help="taps per repeat")
     parser.add_argument("--repeats", type=int, default=7, help="timed repeats per path (median reported)")
+    parser.add_argument("--flex-taps", type=int, default=10, help="tactip_flex taps per repeat (0 = skip)")
+    parser.add_argument("--flex-repeats", type=int, default=3, help="tactip_flex timed repeats")
     args = parser.parse_args()
     print(f"machine: {platform.machine()}, {platform.processor() or platform.platform()}, python {platform.python_version()}")
-    print(f"{'path':<14}{'images/s (median)':>19}{'min':>9}{'max':>9}   repeats x taps")
-    for source in ("raster", "depth_camera"):
-        rates = bench(source, args.taps, args.repeats)
-        print(f"{source:<14}{np.median(rates):>19.0f}{min(rates):>9.0f}{max(rates):>9.0f}   {len(rates)} x {args.taps}")
+    print(f"{'path':<14}{'images/s (median)':>19}{'min':>9}{'max':>9}{'taps/s':>9}   repeats x taps")
+    cases = [("raster", ["sensor.height_source=raster"], args.taps, args.repeats),
+             ("depth_camera", ["sensor.height_source=depth_camera"], args.taps, args.repeats)]
+    if args.flex_taps > 0:
+        cases.append(("tactip_flex", ["sensor=tactip_flex"], args.flex_taps, args.flex_repeats))
+    for label, overrides, taps, repeats in cases:
+        rates = bench(overrides, taps, repeats)
+        median = np.median(rates)
+        print(f"{label:<14}{median:>19.0f}{min(rates):>9.0f}{max(rates):>9.0f}{median / 21:>9.2f}   {len(rates)} x {taps}")
 
 
 if __name__ == "__main__":

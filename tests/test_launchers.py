@@ -65,3 +65,16 @@ def test_a_single_run_has_no_parent(outputs, monkeypatch):
     monkeypatch.delenv(PARENT_RUN_ENV, raising=False)
     assert not HydraConfig.initialized()
     assert multirun_parent("0") is None
+
+
+def test_a_local_store_keeps_its_artifacts_beside_it_wherever_a_job_starts(outputs, tmp_path):
+    elsewhere = tmp_path / "launched_from_here"
+    elsewhere.mkdir()
+    proc = subprocess.run([TOUCHLAB, "follow", "perception=oracle", "max_steps=3"], capture_output=True, text=True,
+                          env=cli_env(outputs), cwd=elsewhere, timeout=300)
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    assert not (elsewhere / "mlruns").exists()
+    mlflow.set_tracking_uri(f"sqlite:///{outputs}/mlflow.db")
+    (run,) = mlflow.search_runs(experiment_names=["follow"], output_format="list")
+    stored = Path(run.info.artifact_uri.removeprefix("file://"))
+    assert stored.is_relative_to(outputs / "mlartifacts" / "follow") and (stored / "trajectory.png").is_file()

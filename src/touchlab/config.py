@@ -29,7 +29,7 @@ def _find_conf_dir() -> Path:
 
 CONF_DIR: Path = _find_conf_dir()
 
-JOBS = ("show", "collect", "import", "train", "evaluate", "follow", "reproduce", "report")
+JOBS = ("show", "collect", "import", "train", "evaluate", "follow", "reproduce", "report", "calibrate")
 JOB_MODULES = {"import": "import_data"}  # job names that are Python keywords
 
 

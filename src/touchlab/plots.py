@@ -99,3 +99,32 @@ def follow_trajectory(outline: np.ndarray, closed: bool, xy: np.ndarray, yaw: np
     ax.set_title(title, fontsize=9)
     ax.legend(loc="best", fontsize=7)
     return fig
+
+
+def pin_field_quiver(reference_pins: np.ndarray, panels: list[tuple[str, list[tuple[str, np.ndarray, str]]]],
+                     image_shape: tuple[int, int], scale: float = 1.0) -> plt.Figure:
+    """Pin-displacement fields as arrows from the rest pins, several fields overlaid per panel.
+
+    ``panels`` is a list of (title, [(label, field (pins, 2) px, colour), ...]); image coordinates
+    (column right, row down), arrows ``scale`` times their pixel length.
+    """
+    columns = min(4, len(panels))
+    rows = -(-len(panels) // columns)
+    fig, axes = plt.subplots(rows, columns, figsize=(3.4 * columns, 3.5 * rows), squeeze=False)
+    for ax in axes.flat:
+        ax.axis("off")
+    x, y = reference_pins[:, 0], reference_pins[:, 1]
+    for ax, (title, fields) in zip(axes.flat, panels):
+        ax.scatter(x, y, s=3, c="0.6")
+        for label, field, colour in fields:
+            ax.quiver(x, y, field[:, 0] * scale, field[:, 1] * scale, color=colour, angles="xy",
+                      scale_units="xy", scale=1.0, width=0.006, label=label)
+        ax.set_xlim(0, image_shape[1])
+        ax.set_ylim(image_shape[0], 0)
+        ax.set_aspect("equal")
+        ax.set_title(title, fontsize=8)
+    handles, labels = axes.flat[0].get_legend_handles_labels()
+    if handles:
+        fig.legend(handles, labels, loc="lower center", ncol=len(labels), fontsize=8)
+    fig.tight_layout(rect=(0, 0.04, 1, 1))
+    return fig

@@ -22,7 +22,7 @@ from omegaconf.errors import InterpolationResolutionError
 
 import touchlab.config  # noqa: F401  (registers the tl.abspath resolver the tracking URI uses)
 from touchlab import __version__
-from touchlab.tracking import PARENT_RUN_ENV, configure, fail_dead_runs
+from touchlab.tracking import PARENT_RUN_ENV, configure, ensure_experiment, fail_dead_runs
 
 
 class MultirunParent(Callback):
@@ -43,8 +43,7 @@ class MultirunParent(Callback):
         self.uri = configure(config)
         client = MlflowClient(self.uri)
         name = str(config.tracking.experiment)
-        experiment = client.get_experiment_by_name(name)
-        self.experiment_id = experiment.experiment_id if experiment else client.create_experiment(name)
+        self.experiment_id = ensure_experiment(name, self.uri)
         job = str(config.hydra.job.name)
         overrides = list(OmegaConf.to_container(config.hydra.overrides.task, resolve=False))
         try:  # Hydra caches ${now:...}, so this is the folder the sweeper will use

@@ -60,6 +60,32 @@ def configure(cfg: DictConfig) -> str:
     return uri
 
 
+def ensure_experiment(name: str, uri: str) -> str:
+    """The id of experiment ``name`` in the store at ``uri``, created if missing.
+
+    A local SQLite store keeps its artifacts beside the database (``<db folder>/mlartifacts/<id>``);
+    MLflow's own default is ``./mlruns`` of whatever folder a job was started from, which scatters
+    one store's artifacts over every launch directory. A server chooses its own artifact root.
+    """
+    from mlflow.exceptions import MlflowException
+    from mlflow.tracking import MlflowClient
+
+    client = MlflowClient(uri)
+    found = client.get_experiment_by_name(name)
+    if found is not None:
+        return found.experiment_id
+    location = None
+    if uri.startswith("sqlite:///"):
+        location = (Path(uri.removeprefix("sqlite:///")).parent / "mlartifacts" / name).resolve().as_uri()
+    try:
+        return client.create_experiment(name, artifact_location=location)
+    except MlflowException:  # created meanwhile by a parallel job of the same sweep
+        found = client.get_experiment_by_name(name)
+        if found is None:
+            raise
+        return found.experiment_id
+
+
 def _check_server(uri: str) -> None:
     import urllib.error
     import urllib.request
@@ -186,7 +212,7 @@ def tracked_run(cfg: DictConfig, job: str, run_name: str | None = None,
     nested = nested or mlflow.active_run() is not None
     uri = configure(cfg)
     if not nested:
-        experiment = mlflow.set_experiment(str(cfg.tracking.experiment))
+        experiment = mlflow.set_experiment(experiment_id=ensure_experiment(str(cfg.tracking.experiment), uri))
         fail_dead_runs(experiment.experiment_id, job)
     tags = {"touchlab.job": job, "touchlab.version": __version__, "touchlab.run_dir": str(run_dir()),
             "touchlab.pid": str(os.getpid()), "touchlab.host": socket.gethostname()}

@@ -1,0 +1,38 @@
+# touchlab calibrate: fit tactip_sim's constants to the soft-pad reference tactip_flex (DESIGN.md §3).
+# The same presses and slides on the disk edge go through both sensors; their pin-displacement
+# fields are compared and the constants in `fit` searched (bounded Powell) to match them.
+#   touchlab calibrate                      # fits, logs to MLflow, writes the values into conf/sensor/tactip_sim.yaml
+#   touchlab calibrate install=false        # only writes <run dir>/tactip_sim_calibrated.yaml
+defaults:
+  - base
+  - object: disk
+  - robot: sim
+  - sensor: tactip_sim             # the fast sensor whose constants are fitted
+  - sensor@reference: tactip_flex  # the reference it is fitted to
+  - override hydra/launcher: joblib
+  - _self_
+hydra:
+  job:
+    name: calibrate
+tracking:
+  experiment: calibrate
+contour_angle_deg: 90.0            # the disk's 12 o'clock edge, where the training taps are
+taps:                              # presses: every combination
+  r_mm: [-6.0, -3.0, 0.0, 3.0, 6.0]
+  theta_deg: [-30.0, 0.0, 30.0]
+  depth_mm: [1.5, 3.0]             # tip depth below the surface at the bottom of the press
+slides:                            # a press then a slide, one per direction of the sensor frame
+  directions_deg: [0.0, 90.0, 180.0, 270.0]
+  r_mm: 0.0
+  depth_mm: 1.5                    # the paper's sliding depth
+  distance_mm: 6.0
+  frames: 10
+fit: [membrane_sigma_mm, pin_length_mm, shear_max_mm, shear_length_mm]
+bounds:
+  membrane_sigma_mm: [0.5, 8.0]
+  pin_length_mm: [0.5, 8.0]
+  shear_max_mm: [0.0, 5.0]
+  shear_length_mm: [0.05, 30.0]
+max_evaluations: 300
+install: true                      # also write the fitted values into conf/sensor/tactip_sim.yaml (the default)
+quiver_contacts: 8                 # contacts drawn in the quiver plot

@@ -1,0 +1,145 @@
+"""Calibrating the fast sensor against the reference one: the same contacts, pin fields compared.
+
+A *contact* is a press onto the edge (r, θ, depth) or a press followed by a slide in one
+direction of the sensor frame. Each sensor's *pin field* at the end of a contact is the image
+displacement of every pin from its rest place ((pins, 2) pixels: ``last_pins − reference_pins``).
+The fit looks for the ``tactip_sim`` constants whose fields match ``tactip_flex``'s over the set,
+by least squares on the fields (direction and size), and reports the cosine similarity per contact.
+"""
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.optimize import minimize
+
+from touchlab.contour import Contour
+from touchlab.pose import Pose
+from touchlab.robot.base import RobotBackend
+from touchlab.sensor.base import SensorBackend
+
+MM = 1e-3
+PRESS_FRAMES = 10  # frames of the press from above the surface to the contact depth
+HOLD_FRAMES = 2  # frames held at the bottom before the field is read (the reference settles)
+
+
+@dataclass(frozen=True)
+class Contact:
+    """One calibration contact on the edge: ``r`` (m, + off the object), ``theta`` (rad), ``depth`` (m)
+    below the surface; a slide adds ``slide_direction`` (rad in the sensor frame) and its distance."""
+
+    r: float
+    theta: float
+    depth: float
+    slide_direction: float | None = None
+    slide_distance: float = 0.0
+    slide_frames: int = 0
+
+    @property
+    def kind(self) -> str:
+        return "tap" if self.slide_direction is None else "slide"
+
+    @property
+    def label(self) -> str:
+        text = f"r {self.r / MM:+.0f} mm, θ {math.degrees(self.theta):+.0f}°, {self.depth / MM:.1f} mm deep"
+        if self.slide_direction is not None:
+            text += f", slide {math.degrees(self.slide_direction):.0f}°"
+        return text
+
+
+def contact_set(r_mm: Sequence[float], theta_deg: Sequence[float], depth_mm: Sequence[float],
+                slide_directions_deg: Sequence[float], slide_r_mm: float, slide_depth_mm: float,
+                slide_distance_mm: float, slide_frames: int) -> list[Contact]:
+    """Every (r, θ, depth) press, then one slide per direction."""
+    taps = [Contact(r * MM, math.radians(t), d * MM) for d in depth_mm for r in r_mm for t in theta_deg]
+    slides = [Contact(slide_r_mm * MM, 0.0, slide_depth_mm * MM, math.radians(a), slide_distance_mm * MM,
+                      int(slide_frames)) for a in slide_directions_deg]
+    return taps + slides
+
+
+def run_contact(robot: RobotBackend, sensor: SensorBackend, contour: Contour, index: int, contact: Contact,
+                start_above: float = 1.5 * MM) -> np.ndarray:
+    """Press (and slide) ``sensor`` through ``contact`` at contour point ``index``; its pin field (pixels)."""
+    pose = contour.edge_pose(index, contact.r, contact.theta)
+    top = robot.surface_z
+    robot.move_to(pose.moved(z=top + start_above))
+    sensor.reset(seed=0)
+    sensor.read()
+    for z in np.linspace(top + start_above, top - contact.depth, PRESS_FRAMES + 1)[1:]:
+        robot.move_to(pose.moved(z=float(z)))
+        sensor.read()
+    for _ in range(HOLD_FRAMES):
+        sensor.read()
+    if contact.slide_direction is not None:
+        bottom = robot.pose
+        heading = bottom.yaw + contact.slide_direction
+        for k in range(1, contact.slide_frames + 1):
+            step = contact.slide_distance * k / contact.slide_frames
+            robot.move_to(bottom.moved(x=bottom.x + step * math.cos(heading), y=bottom.y + step * math.sin(heading)))
+            sensor.read()
+    field = np.asarray(sensor.last_pins, dtype=float) - np.asarray(sensor.reference_pins, dtype=float)
+    robot.move_to(robot.pose.moved(z=top + start_above))
+    return field
+
+
+def cosine_similarity(a: np.ndarray, b: np.ndarray) -> float:
+    """Cosine of the angle between two pin fields taken as flat vectors (1 = same pattern); 0 if either is 0."""
+    a, b = np.ravel(a), np.ravel(b)
+    norm = float(np.linalg.norm(a) * np.linalg.norm(b))
+    return float(a @ b / norm) if norm > 0 else 0.0
+
+
+def similarities(reference: Sequence[np.ndarray], fields: Sequence[np.ndarray]) -> np.ndarray:
+    """Per-contact cosine similarity."""
+    return np.array([cosine_similarity(r, f) for r, f in zip(reference, fields)])
+
+
+def relative_error(reference: Sequence[np.ndarray], fields: Sequence[np.ndarray]) -> float:
+    """Σ‖f − f_ref‖² / Σ‖f_ref‖² over the contacts: 0 when the fields match in direction and size."""
+    num = sum(float(np.sum((f - r) ** 2)) for r, f in zip(reference, fields))
+    den = sum(float(np.sum(r ** 2)) for r in reference)
+    return num / den if den > 0 else float("inf")
+
+
+@dataclass(frozen=True)
+class FitResult:
+    """The fitted constants, the fields they give, and how the search went."""
+
+    values: dict[str, float]
+    fields: list[np.ndarray]
+    error: float
+    evaluations: int
+
+
+def fit_constants(measure: Callable[[dict[str, float]], list[np.ndarray]], reference: list[np.ndarray],
+                  start: dict[str, float], bounds: dict[str, tuple[float, float]], max_evaluations: int,
+                  progress: Callable[[int, float], None] | None = None) -> FitResult:
+    """Minimise :func:`relative_error` over the constants named in ``start`` (bounded Powell search).
+
+    ``measure(values)`` returns the fast sensor's fields for the contact set with those values.
+    """
+    names = list(start)
+    lo = np.array([bounds[n][0] for n in names], dtype=float)
+    hi = np.array([bounds[n][1] for n in names], dtype=float)
+    cache: dict[tuple[float, ...], tuple[float, list[np.ndarray]]] = {}
+
+    def unpack(x: np.ndarray) -> dict[str, float]:
+        return {n: float(v) for n, v in zip(names, np.clip(x, lo, hi))}
+
+    def objective(x: np.ndarray) -> float:
+        key = tuple(np.round(np.clip(x, lo, hi), 6))
+        if key not in cache:
+            fields = measure(unpack(np.array(key)))
+            cache[key] = (relative_error(reference, fields), fields)
+            if progress is not None:
+                progress(len(cache), min(v[0] for v in cache.values()))
+        return cache[key][0]
+
+    x0 = np.clip([start[n] for n in names], lo, hi)
+    result = minimize(objective, x0, method="Powell", bounds=list(zip(lo, hi)),
+                      options={"maxfev": int(max_evaluations), "xtol": 1e-3, "ftol": 1e-4})
+    best = min(cache, key=lambda k: cache[k][0])
+    del result
+    return FitResult(unpack(np.array(best)), cache[best][1], cache[best][0], len(cache))

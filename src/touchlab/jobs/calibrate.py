@@ -1,0 +1,215 @@
+"""``touchlab calibrate``: fit the fast sensor's constants to the soft-pad reference (issue: sensor fidelity).
+
+Runs a fixed set of edge contacts (presses over r, θ and depth; slides in four directions)
+through ``reference`` (``tactip_flex``) once and through ``sensor`` (``tactip_sim``) for every
+trial set of constants, compares the pin-displacement fields, keeps the constants that match best
+and writes them to a YAML (and, with ``install=true``, into the sensor's own config file, which
+every job uses by default). Before/after similarities, per-contact numbers and a quiver plot of
+the fields go to MLflow.
+"""
+from __future__ import annotations
+
+import csv
+import datetime
+import math
+import re
+import time
+from pathlib import Path
+
+import numpy as np
+from omegaconf import DictConfig, OmegaConf
+from tqdm import tqdm
+
+from touchlab.calibration import Contact, contact_set, fit_constants, relative_error, run_contact, similarities
+from touchlab.config import CONF_DIR
+from touchlab.errors import TouchlabError
+from touchlab.files import atomic_open, atomic_write_text
+from touchlab.plugins import build_kind
+from touchlab.rig import build_rig
+from touchlab.tracking import log_figure, run_dir, tracked_run
+from touchlab.validate import check_number, check_range
+
+CALIBRATION_NOTE = "# calibration:"
+
+
+def validate(cfg: DictConfig) -> None:
+    """The contact set, the fitted keys and their bounds, before any simulation."""
+    for key in ("r_mm", "theta_deg", "depth_mm"):
+        values = cfg.taps[key]
+        if isinstance(values, str) or not hasattr(values, "__len__") or not values:
+            raise TouchlabError(f"taps.{key}={values!r}: must be a non-empty list of numbers")
+        for v in values:
+            check_number(f"taps.{key}", v, *({"r_mm": (-15, 15), "theta_deg": (-90, 90), "depth_mm": (0.1, 5)}[key]))
+    for v in cfg.slides.directions_deg:
+        check_number("slides.directions_deg", v, -360, 360)
+    check_number("slides.r_mm", cfg.slides.r_mm, -15, 15)
+    check_number("slides.depth_mm", cfg.slides.depth_mm, 0.1, 5)
+    check_number("slides.distance_mm", cfg.slides.distance_mm, 0, 50, open_lo=True)
+    check_number("slides.frames", cfg.slides.frames, 1, 200, integer=True)
+    check_number("max_evaluations", cfg.max_evaluations, 1, integer=True)
+    check_number("quiver_contacts", cfg.quiver_contacts, 0, integer=True)
+    check_number("contour_angle_deg", cfg.contour_angle_deg, -360, 360)
+    if not cfg.fit:
+        raise TouchlabError("fit=[]: name at least one sensor key to fit, e.g. fit=[membrane_sigma_mm]")
+    for key in cfg.fit:
+        if key not in cfg.sensor:
+            raise TouchlabError(f"fit lists {key!r}, which is not a key of sensor={cfg.sensor.name}; "
+                                f"its keys: {', '.join(k for k in cfg.sensor if not k.startswith('_'))}")
+        if key not in cfg.bounds:
+            raise TouchlabError(f"fit lists {key!r} but bounds.{key} is missing: add bounds.{key}=[min,max]")
+        lo, hi = check_range(f"bounds.{key}", cfg.bounds[key])
+        if not lo < hi:
+            raise TouchlabError(f"bounds.{key}=[{lo:g}, {hi:g}]: the minimum must be below the maximum")
+
+
+def contacts_from(cfg: DictConfig) -> list[Contact]:
+    return contact_set(list(cfg.taps.r_mm), list(cfg.taps.theta_deg), list(cfg.taps.depth_mm),
+                       list(cfg.slides.directions_deg), float(cfg.slides.r_mm), float(cfg.slides.depth_mm),
+                       float(cfg.slides.distance_mm), int(cfg.slides.frames))
+
+
+def run(cfg: DictConfig) -> dict[str, float]:
+    validate(cfg)
+    out = run_dir()
+    out.mkdir(parents=True, exist_ok=True)
+    contacts = contacts_from(cfg)
+    fitted_keys = [str(k) for k in cfg.fit]
+    with tracked_run(cfg, "calibrate", run_name=f"calibrate-{cfg.sensor.name}-to-{cfg.reference.name}") as mlrun, \
+            build_rig(cfg) as rig:
+        contour = rig.object.contour
+        index = contour.index_facing(math.radians(float(cfg.contour_angle_deg)))
+        reference = build_kind("sensor", cfg.reference, world=rig.world)
+        began = time.perf_counter()
+        target = [run_contact(rig.robot, reference, contour, index, c)
+                  for c in tqdm(contacts, desc=f"reference {cfg.reference.name}", unit="contact")]
+        reference_seconds = time.perf_counter() - began
+        reference_pins = np.asarray(reference.reference_pins)
+        reference.close()
+
+        def measure(values: dict[str, float]) -> list[np.ndarray]:
+            sensor_cfg = OmegaConf.merge(cfg.sensor, values)
+            sensor = build_kind("sensor", sensor_cfg, world=rig.world)
+            try:
+                return [run_contact(rig.robot, sensor, contour, index, c) for c in contacts]
+            finally:
+                sensor.close()
+
+        start = {k: float(cfg.sensor[k]) for k in fitted_keys}
+        before = measure(start)
+        bounds = {k: (float(cfg.bounds[k][0]), float(cfg.bounds[k][1])) for k in fitted_keys}
+        bar = tqdm(total=int(cfg.max_evaluations), desc="fit", unit="trial")
+
+        def progress(count: int, best: float) -> None:
+            bar.n = min(count, bar.total)
+            bar.set_postfix(error=f"{best:.3f}")
+            bar.refresh()
+
+        fit = fit_constants(measure, target, start, bounds, int(cfg.max_evaluations), progress)
+        bar.close()
+        cos_before, cos_after = similarities(target, before), similarities(target, fit.fields)
+        kinds = np.array([c.kind for c in contacts])
+        metrics = _metrics(cos_before, cos_after, kinds, relative_error(target, before), fit.error)
+        metrics.update({f"fitted_{k}": v for k, v in fit.values.items()})
+        metrics.update({"evaluations": float(fit.evaluations), "reference_seconds": reference_seconds,
+                        "reference_contacts_per_s": len(contacts) / reference_seconds})
+        yaml_path = write_calibrated_yaml(cfg, fit.values, metrics, out, mlrun)
+        _write_contacts_csv(out / "contacts.csv", contacts, cos_before, cos_after)
+        from touchlab.plots import pin_field_quiver
+
+        shown = _quiver_selection(contacts, int(cfg.quiver_contacts))
+        panels = [(f"{contacts[i].label}\ncos {cos_before[i]:.2f} → {cos_after[i]:.2f}",
+                   [(cfg.reference.name, target[i], "tab:red"), ("before", before[i], "tab:gray"),
+                    ("after", fit.fields[i], "tab:blue")]) for i in shown]
+        if panels:
+            fig = pin_field_quiver(reference_pins, panels, rig.sensor.image_shape, scale=2.0)
+            log_figure(fig, "pin_fields.png", local_dir=out)
+        installed = install(cfg, fit.values, metrics, mlrun) if cfg.install else None
+        if mlrun is not None:
+            import mlflow
+
+            mlflow.log_metrics(metrics)
+            mlflow.log_artifact(str(out / "contacts.csv"))
+            mlflow.log_artifact(str(yaml_path))
+    print(f"[touchlab calibrate] {len(contacts)} contacts ({int((kinds == 'tap').sum())} presses, "
+          f"{int((kinds == 'slide').sum())} slides); reference {cfg.reference.name} took {reference_seconds:.0f} s")
+    print(f"[touchlab calibrate] mean cosine similarity {metrics['cosine_before']:.3f} -> {metrics['cosine_after']:.3f} "
+          f"(presses {metrics['cosine_before_taps']:.3f} -> {metrics['cosine_after_taps']:.3f}, "
+          f"slides {metrics['cosine_before_slides']:.3f} -> {metrics['cosine_after_slides']:.3f}); "
+          f"field error {metrics['error_before']:.3f} -> {metrics['error_after']:.3f} after {fit.evaluations} trials")
+    print("[touchlab calibrate] fitted: " + ", ".join(f"{k}={v:.4g}" for k, v in fit.values.items()))
+    print(f"[touchlab calibrate] wrote {yaml_path}" + (f" and installed the values in {installed}" if installed else ""))
+    return metrics
+
+
+def _metrics(cos_before: np.ndarray, cos_after: np.ndarray, kinds: np.ndarray, error_before: float,
+             error_after: float) -> dict[str, float]:
+    metrics = {"cosine_before": float(cos_before.mean()), "cosine_after": float(cos_after.mean()),
+               "error_before": error_before, "error_after": error_after}
+    for kind in ("tap", "slide"):
+        chosen = kinds == kind
+        if chosen.any():
+            metrics[f"cosine_before_{kind}s"] = float(cos_before[chosen].mean())
+            metrics[f"cosine_after_{kind}s"] = float(cos_after[chosen].mean())
+            metrics[f"cosine_after_{kind}s_min"] = float(cos_after[chosen].min())
+    return metrics
+
+
+def _quiver_selection(contacts: list[Contact], count: int) -> list[int]:
+    """Up to ``count`` contacts spread over the set, the slides always among them."""
+    slides = [i for i, c in enumerate(contacts) if c.kind == "slide"]
+    taps = [i for i, c in enumerate(contacts) if c.kind == "tap"]
+    keep = max(0, count - len(slides))
+    chosen = [taps[int(round(j))] for j in np.linspace(0, len(taps) - 1, keep)] if keep and taps else []
+    return sorted(set(chosen)) + slides[:count]
+
+
+def _write_contacts_csv(path: Path, contacts: list[Contact], before: np.ndarray, after: np.ndarray) -> None:
+    with atomic_open(path, "w", newline="") as fh:
+        writer = csv.writer(fh)
+        writer.writerow(["kind", "r_mm", "theta_deg", "depth_mm", "slide_direction_deg", "cosine_before", "cosine_after"])
+        for c, b, a in zip(contacts, before, after):
+            direction = "" if c.slide_direction is None else f"{math.degrees(c.slide_direction):.0f}"
+            writer.writerow([c.kind, f"{c.r * 1e3:g}", f"{math.degrees(c.theta):g}", f"{c.depth * 1e3:g}", direction,
+                             f"{b:.4f}", f"{a:.4f}"])
+
+
+def _provenance(cfg: DictConfig, metrics: dict[str, float], mlrun: object) -> str:
+    run_id = getattr(getattr(mlrun, "info", None), "run_id", None)
+    return (f"calibrated to {cfg.reference.name} by touchlab calibrate on {datetime.date.today()}"
+            f"{f' (MLflow run {run_id})' if run_id else ''}: mean pin-field cosine "
+            f"{metrics['cosine_before']:.3f} -> {metrics['cosine_after']:.3f}")
+
+
+def write_calibrated_yaml(cfg: DictConfig, values: dict[str, float], metrics: dict[str, float], out: Path,
+                          mlrun: object) -> Path:
+    """The complete fast-sensor config with the fitted values, in the run folder."""
+    sensor = OmegaConf.to_container(OmegaConf.merge(cfg.sensor, {k: round(v, 4) for k, v in values.items()}))
+    text = f"# {_provenance(cfg, metrics, mlrun)}\n" + OmegaConf.to_yaml(sensor)
+    return atomic_write_text(out / f"{cfg.sensor.name}_calibrated.yaml", text)
+
+
+def install(cfg: DictConfig, values: dict[str, float], metrics: dict[str, float], mlrun: object) -> Path:
+    """Replace the fitted keys' values in ``conf/sensor/<name>.yaml`` in place.
+
+    Each line keeps its comment and gains a "calibrated" mark; one ``# calibration:`` line after
+    the file's header comment says where the values came from (replaced by a later calibration).
+    """
+    path = CONF_DIR / "sensor" / f"{cfg.sensor.name}.yaml"
+    if not path.is_file():
+        raise TouchlabError(f"install=true: {path} does not exist (sensor={cfg.sensor.name} comes from a plugin?); "
+                            "copy the values from the run folder's *_calibrated.yaml into its config, or install=false")
+    lines = [line for line in path.read_text().splitlines() if not line.startswith(CALIBRATION_NOTE)]
+    for key, value in values.items():
+        pattern = re.compile(rf"^{re.escape(key)}:(\s*)([^#]*?)(\s*)(#.*)?$")
+        matches = [i for i, line in enumerate(lines) if pattern.match(line)]
+        if not matches:
+            raise TouchlabError(f"install=true: {path} has no line '{key}: ...' to replace")
+        i = matches[0]
+        comment = (pattern.match(lines[i]).group(4) or "#").removesuffix(" (calibrated)")
+        head = f"{key}: {round(value, 4):g}"
+        lines[i] = f"{head:<29}{comment} (calibrated)" if comment != "#" else f"{head:<29}# (calibrated)"
+    header = next((i for i, line in enumerate(lines) if not line.startswith("#")), len(lines))
+    lines.insert(header, f"{CALIBRATION_NOTE} {_provenance(cfg, metrics, mlrun)}; fitted "
+                         f"{', '.join(values)} (bounds and contacts: conf/calibrate.yaml)")
+    atomic_write_text(path, "\n".join(lines) + "\n")
+    return path

@@ -1,0 +1,84 @@
+"""Calibration of tactip_sim against a reference: the comparison, the fit, and `touchlab calibrate` end to end."""
+import csv
+import math
+import shutil
+import subprocess
+
+import mlflow
+import numpy as np
+import pytest
+from omegaconf import OmegaConf
+
+from conftest import REPO, TOUCHLAB, cli_env
+from touchlab.calibration import Contact, contact_set, cosine_similarity, fit_constants, relative_error, run_contact
+from touchlab.robot.sim import SimRobot
+from touchlab.sensor.tactip_sim import TactipSim
+
+MM = 1e-3
+
+
+def test_cosine_similarity_and_relative_error_of_pin_fields():
+    field = np.random.default_rng(0).normal(size=(127, 2))
+    assert cosine_similarity(field, 3 * field) == pytest.approx(1.0)
+    assert cosine_similarity(field, -field) == pytest.approx(-1.0)
+    assert cosine_similarity(field, np.zeros_like(field)) == 0.0
+    assert relative_error([field], [field]) == 0.0 and relative_error([field], [2 * field]) == pytest.approx(1.0)
+
+
+def test_the_contact_set_is_every_press_then_one_slide_per_direction():
+    contacts = contact_set([-3, 0], [0, 30], [1.5], [0, 90, 180], 0.0, 1.5, 6.0, 10)
+    assert [c.kind for c in contacts] == ["tap"] * 4 + ["slide"] * 3
+    assert contacts[3].theta == pytest.approx(math.radians(30)) and contacts[5].slide_direction == pytest.approx(math.pi / 2)
+
+
+def test_the_fit_recovers_constants_a_reference_was_made_with(world, disk):
+    """A tactip_sim with known constants as the reference: the search must find them again."""
+    robot = SimRobot(world)
+    contour, index = disk.contour, disk.contour.index_facing(math.pi / 2)
+    contacts = [Contact(r * MM, 0.0, 2.5 * MM) for r in (-3.0, 0.0, 3.0)]
+    contacts.append(Contact(-2 * MM, 0.0, 1.5 * MM, math.pi / 2, 4 * MM, 8))
+    truth = {"membrane_sigma_mm": 3.0, "shear_max_mm": 0.5}
+
+    def measure(values):
+        sensor = TactipSim(world, noise_std=0.0, **values)
+        return [run_contact(robot, sensor, contour, index, c) for c in contacts]
+
+    reference = measure(truth)
+    start = {"membrane_sigma_mm": 2.0, "shear_max_mm": 1.0}
+    fit = fit_constants(measure, reference, start, {"membrane_sigma_mm": (0.5, 6.0), "shear_max_mm": (0.0, 3.0)}, 120)
+    assert relative_error(reference, measure(start)) > 0.05  # the start is measurably wrong
+    assert fit.values["membrane_sigma_mm"] == pytest.approx(3.0, rel=0.03)
+    assert fit.values["shear_max_mm"] == pytest.approx(0.5, abs=0.03)
+    assert fit.error < 1e-3
+
+
+@pytest.mark.integration
+def test_touchlab_calibrate_fits_logs_and_installs_the_values(tmp_path, outputs):
+    conf = tmp_path / "conf"
+    shutil.copytree(REPO / "conf", conf)
+    env = cli_env(outputs) | {"TOUCHLAB_CONF": str(conf)}
+    proc = subprocess.run([TOUCHLAB, "calibrate", "taps.r_mm=[-3,0]", "taps.theta_deg=[0]", "taps.depth_mm=[2.5]",
+                           "slides.directions_deg=[90]", "max_evaluations=12", "fit=[membrane_sigma_mm]"],
+                          capture_output=True, text=True, env=env, timeout=600)
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    mlflow.set_tracking_uri(f"sqlite:///{outputs}/mlflow.db")
+    (run,) = mlflow.search_runs(experiment_names=["calibrate"], output_format="list")
+    m = run.data.metrics
+    assert run.info.status == "FINISHED" and m["evaluations"] >= 1
+    assert m["error_after"] <= m["error_before"] and -1 <= m["cosine_before"] <= 1 and -1 <= m["cosine_after"] <= 1
+    assert {"cosine_before_taps", "cosine_after_slides"} <= set(m)
+    sigma = m["fitted_membrane_sigma_mm"]
+    assert 0.5 <= sigma <= 8.0
+    artifacts = {a.path for a in mlflow.MlflowClient().list_artifacts(run.info.run_id)}
+    assert {"pin_fields.png", "contacts.csv", "tactip_sim_calibrated.yaml"} <= artifacts
+    run_folder = next((outputs / "runs" / "calibrate").iterdir())
+    with open(run_folder / "contacts.csv") as fh:
+        rows = list(csv.DictReader(fh))
+    assert [r["kind"] for r in rows] == ["tap", "tap", "slide"]
+    assert OmegaConf.load(run_folder / "tactip_sim_calibrated.yaml").membrane_sigma_mm == pytest.approx(sigma, abs=1e-4)
+    installed = (conf / "sensor" / "tactip_sim.yaml").read_text()
+    assert f"membrane_sigma_mm: {round(sigma, 4):g}" in installed
+    assert "# calibration: calibrated to tactip_flex" in installed and run.info.run_id in installed
+    assert installed.count("# calibration:") == 1
+    assert OmegaConf.load(conf / "sensor" / "tactip_sim.yaml").membrane_sigma_mm == pytest.approx(round(sigma, 4))
+    assert (REPO / "conf" / "sensor" / "tactip_sim.yaml").read_text() != installed  # only the copy changed
