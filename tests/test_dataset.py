@@ -81,6 +81,19 @@ def test_resume_clean_and_mismatch(tmp_path):
         DatasetWriter(path, SHAPE, FRAMES, planned_taps=6, attrs={"object": "clover"})
 
 
+def test_resuming_with_another_sensor_config_is_refused(tmp_path):
+    sensor = "name: tactip_sim\nmembrane_sigma_mm: 2.0\nnoise_std: 3.0\n"
+    with DatasetWriter(tmp_path / "d.h5", SHAPE, FRAMES, planned_taps=4, attrs={"sensor": sensor, "seed": 1}) as w:
+        w.write_tap(tap_images(0), tap_labels(0))
+    with pytest.raises(TouchlabError, match=r"another sensor config \(differs in membrane_sigma_mm\)"):
+        DatasetWriter(tmp_path / "d.h5", SHAPE, FRAMES, planned_taps=4,
+                      attrs={"sensor": sensor.replace("2.0", "2.55"), "seed": 1})
+    with pytest.raises(TouchlabError, match=r"seed=1 \(wanted 2\)"):
+        DatasetWriter(tmp_path / "d.h5", SHAPE, FRAMES, planned_taps=4, attrs={"sensor": sensor, "seed": 2})
+    with DatasetWriter(tmp_path / "d.h5", SHAPE, FRAMES, planned_taps=4, attrs={"sensor": sensor, "seed": 1}) as w:
+        assert w.n_complete == 1  # the same sensor and seed resume
+
+
 WRITER_SCRIPT = textwrap.dedent(
     """
     import sys, time

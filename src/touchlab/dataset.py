@@ -142,9 +142,15 @@ class DatasetWriter:
             problems.append(f"frames×H×W {found} (wanted {self.tap_shape})")
         if "n_complete" not in f or "labels" not in f:
             problems.append("no n_complete/labels")
-        for key in ("object",):
+        for key in ("object", "seed"):
             if key in attrs and key in f.attrs and f.attrs[key] != attrs[key]:
-                problems.append(f"{key}={f.attrs[key]!r} (wanted {attrs[key]!r})")
+                stored = f.attrs[key].item() if hasattr(f.attrs[key], "item") else f.attrs[key]
+                problems.append(f"{key}={stored!r} (wanted {attrs[key]!r})")
+        if "sensor" in attrs and "sensor" in f.attrs:
+            changed = _changed_keys(str(f.attrs["sensor"]), str(attrs["sensor"]))
+            if changed:
+                problems.append(f"another sensor config (differs in {', '.join(changed)}), so resuming would mix "
+                                "two sensors in one dataset")
         if problems:
             f.close()
             self._release_lock()
@@ -386,3 +392,12 @@ def _lookup3(data: bytes) -> int:
         v[x] = ((v[x] ^ v[y]) - _rot(v[y], k)) & _M32
         a, b, c = v
     return c
+
+
+def _changed_keys(stored: str, wanted: str) -> list[str]:
+    """Top-level keys whose values differ between two YAML sensor configs."""
+    from omegaconf import OmegaConf
+
+    a = OmegaConf.to_container(OmegaConf.create(stored)) or {}
+    b = OmegaConf.to_container(OmegaConf.create(wanted)) or {}
+    return sorted(k for k in set(a) | set(b) if a.get(k) != b.get(k))
