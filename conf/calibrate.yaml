@@ -27,10 +27,11 @@ slides:                            # a press then a slide, one per direction of 
   depth_mm: 1.5                    # the paper's sliding depth
   distance_mm: 6.0
   frames: 10
-fit: [membrane_sigma_mm, pin_length_mm, shear_max_mm, shear_length_mm]
+fit: [membrane_sigma_mm, pin_length_mm, normal_push, shear_max_mm, shear_length_mm]
 bounds:
   membrane_sigma_mm: [0.5, 8.0]
   pin_length_mm: [0.5, 8.0]
+  normal_push: [0.0, 1.0]
   shear_max_mm: [0.0, 5.0]
   shear_length_mm: [0.05, 30.0]
 max_evaluations: 300

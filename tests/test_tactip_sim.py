@@ -216,3 +216,20 @@ def test_bad_config_names_the_key(world: World, key: str, value, words: str) -> 
     with pytest.raises(TouchlabError, match=words.replace("[", r"\[").replace("(", r"\(")) as info:
         TactipSim(world, **{key: value})
     assert "allowed" in str(info.value) or "choose" in str(info.value)
+
+
+def test_normal_push_moves_the_skin_along_its_inward_normal(world: World, disk: Disk) -> None:
+    """With normal_push = 1 a contact at the side of the pad pushes its pins towards the axis."""
+    pose = edge_pose(disk, 6 * MM, 0.0, 3.5 * MM)  # the pad just past the edge: contact at its side
+    tips = {}
+    for push in (0.0, 1.0):
+        sensor = TactipSim(world, noise_std=0.0, normal_push=push)
+        press(sensor, world, pose)
+        n = sensor.pin_count
+        tips[push] = sensor.pin_tips(sensor._operator @ sensor.indentation(pose))
+        touched = sensor.last_uplift > 0.2 * MM
+    assert touched.any()
+    radial = lambda t: np.hypot(t[touched, 0], t[touched, 1])  # noqa: E731
+    assert np.all(radial(tips[1.0]) < radial(tips[0.0]))  # moved towards the axis
+    assert np.all(tips[1.0][touched, 2] < tips[0.0][touched, 2])  # and lifted less
+    assert n == 127

@@ -97,10 +97,13 @@ def similarities(reference: Sequence[np.ndarray], fields: Sequence[np.ndarray]) 
 
 
 def relative_error(reference: Sequence[np.ndarray], fields: Sequence[np.ndarray]) -> float:
-    """Σ‖f − f_ref‖² / Σ‖f_ref‖² over the contacts: 0 when the fields match in direction and size."""
-    num = sum(float(np.sum((f - r) ** 2)) for r, f in zip(reference, fields))
-    den = sum(float(np.sum(r ** 2)) for r in reference)
-    return num / den if den > 0 else float("inf")
+    """Mean over the contacts of ‖f − f_ref‖² / ‖f_ref‖²: 0 when the fields match in direction and size.
+
+    Each contact counts alike, so the light touches (the pad just over the edge, whose small fields
+    a model must still tell apart) weigh as much as the deep presses.
+    """
+    terms = [float(np.sum((f - r) ** 2)) / float(np.sum(r ** 2)) for r, f in zip(reference, fields) if np.any(r)]
+    return float(np.mean(terms)) if terms else float("inf")
 
 
 @dataclass(frozen=True)

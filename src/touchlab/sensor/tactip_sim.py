@@ -77,6 +77,7 @@ class TactipSim(SensorBackend):
         image_size: Sequence[int] = (128, 128),
         shear_max_mm: float = 1.0,
         shear_length_mm: float = 2.0,
+        normal_push: float = 0.0,
         tilt_jitter_deg: float = 0.0,
         noise_std: float = 3.0,
         blur_px: float = 0.8,
@@ -102,6 +103,7 @@ class TactipSim(SensorBackend):
         shape = tuple(int(_check("image_size", s, 8, 4096)) for s in image_size)
         self.shear_max = _check("shear_max_mm", shear_max_mm, 0, pad_radius_mm) * MM
         self.shear_length = _check("shear_length_mm", shear_length_mm, 0, 1000, low_open=True) * MM
+        self.normal_push = _check("normal_push", normal_push, 0, 1)
         self.tilt_jitter = np.radians(_check("tilt_jitter_deg", tilt_jitter_deg, 0, 10))
         noise = _check("noise_std", noise_std, 0, 100)
         blur = _check("blur_px", blur_px, 0, 10)
@@ -212,7 +214,9 @@ class TactipSim(SensorBackend):
     def pin_tips(self, field: np.ndarray) -> np.ndarray:
         """Deformed pin tips (sensor frame, m) from the membrane field (w, ∂w/∂x, ∂w/∂y at the pins).
 
-        tip = base + w·ẑ + L·(inward normal tilted by the uplift gradient) + shear.
+        tip = base + w·((1 − p)·ẑ + p·n) + L·(inward normal tilted by the uplift gradient) + shear, with
+        p = ``normal_push``: 0 lifts the skin straight up, 1 pushes it along its inward normal n (as
+        a soft skin pressed by an edge at the side of the pad is).
         """
         n = len(self.lattice)
         w, grad_x, grad_y = field[:n], field[n:2 * n], field[2 * n:]
@@ -221,7 +225,11 @@ class TactipSim(SensorBackend):
         normal[:, 1] -= grad_y
         normal /= np.linalg.norm(normal, axis=1, keepdims=True)
         tips = self.lattice.base + self.lattice.length * normal
-        tips[:, 2] += w
+        if self.normal_push:  # the skin pushed along its inward normal rather than straight up
+            tips += (w * self.normal_push)[:, None] * self.lattice.normal
+            tips[:, 2] += w * (1.0 - self.normal_push)
+        else:
+            tips[:, 2] += w
         tips[:, :2] += self.shear
         return tips
 
