@@ -130,13 +130,13 @@ FOLLOW_TEXT = """
 ```
 
 One step of `touchlab follow` in simulation, timed inside the real loop (`touchlab.follow.follow`):
-*sense* is the robot motion with every simulated frame of the contact (a tap is 21 frames from
-1.5 mm above, down 5 mm and back; a slide move is 5 frames), *think* is the model's prediction on
-the contact's frames (tap: the 7 peak frames in one batch; slide: the last 2 frames of the move),
-the servo policy (Eq. 1) and the next pose. Oracle rows (ground truth instead of the CNN) separate
-the simulation's share. Target: ≤ 10 ms per step. Any trained cnn_a / cnn_b will do (the timing
-does not depend on the weights); the figures below used small ones trained on 120 simulated taps
-for 15–20 epochs, with a training job running on the machine at the same time.
+*sense* is the robot motion with every simulated frame of the contact (a tap from 1.5 mm above,
+down 5 mm and back, whose frames stop 3 frames after the peak: 14 of its 21; a slide move is 5
+frames), *think* is the model's prediction on the contact's frames (tap: the 7 peak frames in one
+batch; slide: the last 2 frames of the move), the servo policy (Eq. 1) and the next pose. Oracle
+rows (ground truth instead of the CNN) separate the simulation's share. Target: ≤ 10 ms per step.
+The models are the `cnn_a` / `cnn_b` of the last `touchlab reproduce` (the timing does not depend
+on the weights), with the calibrated `tactip_sim`.
 
 #### Measured
 
@@ -148,14 +148,14 @@ Setup: {setup}.
 
 {verdict}
 
-A tap cannot meet 10 ms in this simulation: its 21 frames alone (the paper's ~20-frame tap, each
-frame a full TacTip render) take longer than the target before any prediction, and the 7 peak
-frames cost ≈ 0.8 ms each through cnn_a (batching the 7 into one call saves little on one core).
-What the loop does to stay near the floor: one batched `predict` per contact, one torch thread,
-ground truth and every MLflow write outside the step (per-step metrics go to MLflow in one
-`log_batch` at the end of the run). Predicting only the peak frame would save ≈ 4.5 ms and
-still miss the target, so the paper's 7-frame average is kept. A slide step (5 frames, 2 predictions)
-is within the target. For scale: the paper's robot took about 1 s per tap.
+What keeps a tap step under 10 ms: the tap stops rendering once the 3 frames after its peak are in
+(the kept frames are bit-identical to a full tap's, tested), a tap's frames sample the height
+raster once (x, y and yaw do not change during a tap), the raster lookup is OpenCV's `remap`,
+the CNNs max-pool before their ReLU (same values, a quarter of the ReLU work), one batched
+`predict` per contact, ground truth and every MLflow write outside the step. A lone
+`touchlab follow` predicts with torch's default threads (both cores); in a 2-worker sweep joblib
+gives each job one thread, and a tap step then takes ≈ 10.5 ms (the 1-thread rows). For scale:
+the paper's robot took about 1 s per tap.
 """
 
 

@@ -139,6 +139,8 @@ class TactipSim(SensorBackend):
         self._operator = self._membrane_operator(sigma * (1.0 + 2.0 * compliance), cell)
 
         self._height_map = world.obj.height_map(RASTER_RESOLUTION) if self.height_source == "raster" else None
+        self._heights_key: tuple[float, float, float] | None = None
+        self._heights = np.zeros(0, dtype=np.float32)
         self._top = float(world.obj.height_map(RASTER_RESOLUTION).heights.max())
         self._sample_reach = float(np.sqrt(self._sample_x**2 + self._sample_y**2).max())
         self.reference_pins, self._reference_radius = self.camera.project(self.lattice.rest_tips)
@@ -191,10 +193,13 @@ class TactipSim(SensorBackend):
             if self.world.sensor_pose != pose:
                 self.world.set_sensor_pose(pose)
             return self.world.render_depth(self.grid_size)[self._inside]
-        c, s = np.cos(pose.yaw), np.sin(pose.yaw)
-        x = pose.x + c * self._sample_x - s * self._sample_y
-        y = pose.y + s * self._sample_x + c * self._sample_y
-        return self._height_map.sample(x, y)
+        key = (pose.x, pose.y, pose.yaw)
+        if key != self._heights_key:  # a tap's frames share x, y and yaw: sample the raster once
+            c, s = np.cos(pose.yaw), np.sin(pose.yaw)
+            x = pose.x + c * self._sample_x - s * self._sample_y
+            y = pose.y + s * self._sample_x + c * self._sample_y
+            self._heights, self._heights_key = self._height_map.sample(x, y), key
+        return self._heights.copy()
 
     def indentation(self, pose: Pose) -> np.ndarray:
         """Penetration h of the object into the pad at each sample (m), tilt and compliance included."""
