@@ -26,15 +26,16 @@ TOUCHLAB = str(Path(sys.executable).with_name("touchlab"))
 TARGET = 1.7
 
 
-def time_sweep(workers: int, steps: int) -> float:
-    """Wall seconds of a 4-job follow sweep with ``workers`` joblib workers; checks its 4 child runs."""
+def time_sweep(workers: int, steps: int) -> tuple[float, float, float]:
+    """A 4-job follow sweep with ``workers`` joblib workers: (wall s, s until the first job started,
+    s from the first job's start to the last one's end); checks its 4 child runs."""
     with tempfile.TemporaryDirectory() as tmp:
         env = dict(os.environ, TOUCHLAB_OUTPUTS=tmp)
         env.pop("MLFLOW_TRACKING_URI", None)
         args = [TOUCHLAB, "follow", "-m", "perception=oracle", "object=spiral", "policy.step_mm=1",
                 "r_init_mm=-2,-1,1,2", f"max_steps={steps}",
                 f"hydra.launcher.n_jobs={workers}"]
-        began = time.perf_counter()
+        began, epoch = time.perf_counter(), time.time()
         proc = subprocess.run(args, env=env, capture_output=True, text=True)
         seconds = time.perf_counter() - began
         if proc.returncode != 0:
@@ -45,7 +46,9 @@ def time_sweep(workers: int, steps: int) -> float:
         finished = sum(r.info.status == "FINISHED" for r in children)
         if len(children) != 4 or finished != 4:
             raise SystemExit(f"sweep with {workers} workers: {len(children)} child runs, {finished} FINISHED")
-    return seconds
+        first = min(r.info.start_time for r in children) / 1e3
+        last = max(r.info.end_time for r in children) / 1e3
+    return seconds, first - epoch, last - first
 
 
 def main() -> None:
@@ -53,15 +56,22 @@ def main() -> None:
     parser.add_argument("--steps", type=int, default=650, help="follow steps per job (1 mm steps: the spiral ends after ~660)")
     parser.add_argument("--repeats", type=int, default=1, help="timed sweeps per worker count (median)")
     args = parser.parse_args()
-    times = {}
+    times, starts, jobs = {}, {}, {}
     for workers in (1, 2):
-        times[workers] = statistics.median(time_sweep(workers, args.steps) for _ in range(args.repeats))
+        runs = [time_sweep(workers, args.steps) for _ in range(args.repeats)]
+        times[workers] = statistics.median(r[0] for r in runs)
+        starts[workers] = statistics.median(r[1] for r in runs)
+        jobs[workers] = statistics.median(r[2] for r in runs)
     speedup = times[1] / times[2]
     print(f"machine: {platform.machine()}, {os.cpu_count()} cores, Python {platform.python_version()}")
     print(f"4 follow jobs x {args.steps} steps (oracle, spiral, 1 mm steps), median of {args.repeats}:")
-    print(f"  1 worker : {times[1]:6.1f} s")
-    print(f"  2 workers: {times[2]:6.1f} s")
-    print(f"  speed-up : {speedup:.2f}x (target >= {TARGET}x) {'OK' if speedup >= TARGET else 'BELOW TARGET'}")
+    for w in (1, 2):
+        print(f"  {w} worker{'s' if w > 1 else ' '}: {times[w]:6.1f} s  (first job starts at {starts[w]:4.1f} s; "
+              f"jobs {jobs[w]:5.1f} s; after the last job {times[w] - starts[w] - jobs[w]:4.1f} s)")
+    print(f"  speed-up : {speedup:.2f}x (target >= {TARGET}x) {'OK' if speedup >= TARGET else 'BELOW TARGET'}; "
+          f"the jobs alone: {jobs[1] / jobs[2]:.2f}x")
+    print("  (1 worker runs the jobs inside the launching process; 2 workers are new processes that import")
+    print("   MLflow, MuJoCo, SciPy and Matplotlib first, which is the later start of the first job)")
 
 
 if __name__ == "__main__":
