@@ -141,8 +141,7 @@ def fit_constants(measure: Callable[[dict[str, float]], list[np.ndarray]], refer
         return cache[key][0]
 
     x0 = np.clip([start[n] for n in names], lo, hi)
-    result = minimize(objective, x0, method="Powell", bounds=list(zip(lo, hi)),
-                      options={"maxfev": int(max_evaluations), "xtol": 1e-3, "ftol": 1e-4})
-    best = min(cache, key=lambda k: cache[k][0])
-    del result
+    minimize(objective, x0, method="Powell", bounds=list(zip(lo, hi)),
+             options={"maxfev": int(max_evaluations), "xtol": 1e-3, "ftol": 1e-4})
+    best = min(cache, key=lambda k: cache[k][0])  # every trial is cached, whatever Powell returned
     return FitResult(unpack(np.array(best)), cache[best][1], cache[best][0], len(cache))

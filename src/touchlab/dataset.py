@@ -396,8 +396,6 @@ def _lookup3(data: bytes) -> int:
 
 def _changed_keys(stored: str, wanted: str) -> list[str]:
     """Top-level keys whose values differ between two YAML sensor configs."""
-    from omegaconf import OmegaConf
-
     a = OmegaConf.to_container(OmegaConf.create(stored)) or {}
     b = OmegaConf.to_container(OmegaConf.create(wanted)) or {}
     return sorted(k for k in set(a) | set(b) if a.get(k) != b.get(k))

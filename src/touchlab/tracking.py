@@ -63,7 +63,7 @@ def configure(cfg: DictConfig) -> str:
 def ensure_experiment(name: str, uri: str) -> str:
     """The id of experiment ``name`` in the store at ``uri``, created if missing.
 
-    A local SQLite store keeps its artifacts beside the database (``<db folder>/mlartifacts/<id>``);
+    A local SQLite store keeps its artifacts beside the database (``<db folder>/mlartifacts/<experiment name>``);
     MLflow's own default is ``./mlruns`` of whatever folder a job was started from, which scatters
     one store's artifacts over every launch directory. A server chooses its own artifact root.
     """

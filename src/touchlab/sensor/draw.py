@@ -36,6 +36,15 @@ class PinCamera:
         rows, cols = image_shape
         self.centre = np.array([(cols - 1) / 2.0, (rows - 1) / 2.0])
 
+    @classmethod
+    def fitted(cls, rest_tips: np.ndarray, image_shape: tuple[int, int], camera_height: float, dot_radius: float,
+               blur_px: float, noise_std: float) -> tuple["PinCamera", np.ndarray, np.ndarray]:
+        """A camera whose image the undeformed pins fill, with their pixel positions and dot radii."""
+        camera = cls(image_shape, camera_height, dot_radius, blur_px, noise_std)
+        camera.fit(rest_tips)
+        uv, radius = camera.project(rest_tips)
+        return camera, uv, radius
+
     def fit(self, tips: np.ndarray, fill: float = 0.9) -> None:
         """Set the focal length so the outermost of ``tips`` lands at ``fill`` of the half-image."""
         lateral = np.hypot(tips[:, 0], tips[:, 1]) / (self.camera_height - tips[:, 2])

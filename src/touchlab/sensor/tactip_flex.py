@@ -157,9 +157,8 @@ class TactipFlex(SensorBackend):
 
         self.pad_radius = radius
         self.lattice: PinLattice = pin_lattice(radius, rings, max_polar, length)
-        self.camera = PinCamera(shape, camera_height, dot_radius, blur, noise)
-        self.camera.fit(self.lattice.rest_tips)
-        self.reference_pins, self._reference_radius = self.camera.project(self.lattice.rest_tips)
+        self.camera, self.reference_pins, self._reference_radius = PinCamera.fitted(
+            self.lattice.rest_tips, shape, camera_height, dot_radius, blur, noise)
         self._clean_reference: np.ndarray | None = None
 
         vertices, self._triangles, self._pins = pad_mesh(radius, rings, max_polar, self.skin_radius)
@@ -289,8 +288,8 @@ class TactipFlex(SensorBackend):
 
     def _at_rest(self, pose: Pose) -> bool:
         """No contact possible and the skin not moving: physics can be skipped for this frame."""
-        clear = pose.z - self.skin_radius > self._top + 1e-3 and (self._pad_pose is None or
-                                                                  self._pad_pose.z - self.skin_radius > self._top + 1e-3)
+        lowest = min(pose.z, (self._pad_pose or pose).z)  # this frame's pad moves between the two poses
+        clear = lowest - self.skin_radius > self._top + 1e-3
         return clear and float(np.abs(self.data.qvel[self._skin_dofs]).max(initial=0.0)) < REST_SPEED
 
     # --- reading -------------------------------------------------------------------------------

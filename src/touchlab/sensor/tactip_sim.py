@@ -118,8 +118,8 @@ class TactipSim(SensorBackend):
             )
         self.pad_radius = radius
         self.lattice: PinLattice = pin_lattice(radius, rings, max_polar, length)
-        self.camera = PinCamera(shape, camera_height, dot_radius, blur, noise)
-        self.camera.fit(self.lattice.rest_tips)
+        self.camera, self.reference_pins, self._reference_radius = PinCamera.fitted(
+            self.lattice.rest_tips, shape, camera_height, dot_radius, blur, noise)
 
         # Sample grid: pixel centres of an n × n square over the pad (row 0 = sensor +y), the same
         # grid the depth camera renders, keeping the samples inside the pad's footprint.
@@ -143,7 +143,6 @@ class TactipSim(SensorBackend):
         self._heights = np.zeros(0, dtype=np.float32)
         self._top = float(world.obj.height_map(RASTER_RESOLUTION).heights.max())
         self._sample_reach = float(np.sqrt(self._sample_x**2 + self._sample_y**2).max())
-        self.reference_pins, self._reference_radius = self.camera.project(self.lattice.rest_tips)
         self._clean_reference: np.ndarray | None = None
         self.last_pins = self.reference_pins.copy()
         self.last_uplift = np.zeros(len(self.lattice))
