@@ -117,7 +117,7 @@ def _first_choice(override: Any) -> str:
     from touchlab.plugins import available_options
 
     if not override.is_sweep_override():
-        return str(override.value())
+        return _option_name(override, override.value())
     value = override.value()
     if isinstance(value, Glob):
         options = available_options(override.key_or_group)
@@ -127,7 +127,17 @@ def _first_choice(override: Any) -> str:
             raise TouchlabError(f"{override.input_line}: the glob matches no option of {override.key_or_group!r}; "
                                 f"options: {', '.join(options)}")
         return matches[0]
-    return str(next(iter(override.sweep_iterator())))
+    return [_option_name(override, v) for v in override.sweep_iterator()][0]
+
+
+def _option_name(override: Any, value: Any) -> str:
+    """A group's option is a name; a list, number or mapping there would crash Hydra's composer."""
+    from touchlab.plugins import available_options
+
+    if not isinstance(value, str):
+        raise TouchlabError(f"{override.key_or_group}={_yaml(value)}: a config group takes an option name; "
+                            f"options: {', '.join(available_options(override.key_or_group))}")
+    return value
 
 
 @lru_cache(maxsize=32)
@@ -169,10 +179,8 @@ def _check_type(job: str, key: str, value: Any, default: Any) -> None:
     """``value`` must have the type of ``default`` (ints pass for floats; null and ${...} always pass)."""
     if value is None or default is None or (isinstance(value, str) and "${" in value):
         return
-    if isinstance(default, str) and default.startswith("${"):
-        return
-    if isinstance(default, str) and default == "???":
-        return
+    if isinstance(default, str) and (default.startswith("${") or default == "???"):
+        return  # an interpolation or a mandatory key: no type to compare with
     if isinstance(default, bool):
         ok, wanted = isinstance(value, bool), "true or false"
     elif isinstance(default, int):
