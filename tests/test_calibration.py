@@ -11,6 +11,7 @@ from omegaconf import OmegaConf
 
 from conftest import REPO, TOUCHLAB, cli_env
 from touchlab.calibration import Contact, contact_set, cosine_similarity, fit_constants, relative_error, run_contact
+from touchlab.jobs import calibrate as calibrate_job
 from touchlab.robot.sim import SimRobot
 from touchlab.sensor.tactip_sim import TactipSim
 
@@ -22,7 +23,17 @@ def test_cosine_similarity_and_relative_error_of_pin_fields():
     assert cosine_similarity(field, 3 * field) == pytest.approx(1.0)
     assert cosine_similarity(field, -field) == pytest.approx(-1.0)
     assert cosine_similarity(field, np.zeros_like(field)) == 0.0
+    assert math.isnan(cosine_similarity(np.zeros_like(field), np.zeros_like(field)))  # no contact in either: no say
     assert relative_error([field], [field]) == 0.0 and relative_error([field], [2 * field]) == pytest.approx(1.0)
+
+
+def test_contacts_that_touch_nothing_in_either_sensor_are_left_out_of_the_means():
+    cos = np.array([0.9, 0.8, np.nan, 0.7])
+    kinds = np.array(["tap", "tap", "tap", "slide"])
+    m = calibrate_job._metrics(cos, cos, kinds, 0.2, 0.1)
+    assert m["untouched_contacts"] == 1
+    assert m["cosine_after"] == pytest.approx(0.8) and m["cosine_after_taps"] == pytest.approx(0.85)
+    assert m["cosine_after_slides"] == pytest.approx(0.7)
 
 
 def test_the_contact_set_is_every_press_then_one_slide_per_direction():

@@ -233,3 +233,19 @@ def test_normal_push_moves_the_skin_along_its_inward_normal(world: World, disk: 
     assert np.all(radial(tips[1.0]) < radial(tips[0.0]))  # moved towards the axis
     assert np.all(tips[1.0][touched, 2] < tips[0.0][touched, 2])  # and lifted less
     assert n == 127
+
+
+def test_the_drape_lifts_the_skin_past_the_edge(world: World, disk: Disk) -> None:
+    """drape_length_mm > 0: pins just off the object (sensor x > 0 at r = 0) are lifted, the far free side is not."""
+    pose = edge_pose(disk, 0.0, 0.0, 3.0 * MM)
+    uplift = {}
+    for length in (0.0, 2.0):
+        sensor = TactipSim(world, noise_std=0.0, drape_length_mm=length)
+        press(sensor, world, pose)
+        uplift[length] = sensor.last_uplift
+    x = sensor.lattice.base[:, 0]
+    near = (x > 1 * MM) & (x < 5 * MM) & (np.abs(sensor.lattice.base[:, 1]) < 8 * MM)
+    far = x > 15 * MM
+    assert near.sum() >= 3 and np.all(uplift[2.0][near] > uplift[0.0][near] + 0.1 * MM)
+    assert np.all(uplift[2.0] >= uplift[0.0] - 1e-9)
+    assert np.all(uplift[2.0][far] < 1e-3 * MM) and np.all(uplift[0.0][far] < 1e-3 * MM)  # under 1 µm

@@ -85,14 +85,20 @@ def run_contact(robot: RobotBackend, sensor: SensorBackend, contour: Contour, in
 
 
 def cosine_similarity(a: np.ndarray, b: np.ndarray) -> float:
-    """Cosine of the angle between two pin fields taken as flat vectors (1 = same pattern); 0 if either is 0."""
+    """Cosine of the angle between two pin fields taken as flat vectors (1 = same pattern).
+
+    0 if only one of them moved; NaN if neither did (a contact that touches nothing in either sensor
+    says nothing about their agreement, so the means leave it out).
+    """
     a, b = np.ravel(a), np.ravel(b)
     norm = float(np.linalg.norm(a) * np.linalg.norm(b))
-    return float(a @ b / norm) if norm > 0 else 0.0
+    if norm > 0:
+        return float(a @ b / norm)
+    return float("nan") if not a.any() and not b.any() else 0.0
 
 
 def similarities(reference: Sequence[np.ndarray], fields: Sequence[np.ndarray]) -> np.ndarray:
-    """Per-contact cosine similarity."""
+    """Per-contact cosine similarity (NaN where neither sensor's pins moved)."""
     return np.array([cosine_similarity(r, f) for r, f in zip(reference, fields)])
 
 

@@ -130,8 +130,10 @@ def run(cfg: DictConfig) -> dict[str, float]:
             mlflow.log_metrics(metrics)
             mlflow.log_artifact(str(out / "contacts.csv"))
             mlflow.log_artifact(str(yaml_path))
+    untouched = int(metrics["untouched_contacts"])
     print(f"[touchlab calibrate] {len(contacts)} contacts ({int((kinds == 'tap').sum())} presses, "
-          f"{int((kinds == 'slide').sum())} slides); reference {cfg.reference.name} took {reference_seconds:.0f} s")
+          f"{int((kinds == 'slide').sum())} slides); reference {cfg.reference.name} took {reference_seconds:.0f} s"
+          + (f"; {untouched} touched nothing in either sensor and are left out of the means" if untouched else ""))
     print(f"[touchlab calibrate] mean cosine similarity {metrics['cosine_before']:.3f} -> {metrics['cosine_after']:.3f} "
           f"(presses {metrics['cosine_before_taps']:.3f} -> {metrics['cosine_after_taps']:.3f}, "
           f"slides {metrics['cosine_before_slides']:.3f} -> {metrics['cosine_after_slides']:.3f}); "
@@ -143,14 +145,17 @@ def run(cfg: DictConfig) -> dict[str, float]:
 
 def _metrics(cos_before: np.ndarray, cos_after: np.ndarray, kinds: np.ndarray, error_before: float,
              error_after: float) -> dict[str, float]:
-    metrics = {"cosine_before": float(cos_before.mean()), "cosine_after": float(cos_after.mean()),
-               "error_before": error_before, "error_after": error_after}
+    """Mean cosines overall and per kind; contacts that moved no pin in either sensor (NaN) are left out."""
+    untouched = np.isnan(cos_before) & np.isnan(cos_after)
+    metrics = {"cosine_before": float(np.nanmean(cos_before)), "cosine_after": float(np.nanmean(cos_after)),
+               "error_before": error_before, "error_after": error_after,
+               "untouched_contacts": float(untouched.sum())}
     for kind in ("tap", "slide"):
-        chosen = kinds == kind
+        chosen = (kinds == kind) & ~untouched
         if chosen.any():
-            metrics[f"cosine_before_{kind}s"] = float(cos_before[chosen].mean())
-            metrics[f"cosine_after_{kind}s"] = float(cos_after[chosen].mean())
-            metrics[f"cosine_after_{kind}s_min"] = float(cos_after[chosen].min())
+            metrics[f"cosine_before_{kind}s"] = float(np.nanmean(cos_before[chosen]))
+            metrics[f"cosine_after_{kind}s"] = float(np.nanmean(cos_after[chosen]))
+            metrics[f"cosine_after_{kind}s_min"] = float(np.nanmin(cos_after[chosen]))
     return metrics
 
 
@@ -170,7 +175,7 @@ def _write_contacts_csv(path: Path, contacts: list[Contact], before: np.ndarray,
         for c, b, a in zip(contacts, before, after):
             direction = "" if c.slide_direction is None else f"{math.degrees(c.slide_direction):.0f}"
             writer.writerow([c.kind, f"{c.r * 1e3:g}", f"{math.degrees(c.theta):g}", f"{c.depth * 1e3:g}", direction,
-                             f"{b:.4f}", f"{a:.4f}"])
+                             "" if np.isnan(b) else f"{b:.4f}", "" if np.isnan(a) else f"{a:.4f}"])
 
 
 def _provenance(cfg: DictConfig, metrics: dict[str, float], mlrun: object) -> str:

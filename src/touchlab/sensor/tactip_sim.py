@@ -2,9 +2,10 @@
 
 Each frame: sample the object's height under the pad on a grid in the sensor frame (from the
 object's height raster, or from the world's orthographic depth camera), take the penetration of the
-pad, smooth it into a membrane uplift and its gradient at the pins with precomputed (pins × samples)
-matrices, move and tilt each pin, add friction-limited shear while sliding, and photograph the pin
-tips with a pinhole camera inside the tip.
+pad, drape the skin past the object's edges (``membrane.Drape``), smooth it into a membrane uplift
+and its gradient at the pins with precomputed (pins × samples) matrices, move and tilt each pin,
+add friction-limited shear while sliding, and photograph the pin tips with a pinhole camera inside
+the tip.
 
 Frame and image conventions: the sensor frame has its origin at the pad tip, x along the sensor's
 yaw direction and z up the sensor axis. Sensor +x maps to image right (column increasing) and
@@ -24,6 +25,7 @@ from touchlab.errors import TouchlabError
 from touchlab.pose import Pose
 from touchlab.sensor.base import SensorBackend
 from touchlab.sensor.draw import PinCamera
+from touchlab.sensor.membrane import Drape
 from touchlab.sensor.pins import PinLattice, pin_lattice
 from touchlab.world import World
 
@@ -71,6 +73,7 @@ class TactipSim(SensorBackend):
         max_polar_deg: float = 65.0,
         pin_length_mm: float = 3.0,
         membrane_sigma_mm: float = 2.0,
+        drape_length_mm: float = 0.0,
         sample_spacing_mm: float = 0.75,
         height_source: str = "raster",
         output: str = "pins",
@@ -95,6 +98,7 @@ class TactipSim(SensorBackend):
         max_polar = np.radians(_check("max_polar_deg", max_polar_deg, 0, 90, low_open=True))
         length = _check("pin_length_mm", pin_length_mm, 0, 0.5 * pad_radius_mm) * MM
         sigma = _check("membrane_sigma_mm", membrane_sigma_mm, 0, pad_radius_mm, low_open=True) * MM
+        drape = _check("drape_length_mm", drape_length_mm, 0, pad_radius_mm) * MM
         spacing = _check("sample_spacing_mm", sample_spacing_mm, 0, pad_radius_mm / 4, low_open=True) * MM
         self.height_source = _choice("height_source", height_source, HEIGHT_SOURCES)
         self.output = _choice("output", output, OUTPUTS)
@@ -137,6 +141,7 @@ class TactipSim(SensorBackend):
         # Compliant objects: less effective indentation, spread wider (rounded edges).
         self._indent_scale = 1.0 - compliance
         self._operator = self._membrane_operator(sigma * (1.0 + 2.0 * compliance), cell)
+        self._drape = Drape(inside, cell, drape)
 
         self._height_map = world.obj.height_map(RASTER_RESOLUTION) if self.height_source == "raster" else None
         self._heights_key: tuple[float, float, float] | None = None
@@ -257,7 +262,7 @@ class TactipSim(SensorBackend):
         h = self.indentation(pose)
         if not h.any() and not self.shear.any():
             return self._read_untouched(pose, h)
-        field = (self._operator @ h).astype(float)
+        field = (self._operator @ self._drape(h)).astype(float)
         self.last_indentation = h
         self.last_uplift = field[: len(self.lattice)]
         self._update_shear(pose, np.clip(self.last_uplift / CONTACT_UPLIFT, 0.0, 1.0))
