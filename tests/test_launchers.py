@@ -1,5 +1,7 @@
 """Cluster launchers through Hydra's plugins: submitit (run locally) and the parent-run lookup Ray needs."""
 import subprocess
+import threading
+import time
 from pathlib import Path
 
 import mlflow
@@ -11,7 +13,9 @@ from omegaconf import open_dict
 
 from conftest import TOUCHLAB, cli_env
 from touchlab.config import compose
-from touchlab.tracking import PARENT_RUN_ENV, multirun_parent
+from touchlab import tracking
+from touchlab.errors import TouchlabError
+from touchlab.tracking import PARENT_RUN_ENV, PARENT_TOKEN_ENV, multirun_parent
 
 pytestmark = pytest.mark.integration
 
@@ -59,6 +63,43 @@ def test_a_job_that_does_not_inherit_the_environment_finds_its_parent_by_sweep_f
     assert multirun_parent(experiment) == parent.info.run_id
     monkeypatch.setenv(PARENT_RUN_ENV, "from-the-environment")
     assert multirun_parent(experiment) == "from-the-environment"  # the inherited id wins
+
+
+def test_a_job_started_before_its_parent_run_exists_waits_for_it(outputs, monkeypatch):
+    """The launching process creates the parent while workers start: a job holding only the token waits."""
+    monkeypatch.delenv(PARENT_RUN_ENV, raising=False)
+    monkeypatch.setenv(PARENT_TOKEN_ENV, "token-1")
+    uri = f"sqlite:///{outputs}/mlflow.db"
+    outputs.mkdir(parents=True, exist_ok=True)
+    mlflow.set_tracking_uri(uri)
+    client = MlflowClient(uri)
+    experiment = client.create_experiment("follow")
+    client.create_run(experiment, tags={"touchlab.multirun": "true", "touchlab.sweep_token": "token-0"})  # another sweep
+    created = {}
+
+    def create_later() -> None:
+        time.sleep(0.8)
+        created["id"] = client.create_run(experiment, tags={"touchlab.multirun": "true",
+                                                            "touchlab.sweep_token": "token-1"}).info.run_id
+
+    maker = threading.Thread(target=create_later)
+    began = time.monotonic()
+    maker.start()
+    found = multirun_parent(experiment)
+    maker.join()
+    assert found == created["id"] and time.monotonic() - began >= 0.8
+
+
+def test_a_parent_run_that_never_appears_is_one_clear_error(outputs, monkeypatch):
+    monkeypatch.delenv(PARENT_RUN_ENV, raising=False)
+    monkeypatch.setenv(PARENT_TOKEN_ENV, "token-lost")
+    monkeypatch.setattr(tracking, "PARENT_WAIT_S", 0.5)
+    uri = f"sqlite:///{outputs}/mlflow.db"
+    outputs.mkdir(parents=True, exist_ok=True)
+    mlflow.set_tracking_uri(uri)
+    experiment = MlflowClient(uri).create_experiment("follow")
+    with pytest.raises(TouchlabError, match=r"touchlab.sweep_token=token-lost\) did not appear within"):
+        multirun_parent(experiment)
 
 
 def test_a_single_run_has_no_parent(outputs, monkeypatch):

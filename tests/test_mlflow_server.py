@@ -52,13 +52,16 @@ def mlflow_server(tmp_path):
         log.close()
 
 
-def check_sweep(outputs: Path, uri: str) -> None:
+def check_sweep(outputs: Path, uri: str, sweeps_before: int = 0) -> None:
     """A 4-job parallel follow sweep tracked at ``uri``: one FINISHED parent, 4 complete FINISHED children."""
     touchlab(outputs, "follow", "-m", "perception=oracle", "r_init_mm=-2,-1,1,2", "max_steps=6",
              f"tracking.uri={uri}", "hydra.launcher.n_jobs=2")
     client = MlflowClient(uri)
     experiment = client.get_experiment_by_name("follow")
-    (parent,) = client.search_runs([experiment.experiment_id], "tags.`touchlab.multirun` = 'true'")
+    parents = client.search_runs([experiment.experiment_id], "tags.`touchlab.multirun` = 'true'",
+                                 order_by=["attributes.start_time DESC"])
+    assert len(parents) == sweeps_before + 1
+    parent = parents[0]
     children = client.search_runs([experiment.experiment_id], f"tags.mlflow.parentRunId = '{parent.info.run_id}'")
     assert parent.info.status == "FINISHED" and parent.data.metrics["children"] == 4
     assert sorted(float(c.data.params["r_init_mm"]) for c in children) == [-2, -1, 1, 2]
@@ -75,7 +78,19 @@ def test_a_parallel_sweep_against_a_server_loses_no_run(outputs, mlflow_server):
 
 @pytest.mark.slow
 def test_a_parallel_sweep_against_the_local_store_loses_no_run(outputs):
-    check_sweep(outputs, f"sqlite:///{outputs}/mlflow.db")
+    check_sweep(outputs, f"sqlite:///{outputs}/mlflow.db")  # a new store: made before the workers start
+    check_sweep(outputs, f"sqlite:///{outputs}/mlflow.db", sweeps_before=1)  # the parent made beside the workers
+
+
+def test_an_unreachable_server_stops_a_sweep_before_any_worker_starts(outputs):
+    uri = f"http://127.0.0.1:{free_port()}"
+    proc = subprocess.run([TOUCHLAB, "follow", "-m", "perception=oracle", "max_steps=6", "r_init_mm=-1,1",
+                           f"tracking.uri={uri}", "hydra.launcher.n_jobs=2"],
+                          capture_output=True, text=True, env=cli_env(outputs), timeout=120)
+    assert proc.returncode == 2
+    assert f"MLflow server at tracking.uri={uri} is unreachable" in proc.stderr
+    assert "Launching" not in proc.stdout + proc.stderr  # no job was launched
+    assert not list(outputs.rglob("steps.csv"))
 
 
 def test_an_unreachable_server_fails_at_once_before_any_work(outputs):

@@ -69,6 +69,20 @@ def check_required(job: str, cfg) -> None:  # noqa: ANN001 - a DictConfig
         raise TouchlabError(f"touchlab {job} needs {', '.join(missing)}: pass {example}")
 
 
+def check_sweep_servers(job: str, argv: list[str]) -> None:
+    """A sweep's MLflow server must answer before any job is launched.
+
+    Hydra turns an error in a multirun callback into a warning and launches every job anyway, so
+    the check happens here, before Hydra runs.
+    """
+    from touchlab.config import tracking_uris
+    from touchlab.tracking import check_store
+
+    for uri in tracking_uris(job, argv):
+        if uri.startswith(("http://", "https://")):
+            check_store(uri)
+
+
 def main(argv: list[str] | None = None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
     if not argv or argv[0] in {"-h", "--help", "help"}:
@@ -87,6 +101,8 @@ def main(argv: list[str] | None = None) -> int:
 
         load_plugins()
         check_overrides(job, rest)
+        if _is_multirun(rest):
+            check_sweep_servers(job, rest)
     except TouchlabError as exc:
         print(f"touchlab: error: {exc}", file=sys.stderr)
         return 2

@@ -110,6 +110,26 @@ def check_overrides(job: str, overrides: list[str]) -> None:
             _check_type(job, key, value, default)
 
 
+def tracking_uris(job: str, overrides: list[str]) -> list[str]:
+    """The MLflow tracking URIs the job's runs would use with these overrides (every sweep value); [] when off."""
+    from hydra.core.override_parser.overrides_parser import OverridesParser
+
+    parsed = OverridesParser.create().parse_overrides(
+        [o for o in overrides if not o.startswith("-") and "=" in o])
+    given: dict[str, list[Any]] = {}
+    for override in parsed:
+        if override.key_or_group in ("tracking.uri", "tracking.enabled"):
+            given[override.key_or_group] = (list(override.sweep_iterator()) if override.is_sweep_override()
+                                            else [override.value()])
+    if given.get("tracking.enabled") == [False]:
+        return []
+    if "tracking.uri" in given:
+        return [str(uri) for uri in given["tracking.uri"]]
+    cfg = compose(job, [])
+    uri = OmegaConf.select(cfg, "tracking.uri")
+    return [str(uri)] if uri is not None and cfg.tracking.get("enabled", True) else []
+
+
 def _first_choice(override: Any) -> str:
     """The first option a group override selects (a glob is matched against the group's options)."""
     from hydra.core.override_parser.types import Glob

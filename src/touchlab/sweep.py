@@ -1,9 +1,14 @@
 """A Hydra multirun as one MLflow parent run with every job a child run.
 
 :class:`MultirunParent` is a Hydra callback (registered under ``hydra.callbacks`` in a job's
-config). Before the launcher starts any worker it creates the parent run and exports its id in
-``TOUCHLAB_PARENT_RUN_ID``; the joblib (loky) workers are spawned afterwards, inherit the variable,
-and :func:`touchlab.tracking.tracked_run` tags each job's run as its child. The parent ends
+config). Before the launcher starts any worker it checks the store and exports a fresh token in
+``TOUCHLAB_PARENT_TOKEN``; it then creates the parent run, tagged with the token, in a thread while
+the launcher starts the workers (importing MLflow and opening the store take seconds, which the
+workers spend on their own imports). A job finds its parent by the token, waiting until it exists
+(:func:`touchlab.tracking.multirun_parent`), and :func:`touchlab.tracking.tracked_run` tags its run
+as the child. A store that does not exist yet is made before any worker starts, and its parent's id
+exported in ``TOUCHLAB_PARENT_RUN_ID``: MLflow's table creation is not safe against processes
+opening the same new file at once. The parent ends
 FINISHED when every child finished, FAILED otherwise. Hydra skips ``on_multirun_end`` when a job
 raised (its sweeper re-raises the first failure), so an exit handler ends the parent FAILED then.
 A SIGKILLed sweep runs no handler: the next multirun ends its parent FAILED (its process is gone).
@@ -14,6 +19,9 @@ import atexit
 import os
 import socket
 import sys
+import threading
+import uuid
+from pathlib import Path
 from typing import Any
 
 from hydra.experimental.callback import Callback
@@ -22,7 +30,8 @@ from omegaconf.errors import InterpolationResolutionError
 
 import touchlab.config  # noqa: F401  (registers the tl.abspath resolver the tracking URI uses)
 from touchlab import __version__
-from touchlab.tracking import PARENT_RUN_ENV, configure, ensure_experiment, fail_dead_runs
+from touchlab.tracking import (PARENT_RUN_ENV, PARENT_TOKEN_ENV, check_store, configure, ensure_experiment, fail_dead_runs,
+                               local_parents)
 
 
 class MultirunParent(Callback):
@@ -34,13 +43,40 @@ class MultirunParent(Callback):
         self.uri: str | None = None
         self.experiment_id: str | None = None
         self._previous_env: str | None = None
+        self._creating: threading.Thread | None = None
+        self._error: BaseException | None = None
+
+    def __getstate__(self) -> dict[str, Any]:
+        """Launchers pickle the callbacks with each job; the creating thread stays in this process."""
+        return {**self.__dict__, "_creating": None, "_error": None}
 
     def on_multirun_start(self, config: DictConfig, **kwargs: Any) -> None:
         if not config.tracking.get("enabled", True):
             return
+        self.uri = check_store(str(config.tracking.uri))
+        token = uuid.uuid4().hex
+        self._previous_env = os.environ.get(PARENT_RUN_ENV)
+        os.environ.pop(PARENT_RUN_ENV, None)
+        os.environ[PARENT_TOKEN_ENV] = token
+        atexit.register(self._end, "FAILED")
+        if _is_fresh_sqlite(self.uri):  # a new store's tables are created once, before any worker opens it
+            self._create(config, token)
+            return
+        self._creating = threading.Thread(target=self._create_catching, args=(config, token), name="touchlab-parent-run",
+                                          daemon=True)
+        self._creating.start()
+
+    def _create_catching(self, config: DictConfig, token: str) -> None:
+        try:
+            self._create(config, token)
+        except BaseException as exc:  # noqa: BLE001 - reported by the main thread when it joins
+            self._error = exc
+
+    def _create(self, config: DictConfig, token: str) -> None:
+        """Create the parent run (MLflow's import and store opening are most of a sweep's start-up)."""
         from mlflow.tracking import MlflowClient
 
-        self.uri = configure(config)
+        configure(config)
         client = MlflowClient(self.uri)
         name = str(config.tracking.experiment)
         self.experiment_id = ensure_experiment(name, self.uri)
@@ -59,19 +95,33 @@ class MultirunParent(Callback):
             "touchlab.multirun_job": job,
             "touchlab.version": __version__,
             "touchlab.sweep_dir": sweep_dir,
+            "touchlab.sweep_token": token,
             "touchlab.overrides": " ".join(overrides)[:5000],
         })
         self.run_id = run.info.run_id
-        self._previous_env = os.environ.get(PARENT_RUN_ENV)
-        os.environ[PARENT_RUN_ENV] = self.run_id
-        atexit.register(self._end, "FAILED")
+        local_parents[token] = self.run_id  # jobs run in this process (one joblib worker) read it here
+        if threading.current_thread() is threading.main_thread():  # no worker started yet: they inherit it
+            os.environ[PARENT_RUN_ENV] = self.run_id
         print(f"[touchlab {job}] multirun parent MLflow run {self.run_id} in {self.uri}", file=sys.stderr)
+
+    def _wait_created(self) -> None:
+        """Join the thread creating the parent run; its error, if any, is raised here."""
+        creating, self._creating = self._creating, None
+        if creating is not None:
+            creating.join()
+        error, self._error = self._error, None
+        if error is not None:
+            raise error
 
     def on_multirun_end(self, config: DictConfig, **kwargs: Any) -> None:
         self._end(None)
 
     def _end(self, status: str | None) -> None:
         """End the parent: ``status`` if given, else FAILED when any child is not FINISHED."""
+        try:
+            self._wait_created()
+        finally:
+            local_parents.pop(os.environ.pop(PARENT_TOKEN_ENV, ""), None)
         if self.run_id is None:
             return
         from mlflow.tracking import MlflowClient
@@ -91,3 +141,8 @@ class MultirunParent(Callback):
             os.environ[PARENT_RUN_ENV] = self._previous_env
         print(f"[touchlab] multirun parent {run_id} ({final}): {len(children)} child runs, "
               f"{len(failed)} not finished", file=sys.stderr)
+
+
+def _is_fresh_sqlite(uri: str) -> bool:
+    """A local SQLite store that does not exist yet (its tables must be made before workers open it)."""
+    return uri.startswith("sqlite:///") and not Path(uri.removeprefix("sqlite:///")).is_file()

@@ -10,6 +10,7 @@ import logging
 import os
 import socket
 import sys
+import time
 from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
@@ -24,6 +25,9 @@ from touchlab.files import save_figure
 log = logging.getLogger(__name__)
 
 PARENT_RUN_ENV = "TOUCHLAB_PARENT_RUN_ID"
+PARENT_TOKEN_ENV = "TOUCHLAB_PARENT_TOKEN"  # set while the parent run is being created; the run carries it as a tag
+PARENT_WAIT_S = 120.0  # how long a job waits for a parent run that is being created
+local_parents: dict[str, str] = {}  # sweep token -> parent run id, for jobs run in the launching process
 MAX_PARAM_LENGTH = 500
 
 
@@ -42,20 +46,26 @@ def flatten_config(cfg: DictConfig | dict, prefix: str = "") -> dict[str, Any]:
     return flat
 
 
-def configure(cfg: DictConfig) -> str:
-    """Point MLflow at ``cfg.tracking.uri`` (creating a local store's folder) and return the URI.
+def check_store(uri: str) -> str:
+    """The tracking ``uri``, with a local store's folder created and a server's health checked.
 
-    A server URI is checked before any work starts, so an unreachable server fails at once.
+    Needs no MLflow import (fast), so a sweep checks its store before it starts any worker and an
+    unreachable server fails at once.
     """
-    import mlflow
-
-    uri = str(cfg.tracking.uri)
     if uri.startswith("sqlite:///"):
         Path(uri.removeprefix("sqlite:///")).parent.mkdir(parents=True, exist_ok=True)
     elif uri.startswith(("http://", "https://")):
         _check_server(uri)
     elif "://" not in uri:
         Path(uri).mkdir(parents=True, exist_ok=True)
+    return uri
+
+
+def configure(cfg: DictConfig) -> str:
+    """Point MLflow at ``cfg.tracking.uri`` after :func:`check_store`, and return the URI."""
+    import mlflow
+
+    uri = check_store(str(cfg.tracking.uri))
     mlflow.set_tracking_uri(uri)
     return uri
 
@@ -172,24 +182,46 @@ def multirun_parent(experiment_id: str) -> str | None:
     """The parent run of the multirun this job is part of, or None outside a multirun.
 
     Workers that inherit the launching process's environment (joblib, submitit's sbatch) find its
-    id in ``TOUCHLAB_PARENT_RUN_ID``; others (a Ray cluster) look it up by the sweep folder, which
-    :class:`touchlab.sweep.MultirunParent` records as the parent's ``touchlab.sweep_dir`` tag.
+    id in ``TOUCHLAB_PARENT_RUN_ID``. The launching process creates the parent while its workers
+    start (:class:`touchlab.sweep.MultirunParent`), so a job that inherited only the parent's token
+    (``TOUCHLAB_PARENT_TOKEN``) waits for the run tagged with it. Others (a Ray cluster) look it up
+    by the sweep folder, which the parent records as its ``touchlab.sweep_dir`` tag.
     """
     parent = os.environ.get(PARENT_RUN_ENV)
     if parent:
         return parent
+    token = os.environ.get(PARENT_TOKEN_ENV)
+    if token:
+        return _wait_for_parent(experiment_id, token)
     from hydra.core.hydra_config import HydraConfig
     from hydra.types import RunMode
 
     if not HydraConfig.initialized() or HydraConfig.get().mode != RunMode.MULTIRUN:
         return None
+    sweep_dir = str(HydraConfig.get().sweep.dir).replace("'", "\\'")
+    return _tagged_parent(experiment_id, f"tags.`touchlab.sweep_dir` = '{sweep_dir}'")
+
+
+def _tagged_parent(experiment_id: str, condition: str) -> str | None:
     import mlflow
 
-    sweep_dir = str(HydraConfig.get().sweep.dir).replace("'", "\\'")
-    found = mlflow.search_runs([experiment_id], filter_string=f"tags.`touchlab.sweep_dir` = '{sweep_dir}' and "
-                               "tags.`touchlab.multirun` = 'true'", order_by=["attributes.start_time DESC"],
-                               max_results=1, output_format="list")
+    found = mlflow.search_runs([experiment_id], filter_string=f"{condition} and tags.`touchlab.multirun` = 'true'",
+                               order_by=["attributes.start_time DESC"], max_results=1, output_format="list")
     return found[0].info.run_id if found else None
+
+
+def _wait_for_parent(experiment_id: str, token: str) -> str:
+    """The parent run tagged ``token`` (known at once to jobs run in the launching process)."""
+    deadline = time.monotonic() + PARENT_WAIT_S
+    while True:
+        parent = (os.environ.get(PARENT_RUN_ENV) or local_parents.get(token)
+                  or _tagged_parent(experiment_id, f"tags.`touchlab.sweep_token` = '{token}'"))
+        if parent:
+            return parent
+        if time.monotonic() > deadline:
+            raise TouchlabError(f"the multirun's parent MLflow run (tag touchlab.sweep_token={token}) did not appear "
+                                f"within {PARENT_WAIT_S:.0f} s; see the launching process's output for its error")
+        time.sleep(0.2)
 
 
 @contextmanager
