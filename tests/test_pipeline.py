@@ -12,6 +12,7 @@ import pytest
 from conftest import TOUCHLAB, cli_env
 from touchlab.config import compose
 from touchlab.dataset import open_dataset
+from touchlab.jobs import collect as collect_job
 from touchlab.jobs.collect import draw_target
 
 pytestmark = pytest.mark.integration
@@ -118,3 +119,39 @@ def test_a_terminated_job_is_marked_killed_not_left_running(outputs):
     assert run.info.status == "KILLED", err
     with open_dataset(path) as data:
         assert 0 < len(data) < 5000  # what was collected before the signal is kept
+
+
+def test_sensor_randomization_gives_each_tap_its_own_reproducible_constants(outputs):
+    """Domain randomisation: the taps' images change with the drawn constants, the poses do not, and
+    resuming with other ranges is refused."""
+    ranges = "sensor_randomization={membrane_sigma_mm:[1.2,2.6],drape_length_mm:[0.0,2.5]}"
+    common = ["taps=6", "tracking.enabled=false", "sensor.noise_std=0"]
+    touchlab(outputs, "collect", "dataset=plain", *common)
+    touchlab(outputs, "collect", "dataset=randomized", ranges, *common)
+    with open_dataset(outputs / "datasets" / "plain.h5") as plain, \
+            open_dataset(outputs / "datasets" / "randomized.h5") as randomized:
+        np.testing.assert_array_equal(plain.labels["r_mm"], randomized.labels["r_mm"])  # same poses
+        touched = [k for k in range(6) if np.any(plain.images[k] != plain.images[k][0])]
+        assert touched and all(np.any(plain.images[k] != randomized.images[k]) for k in touched)
+    cfg = compose("collect", [ranges])
+    ranges_of = collect_job.randomization_ranges(cfg)
+    draws = [collect_job.draw_sensor(cfg, ranges_of, k) for k in range(50)]
+    assert draws[3] == collect_job.draw_sensor(cfg, ranges_of, 3)  # reproducible from (seed, tap)
+    sigmas = [d["membrane_sigma_mm"] for d in draws]
+    assert 1.2 <= min(sigmas) < 1.5 and 2.3 < max(sigmas) <= 2.6
+    proc = subprocess.run([TOUCHLAB, "collect", "dataset=randomized", "taps=8", *common[1:],
+                           "sensor_randomization={membrane_sigma_mm:[1.0,3.0]}"],
+                          capture_output=True, text=True, env=cli_env(outputs), timeout=120)
+    assert proc.returncode == 2 and "another sensor config (differs in randomized)" in proc.stderr
+
+
+@pytest.mark.parametrize("value, words", [
+    ("{foo:[1,2]}", "sensor_randomization.foo: not a key of sensor=tactip_sim"),
+    ("{membrane_sigma_mm:[3,2]}", "minimum must not exceed the maximum"),
+    ("{output:[1,2]}", "sensor.output='pins' is not a number to vary"),
+    ("5", "must map sensor keys to [low, high]"),
+])
+def test_bad_sensor_randomization_is_one_clear_error(outputs, value, words):
+    proc = subprocess.run([TOUCHLAB, "collect", "taps=3", f"sensor_randomization={value}", "tracking.enabled=false"],
+                          capture_output=True, text=True, env=cli_env(outputs), timeout=120)
+    assert proc.returncode == 2 and words in proc.stderr, proc.stderr[-2000:]

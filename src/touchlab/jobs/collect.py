@@ -2,6 +2,8 @@
 
 Each tap's (r, θ, roll, pitch) and sensor noise come from a generator seeded by (seed, tap index),
 so a collection resumed after a crash produces exactly the dataset an uninterrupted one would.
+``sensor_randomization`` gives each tap its own sensor constants (domain randomisation), drawn the
+same reproducible way, so a model trained on them does not depend on the fast sensor's exact values.
 """
 from __future__ import annotations
 
@@ -18,7 +20,7 @@ from touchlab.dataset import DatasetWriter
 from touchlab.errors import TouchlabError
 from touchlab.files import save_figure
 from touchlab.motion import Tap, peak_frames
-from touchlab.plugins import build
+from touchlab.plugins import build, build_kind
 from touchlab.rig import build_rig
 from touchlab.tracking import run_dir, tracked_run
 from touchlab.validate import check_number, check_range
@@ -50,6 +52,38 @@ def draw_target(cfg: DictConfig, tap_index: int) -> TapTarget:
     )
 
 
+def randomization_ranges(cfg: DictConfig) -> dict[str, tuple[float, float]]:
+    """``sensor_randomization`` as {sensor key: (low, high)}, each key checked against the sensor's config."""
+    spec = cfg.get("sensor_randomization") or {}
+    if not isinstance(spec, (dict, DictConfig)):
+        raise TouchlabError(f"sensor_randomization={spec!r} must map sensor keys to [low, high], "
+                            "e.g. sensor_randomization={membrane_sigma_mm:[1.4,2.2]}")
+    ranges = {}
+    for key, bounds in spec.items():
+        if key not in cfg.sensor or key.startswith("_"):
+            raise TouchlabError(f"sensor_randomization.{key}: not a key of sensor={cfg.sensor.name}")
+        current = cfg.sensor[key]
+        if isinstance(current, bool) or not isinstance(current, (int, float)):
+            raise TouchlabError(f"sensor_randomization.{key}: sensor.{key}={current!r} is not a number to vary")
+        lo, hi = check_range(f"sensor_randomization.{key}", bounds)
+        ranges[str(key)] = (lo, hi)
+    return ranges
+
+
+def draw_sensor(cfg: DictConfig, ranges: dict[str, tuple[float, float]], tap_index: int) -> dict[str, float]:
+    """The sensor constants of tap ``tap_index`` (uniform in each range), reproducible from (seed, index)."""
+    rng = np.random.default_rng([int(cfg.seed), tap_index, 1])  # a stream apart from the tap's pose
+    return {key: float(rng.uniform(lo, hi)) for key, (lo, hi) in ranges.items()}
+
+
+def sensor_yaml(sensor: DictConfig, ranges: dict[str, tuple[float, float]]) -> str:
+    """The sensor config stored with a dataset, its randomised keys' ranges under ``randomized``."""
+    container = OmegaConf.to_container(sensor, resolve=True)
+    if ranges:
+        container["randomized"] = {key: list(bounds) for key, bounds in ranges.items()}
+    return OmegaConf.to_yaml(container)
+
+
 def dataset_path(cfg: DictConfig) -> Path:
     """The dataset file this collection writes (``path`` or ``<datasets_dir>/<dataset>.h5``)."""
     if cfg.get("path"):
@@ -67,6 +101,7 @@ def validate(cfg: DictConfig) -> None:
     check_number("contour_angle_deg", cfg.contour_angle_deg, -360, 360)
     check_number("preview_taps", cfg.preview_taps, 0, integer=True)
     check_number("seed", cfg.seed, 0, integer=True)
+    randomization_ranges(cfg)
 
 
 def run(cfg: DictConfig) -> Path:
@@ -79,6 +114,7 @@ def run(cfg: DictConfig) -> Path:
                             "overwrite=true to replace it, or choose another dataset=NAME")
     with tracked_run(cfg, "collect", run_name=f"collect-{cfg.dataset}") as mlrun, build_rig(cfg) as rig:
         tap = build(cfg.motion, Tap, kind="motion")
+        ranges = randomization_ranges(cfg)
         contour = rig.object.contour
         index = contour.index_facing(math.radians(float(cfg.contour_angle_deg)))
         lifted = contour.edge_pose(index, 0.0, 0.0, rig.object.surface_z() + 0.01)
@@ -87,7 +123,8 @@ def run(cfg: DictConfig) -> Path:
         attrs = {
             "reference_image": rig.sensor.read(),
             "config": OmegaConf.to_yaml(cfg, resolve=True),
-            "sensor": OmegaConf.to_yaml(cfg.sensor, resolve=True),
+            # the ranges count as part of the sensor: resuming with others would mix two sensors
+            "sensor": sensor_yaml(cfg.sensor, ranges),
             "seed": int(cfg.seed),
             "object": rig.object.name,
             "contour_index": index,
@@ -100,9 +137,15 @@ def run(cfg: DictConfig) -> Path:
             began = time.perf_counter()
             for k in tqdm(range(start, total), desc="collect", unit="tap", initial=start, total=total):
                 target = draw_target(cfg, k)
-                rig.sensor.reset(seed=int(cfg.seed) * 1_000_003 + k)
+                sensor = rig.sensor
+                if ranges:  # domain randomisation: this tap's own sensor constants
+                    sensor = build_kind("sensor", OmegaConf.merge(cfg.sensor, draw_sensor(cfg, ranges, k)),
+                                        world=rig.world)
+                sensor.reset(seed=int(cfg.seed) * 1_000_003 + k)
                 contact = contour.edge_pose(index, target.r, target.theta, 0.0, target.roll, target.pitch)
-                result = tap.run(rig.robot, rig.sensor, contact)
+                result = tap.run(rig.robot, sensor, contact)
+                if sensor is not rig.sensor:
+                    sensor.close()
                 kept, peak = peak_frames(result.frames, int(cfg.frames_kept), return_peak=True)
                 depth = rig.object.surface_z() - result.poses[peak].z
                 writer.write_tap(kept, {
