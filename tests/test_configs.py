@@ -1,7 +1,7 @@
 """Every option of every plugin config group composes and instantiates to the right kind."""
 import pytest
 
-from touchlab.config import compose
+from touchlab.config import compose, tracking_uris
 from touchlab.plugins import KINDS, available_options, base_class, build_kind, load_plugins
 from touchlab.rig import build_rig
 
@@ -34,3 +34,13 @@ def test_option_composes_and_instantiates(kind, option):
     else:
         built = build_kind(kind, cfg[kind])
         assert isinstance(built, base_class(kind))
+
+
+def test_the_tracking_uris_of_a_sweep_are_read_from_its_overrides(monkeypatch):
+    monkeypatch.delenv("MLFLOW_TRACKING_URI", raising=False)
+    assert tracking_uris("follow", ["-m", "tracking.uri=http://a:1,http://b:2", "r_init_mm=0,1"]) == ["http://a:1", "http://b:2"]
+    assert tracking_uris("follow", ["-m", "tracking.enabled=false"]) == []
+    (default,) = tracking_uris("follow", ["-m", "r_init_mm=0,1"])
+    assert default.startswith("sqlite:///") and default.endswith("/mlflow.db")
+    monkeypatch.setenv("MLFLOW_TRACKING_URI", "http://team:5000")
+    assert tracking_uris("train", []) == ["http://team:5000"]
