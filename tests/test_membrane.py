@@ -1,4 +1,4 @@
-"""The skin's drape past an object's edge: exact exponential decay on the chamfer grid, none at ℓ = 0."""
+"""The skin's drape past an object's edge: exponential fall-off from the nearest contact, none at ℓ = 0."""
 import math
 
 import numpy as np
@@ -9,28 +9,30 @@ from touchlab.sensor.membrane import Drape
 CELL = 0.5e-3
 
 
-def point_contact(length: float, size: int = 41, depth: float = 1e-3) -> tuple[np.ndarray, Drape]:
+def test_past_a_cliff_the_skin_falls_off_exponentially_from_the_edge_depth():
+    """A flat press whose contact ends at x = 20 cells: beyond it w = depth·exp(−d/ℓ), d from the edge."""
+    length, depth, size = 1.5e-3, 2e-3, 60
     inside = np.ones((size, size), dtype=bool)
     h = np.zeros((size, size), dtype=np.float32)
-    h[size // 2, size // 2] = depth
-    drape = Drape(inside, CELL, length)
-    return drape(h[inside]).reshape(size, size), drape
+    h[:, :21] = depth
+    w = Drape(inside, CELL, length)(h[inside]).reshape(size, size)
+    row = w[30]
+    np.testing.assert_allclose(row[:21], depth)  # the skin sits on the object
+    for k in (1, 4, 10):
+        assert row[20 + k] == pytest.approx(depth * math.exp(-k * CELL / length), rel=1e-5)
+    assert np.all(np.diff(row[20:]) < 0)  # falls off monotonically past the edge
 
 
-def test_a_point_contact_drapes_with_exponential_decay_along_sides_and_diagonals():
-    length = 1.5e-3
-    w, drape = point_contact(length)
-    c = 20
-    assert w[c, c] == pytest.approx(1e-3)  # the skin sits on the contact
-    for k in (1, 3, 6):
-        assert w[c, c + k] == pytest.approx(1e-3 * math.exp(-k * CELL / length), rel=1e-5)
-        assert w[c - k, c] == pytest.approx(1e-3 * math.exp(-k * CELL / length), rel=1e-5)
-        assert w[c + k, c + k] == pytest.approx(1e-3 * math.exp(-k * math.sqrt(2) * CELL / length), rel=1e-5)
-    # a knight's move: one side step and one diagonal step (the 3x3 chamfer distance 1 + sqrt 2)
-    assert w[c + 1, c + 2] == pytest.approx(1e-3 * math.exp(-(1 + math.sqrt(2)) * CELL / length), rel=1e-5)
-    reach = drape.steps
-    assert reach == math.ceil(5 * length / CELL)
-    assert w[c, c + reach + 1] == 0.0  # nothing beyond the reach (exp(-5) of the depth)
+def test_the_drape_starts_from_the_depth_where_the_skin_leaves_the_object():
+    """A diagonal distance uses OpenCV's 5x5 mask (1.4 per diagonal step); each sample drapes from its nearest contact."""
+    length = 2e-3
+    inside = np.ones((41, 41), dtype=bool)
+    h = np.zeros((41, 41), dtype=np.float32)
+    h[20, 20] = 1e-3
+    h[20, 10] = 3e-4
+    w = Drape(inside, CELL, length)(h[inside]).reshape(41, 41)
+    assert w[23, 23] == pytest.approx(1e-3 * math.exp(-3 * 1.4 * CELL / length), rel=1e-4)
+    assert w[20, 8] == pytest.approx(3e-4 * math.exp(-2 * CELL / length), rel=1e-5)  # nearer the shallow one
 
 
 def test_the_drape_never_lowers_the_skin_and_is_off_at_zero_length():

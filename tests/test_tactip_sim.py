@@ -248,4 +248,4 @@ def test_the_drape_lifts_the_skin_past_the_edge(world: World, disk: Disk) -> Non
     far = x > 15 * MM
     assert near.sum() >= 3 and np.all(uplift[2.0][near] > uplift[0.0][near] + 0.1 * MM)
     assert np.all(uplift[2.0] >= uplift[0.0] - 1e-9)
-    assert np.all(uplift[2.0][far] < 1e-3 * MM) and np.all(uplift[0.0][far] < 1e-3 * MM)  # under 1 µm
+    assert np.all(uplift[2.0][far] < 0.01 * MM) and np.all(uplift[0.0][far] < 1e-3 * MM)  # 10 µm, 1 µm

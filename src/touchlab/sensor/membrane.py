@@ -1,22 +1,16 @@
-"""The skin draping over an edge: a max-product dilation of the indentation with exponential decay.
+"""The skin draping past an object's edge: it leaves the object at the edge's depth and falls off.
 
-A tensioned skin pressed onto an object conforms to it where it touches and, past the object's
-edge, does not drop at once to the free pad: it descends over a length ℓ set by its tension and the
-gel under it (a membrane on an elastic foundation: w ∝ exp(−d/ℓ) at distance d from the contact).
-``Drape`` gives w(x) = max over y of h(y)·exp(−|x − y|/ℓ) on the sample grid, the distance being
-the 3×3 chamfer distance (1 cell to a side neighbour, √2 to a diagonal one): each step is a max of
-the grid with its side and diagonal dilations (OpenCV), each times its decay factor.
+A tensioned skin pressed onto an object conforms to it where it touches. Where the contact ends
+at a cliff (an object's edge) rather than where the skin leaves the surface tangentially, the skin
+does not drop at once to the free pad: it descends over a length ℓ set by its tension and the gel
+under it (a membrane on an elastic foundation, w ∝ exp(−d/ℓ)). ``Drape`` lifts every sample off the
+contact to h(c)·exp(−d/ℓ), c being the nearest contact sample and d its distance (OpenCV's
+labelled distance transform, 5×5 mask), and keeps the indentation itself where that is higher.
 """
 from __future__ import annotations
 
-import math
-
 import cv2
 import numpy as np
-
-REACH = 5.0  # dilation reach in decay lengths: the drape falls below exp(-5) = 0.7 % of the contact's depth
-_SIDES = cv2.getStructuringElement(cv2.MORPH_CROSS, (3, 3))
-_DIAGONALS = np.array([[1, 0, 1], [0, 1, 0], [1, 0, 1]], dtype=np.uint8)
 
 
 class Drape:
@@ -25,23 +19,23 @@ class Drape:
     def __init__(self, inside: np.ndarray, cell: float, length: float) -> None:
         self.inside = inside
         self.length = float(length)
-        self.steps = int(min(math.ceil(REACH * length / cell), max(inside.shape))) if length > 0 else 0
-        self._side = np.float32(math.exp(-cell / length)) if length > 0 else np.float32(0)
-        self._diagonal = np.float32(math.exp(-math.sqrt(2.0) * cell / length)) if length > 0 else np.float32(0)
+        self._decay = np.float32(-cell / length) if length > 0 else np.float32(0)
         self._grid = np.zeros(inside.shape, dtype=np.float32)
 
     def __call__(self, h: np.ndarray) -> np.ndarray:
         """The draped uplift at the samples (same shape as ``h``, ≥ h everywhere; h itself if ℓ = 0)."""
-        if not self.steps or not h.any():
+        if self.length <= 0 or not h.any():
             return h
         grid = self._grid
         grid[:] = 0.0
         grid[self.inside] = h
-        for _ in range(self.steps):
-            side = cv2.dilate(grid, _SIDES)
-            side *= self._side
-            diagonal = cv2.dilate(grid, _DIAGONALS)
-            diagonal *= self._diagonal
-            np.maximum(grid, side, out=grid)
-            np.maximum(grid, diagonal, out=grid)
-        return grid[self.inside]
+        free = (grid <= 0).view(np.uint8)
+        distance, nearest = cv2.distanceTransformWithLabels(free, cv2.DIST_L2, cv2.DIST_MASK_5,
+                                                           labelType=cv2.DIST_LABEL_PIXEL)
+        touching = free == 0
+        depth_of = np.zeros(int(nearest.max()) + 1, dtype=np.float32)
+        depth_of[nearest[touching]] = grid[touching]
+        draped = depth_of[nearest]
+        draped *= np.exp(distance * self._decay)
+        np.maximum(draped, grid, out=draped)
+        return draped[self.inside]
