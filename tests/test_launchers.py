@@ -9,12 +9,13 @@ import pytest
 from hydra.core.hydra_config import HydraConfig
 from hydra.types import RunMode
 from mlflow.tracking import MlflowClient
-from omegaconf import open_dict
+from omegaconf import OmegaConf, open_dict
 
 from conftest import TOUCHLAB, cli_env
 from touchlab.config import compose
 from touchlab import tracking
 from touchlab.errors import TouchlabError
+from touchlab.sweep import _workers_inherit_environment
 from touchlab.tracking import PARENT_RUN_ENV, PARENT_TOKEN_ENV, multirun_parent
 
 pytestmark = pytest.mark.integration
@@ -119,3 +120,13 @@ def test_a_local_store_keeps_its_artifacts_beside_it_wherever_a_job_starts(outpu
     (run,) = mlflow.search_runs(experiment_names=["follow"], output_format="list")
     stored = Path(run.info.artifact_uri.removeprefix("file://"))
     assert stored.is_relative_to(outputs / "mlartifacts" / "follow") and (stored / "trajectory.png").is_file()
+
+
+@pytest.mark.parametrize("target, inherits", [
+    ("hydra_plugins.hydra_joblib_launcher.joblib_launcher.JoblibLauncher", True),
+    ("hydra_plugins.hydra_submitit_launcher.submitit_launcher.SlurmLauncher", True),
+    ("hydra._internal.core_plugins.basic_launcher.BasicLauncher", True),
+    ("hydra_plugins.hydra_ray_launcher.ray_launcher.RayLauncher", False),  # its parent is made before launching
+])
+def test_only_launchers_that_pass_the_environment_start_before_the_parent_run_exists(target, inherits):
+    assert _workers_inherit_environment(OmegaConf.create({"hydra": {"launcher": {"_target_": target}}})) is inherits

@@ -6,9 +6,10 @@ config). Before the launcher starts any worker it checks the store and exports a
 the launcher starts the workers (importing MLflow and opening the store take seconds, which the
 workers spend on their own imports). A job finds its parent by the token, waiting until it exists
 (:func:`touchlab.tracking.multirun_parent`), and :func:`touchlab.tracking.tracked_run` tags its run
-as the child. A store that does not exist yet is made before any worker starts, and its parent's id
-exported in ``TOUCHLAB_PARENT_RUN_ID``: MLflow's table creation is not safe against processes
-opening the same new file at once. The parent ends
+as the child. The parent is made before any worker starts, and its id exported in
+``TOUCHLAB_PARENT_RUN_ID``, when the store does not exist yet (MLflow's table creation is not safe
+against processes opening the same new file at once) and when the launcher's jobs do not inherit
+this process's environment (Ray: they look the parent up by its sweep folder). The parent ends
 FINISHED when every child finished, FAILED otherwise. Hydra skips ``on_multirun_end`` when a job
 raised (its sweeper re-raises the first failure), so an exit handler ends the parent FAILED then.
 A SIGKILLed sweep runs no handler: the next multirun ends its parent FAILED (its process is gone).
@@ -59,8 +60,8 @@ class MultirunParent(Callback):
         os.environ.pop(PARENT_RUN_ENV, None)
         os.environ[PARENT_TOKEN_ENV] = token
         atexit.register(self._end, "FAILED")
-        if _is_fresh_sqlite(self.uri):  # a new store's tables are created once, before any worker opens it
-            self._create(config, token)
+        if _is_fresh_sqlite(self.uri) or not _workers_inherit_environment(config):
+            self._create(config, token)  # before any worker starts: see the module's docstring
             return
         self._creating = threading.Thread(target=self._create_catching, args=(config, token), name="touchlab-parent-run",
                                           daemon=True)
@@ -146,3 +147,14 @@ class MultirunParent(Callback):
 def _is_fresh_sqlite(uri: str) -> bool:
     """A local SQLite store that does not exist yet (its tables must be made before workers open it)."""
     return uri.startswith("sqlite:///") and not Path(uri.removeprefix("sqlite:///")).is_file()
+
+
+# Launchers whose jobs inherit the launching process's environment (and so the sweep token), or run in it.
+ENVIRONMENT_PASSING_LAUNCHERS = ("hydra_plugins.hydra_joblib_launcher.", "hydra_plugins.hydra_submitit_launcher.",
+                                 "hydra._internal.core_plugins.basic_launcher.")
+
+
+def _workers_inherit_environment(config: DictConfig) -> bool:
+    """Whether the sweep's jobs see the token (Ray workers on other nodes do not: they need the parent first)."""
+    target = str(OmegaConf.select(config, "hydra.launcher._target_") or "")
+    return target.startswith(ENVIRONMENT_PASSING_LAUNCHERS)
