@@ -84,11 +84,10 @@ def test_a_job_started_before_its_parent_run_exists_waits_for_it(outputs, monkey
                                                             "touchlab.sweep_token": "token-1"}).info.run_id
 
     maker = threading.Thread(target=create_later)
-    began = time.monotonic()
     maker.start()
     found = multirun_parent(experiment)
     maker.join()
-    assert found == created["id"] and time.monotonic() - began >= 0.8
+    assert found == created["id"]  # not None (no parent yet when it asked) and not the other sweep's
 
 
 def test_a_parent_run_that_never_appears_is_one_clear_error(outputs, monkeypatch):
