@@ -31,7 +31,7 @@ from omegaconf.errors import InterpolationResolutionError
 
 import touchlab.config  # noqa: F401  (registers the tl.abspath resolver the tracking URI uses)
 from touchlab import __version__
-from touchlab.tracking import (PARENT_RUN_ENV, PARENT_TOKEN_ENV, check_store, configure, ensure_experiment, fail_dead_runs,
+from touchlab.tracking import (PARENT_RUN_ENV, PARENT_TOKEN_ENV, check_store, ensure_experiment, fail_dead_runs,
                                local_parents)
 
 
@@ -62,6 +62,7 @@ class MultirunParent(Callback):
         atexit.register(self._end, "FAILED")
         if _is_fresh_sqlite(self.uri) or not _workers_inherit_environment(config):
             self._create(config, token)  # before any worker starts: see the module's docstring
+            os.environ[PARENT_RUN_ENV] = self.run_id  # the workers inherit it
             return
         self._creating = threading.Thread(target=self._create_catching, args=(config, token), name="touchlab-parent-run",
                                           daemon=True)
@@ -75,9 +76,10 @@ class MultirunParent(Callback):
 
     def _create(self, config: DictConfig, token: str) -> None:
         """Create the parent run (MLflow's import and store opening are most of a sweep's start-up)."""
+        import mlflow
         from mlflow.tracking import MlflowClient
 
-        configure(config)
+        mlflow.set_tracking_uri(self.uri)  # checked by on_multirun_start
         client = MlflowClient(self.uri)
         name = str(config.tracking.experiment)
         self.experiment_id = ensure_experiment(name, self.uri)
@@ -101,8 +103,6 @@ class MultirunParent(Callback):
         })
         self.run_id = run.info.run_id
         local_parents[token] = self.run_id  # jobs run in this process (one joblib worker) read it here
-        if threading.current_thread() is threading.main_thread():  # no worker started yet: they inherit it
-            os.environ[PARENT_RUN_ENV] = self.run_id
         print(f"[touchlab {job}] multirun parent MLflow run {self.run_id} in {self.uri}", file=sys.stderr)
 
     def _wait_created(self) -> None:

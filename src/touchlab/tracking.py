@@ -214,8 +214,7 @@ def _wait_for_parent(experiment_id: str, token: str) -> str:
     """The parent run tagged ``token`` (known at once to jobs run in the launching process)."""
     deadline = time.monotonic() + PARENT_WAIT_S
     while True:
-        parent = (os.environ.get(PARENT_RUN_ENV) or local_parents.get(token)
-                  or _tagged_parent(experiment_id, f"tags.`touchlab.sweep_token` = '{token}'"))
+        parent = local_parents.get(token) or _tagged_parent(experiment_id, f"tags.`touchlab.sweep_token` = '{token}'")
         if parent:
             return parent
         if time.monotonic() > deadline:

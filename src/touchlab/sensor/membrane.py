@@ -21,6 +21,7 @@ class Drape:
         self.length = float(length)
         self._decay = np.float32(-cell / length) if length > 0 else np.float32(0)
         self._grid = np.zeros(inside.shape, dtype=np.float32)
+        self._depth_of = np.zeros(inside.size + 1, dtype=np.float32)  # by label: one per contact cell at most
 
     def __call__(self, h: np.ndarray) -> np.ndarray:
         """The draped uplift at the samples (same shape as ``h``, ≥ h everywhere; h itself if ℓ = 0)."""
@@ -33,7 +34,7 @@ class Drape:
         distance, nearest = cv2.distanceTransformWithLabels(free, cv2.DIST_L2, cv2.DIST_MASK_5,
                                                            labelType=cv2.DIST_LABEL_PIXEL)
         touching = free == 0
-        depth_of = np.zeros(int(nearest.max()) + 1, dtype=np.float32)
+        depth_of = self._depth_of  # every label read below is a contact cell's, written here
         depth_of[nearest[touching]] = grid[touching]
         draped = depth_of[nearest]
         draped *= np.exp(distance * self._decay)

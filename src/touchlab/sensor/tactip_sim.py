@@ -234,11 +234,8 @@ class TactipSim(SensorBackend):
         normal[:, 1] -= grad_y
         normal /= np.linalg.norm(normal, axis=1, keepdims=True)
         tips = self.lattice.base + self.lattice.length * normal
-        if self.normal_push:  # the skin pushed along its inward normal rather than straight up
-            tips += (w * self.normal_push)[:, None] * self.lattice.normal
-            tips[:, 2] += w * (1.0 - self.normal_push)
-        else:
-            tips[:, 2] += w
+        tips += (w * self.normal_push)[:, None] * self.lattice.normal
+        tips[:, 2] += w * (1.0 - self.normal_push)
         tips[:, :2] += self.shear
         return tips
 
