@@ -64,19 +64,20 @@ def main() -> None:
     parser.add_argument("--repeats", type=int, default=1, help="timed sweeps per worker count (median)")
     parser.add_argument("--fresh-store", action="store_true", help="time each sweep against a new MLflow store")
     args = parser.parse_args()
-    times, starts, jobs = {}, {}, {}
+    times, starts, jobs, tails = {}, {}, {}, {}
     for workers in (1, 2):
         runs = [time_sweep(workers, args.steps, args.fresh_store) for _ in range(args.repeats)]
         times[workers] = statistics.median(r[0] for r in runs)
         starts[workers] = statistics.median(r[1] for r in runs)
         jobs[workers] = statistics.median(r[2] for r in runs)
+        tails[workers] = statistics.median(r[0] - r[1] - r[2] for r in runs)
     speedup = times[1] / times[2]
     print(f"machine: {platform.machine()}, {os.cpu_count()} cores, Python {platform.python_version()}")
     store = "a new MLflow store per sweep" if args.fresh_store else "an existing MLflow store"
     print(f"4 follow jobs x {args.steps} steps (oracle, spiral, 1 mm steps), {store}, median of {args.repeats}:")
     for w in (1, 2):
         print(f"  {w} worker{'s' if w > 1 else ' '}: {times[w]:6.1f} s  (first job starts at {starts[w]:4.1f} s; "
-              f"jobs {jobs[w]:5.1f} s; after the last job {times[w] - starts[w] - jobs[w]:4.1f} s)")
+              f"jobs {jobs[w]:5.1f} s; after the last job {tails[w]:4.1f} s)")
     print(f"  speed-up : {speedup:.2f}x (target >= {TARGET}x) {'OK' if speedup >= TARGET else 'BELOW TARGET'}; "
           f"the jobs alone: {jobs[1] / jobs[2]:.2f}x")
     print("  (1 worker runs the jobs inside the launching process; 2 workers are new processes that import")

@@ -1,6 +1,7 @@
 """The ``touchlab`` command: ``touchlab JOB [hydra overrides...]`` and ``touchlab plugins``."""
 from __future__ import annotations
 
+import gc
 import importlib
 import sys
 
@@ -28,17 +29,19 @@ def run_job(job: str, argv: list[str]) -> int:
 
     load_plugins()
     interrupts.install()  # SIGTERM (a scheduler's time limit, `kill`) unwinds like Ctrl-C
-    module = importlib.import_module(f"touchlab.jobs.{JOB_MODULES.get(job, job)}")
     multirun = _is_multirun(argv)
 
     @hydra.main(config_path=str(CONF_DIR), config_name=job, version_base="1.3")
     def _app(cfg):  # noqa: ANN001 - Hydra passes a DictConfig
+        gc.unfreeze()  # what an earlier job in this process froze is collectable again
         try:
             check_required(job, cfg)
             if cfg.get("tracking") is not None and cfg.tracking.get("enabled", True):
                 from touchlab.tracking import configure
 
                 configure(cfg)  # an unreachable tracking server stops the job here, before any work
+            # imported here, not before Hydra starts: a sweep's launching process runs no job itself
+            module = importlib.import_module(f"touchlab.jobs.{JOB_MODULES.get(job, job)}")
             return module.run(cfg)
         except TouchlabError as exc:
             if multirun:
@@ -49,6 +52,8 @@ def run_job(job: str, argv: list[str]) -> int:
             interrupts.acknowledge()
             print(f"touchlab {job}: interrupted; what was written so far is kept", file=sys.stderr)
             raise
+        finally:
+            _freeze_for_exit()  # in a sweep's worker, this job may be its last
 
     saved = sys.argv
     sys.argv = [f"touchlab-{job}", *argv]
@@ -56,7 +61,18 @@ def run_job(job: str, argv: list[str]) -> int:
         _app()
     finally:
         sys.argv = saved
+        _freeze_for_exit()
     return 0
+
+
+def _freeze_for_exit() -> None:
+    """Exempt every live object from the collections Python runs at exit (~0.4 s after a job).
+
+    Called once a job's outputs are written and closed. A sweep's launching process waits for its
+    workers to exit, so this is most of a sweep's tail. The next job in the process calls
+    ``gc.unfreeze()`` first, so nothing a job leaves stays uncollectable while jobs still run.
+    """
+    gc.freeze()
 
 
 def check_required(job: str, cfg) -> None:  # noqa: ANN001 - a DictConfig
