@@ -10,7 +10,8 @@ import pytest
 from omegaconf import OmegaConf
 
 from conftest import REPO, TOUCHLAB, cli_env
-from touchlab.calibration import Contact, contact_set, cosine_similarity, fit_constants, relative_error, run_contact
+from touchlab.calibration import (Contact, contact_set, cosine_similarity, fit_constants, relative_error, run_contact,
+                                  size_ratios)
 from touchlab.jobs import calibrate as calibrate_job
 from touchlab.robot.sim import SimRobot
 from touchlab.sensor.tactip_sim import TactipSim
@@ -25,6 +26,8 @@ def test_cosine_similarity_and_relative_error_of_pin_fields():
     assert cosine_similarity(field, np.zeros_like(field)) == 0.0
     assert math.isnan(cosine_similarity(np.zeros_like(field), np.zeros_like(field)))  # no contact in either: no say
     assert relative_error([field], [field]) == 0.0 and relative_error([field], [2 * field]) == pytest.approx(1.0)
+    assert size_ratios([field, np.zeros_like(field)], [0.9 * field, field])[0] == pytest.approx(0.9)
+    assert math.isnan(size_ratios([np.zeros_like(field)], [field])[0])  # the reference did not move
 
 
 def test_contacts_that_touch_nothing_in_either_sensor_are_left_out_of_the_means():
@@ -76,7 +79,7 @@ def test_touchlab_calibrate_fits_logs_and_installs_the_values(tmp_path, outputs)
     (run,) = mlflow.search_runs(experiment_names=["calibrate"], output_format="list")
     m = run.data.metrics
     assert run.info.status == "FINISHED" and m["evaluations"] >= 1
-    assert m["error_after"] <= m["error_before"] and -1 <= m["cosine_before"] <= 1 and -1 <= m["cosine_after"] <= 1
+    assert m["error_after"] <= m["error_before"] and 0 < m["size_ratio_after"] < 3 and -1 <= m["cosine_before"] <= 1 and -1 <= m["cosine_after"] <= 1
     assert {"cosine_before_taps", "cosine_after_slides"} <= set(m)
     sigma = m["fitted_membrane_sigma_mm"]
     assert 0.5 <= sigma <= 8.0
@@ -86,6 +89,7 @@ def test_touchlab_calibrate_fits_logs_and_installs_the_values(tmp_path, outputs)
     with open(run_folder / "contacts.csv") as fh:
         rows = list(csv.DictReader(fh))
     assert [r["kind"] for r in rows] == ["tap", "tap", "slide"]
+    assert all(0 < float(r["size_ratio_after"]) < 3 for r in rows if r["cosine_after"])
     assert OmegaConf.load(run_folder / "tactip_sim_calibrated.yaml").membrane_sigma_mm == pytest.approx(sigma, abs=1e-4)
     installed = (conf / "sensor" / "tactip_sim.yaml").read_text()
     assert f"membrane_sigma_mm: {round(sigma, 4):g}" in installed

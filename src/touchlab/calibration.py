@@ -102,6 +102,12 @@ def similarities(reference: Sequence[np.ndarray], fields: Sequence[np.ndarray]) 
     return np.array([cosine_similarity(r, f) for r, f in zip(reference, fields)])
 
 
+def size_ratios(reference: Sequence[np.ndarray], fields: Sequence[np.ndarray]) -> np.ndarray:
+    """Per-contact ‖f‖ / ‖f_ref‖: how large the fast sensor's field is (NaN where the reference's pins did not move)."""
+    return np.array([float(np.linalg.norm(f) / np.linalg.norm(r)) if np.any(r) else float("nan")
+                     for r, f in zip(reference, fields)])
+
+
 def relative_error(reference: Sequence[np.ndarray], fields: Sequence[np.ndarray]) -> float:
     """Mean over the contacts of ‖f − f_ref‖² / ‖f_ref‖²: 0 when the fields match in direction and size.
 

@@ -20,7 +20,8 @@ import numpy as np
 from omegaconf import DictConfig, OmegaConf
 from tqdm import tqdm
 
-from touchlab.calibration import Contact, contact_set, fit_constants, relative_error, run_contact, similarities
+from touchlab.calibration import (Contact, contact_set, fit_constants, relative_error, run_contact, similarities,
+                                  size_ratios)
 from touchlab.config import CONF_DIR
 from touchlab.errors import TouchlabError
 from touchlab.files import atomic_open, atomic_write_text
@@ -107,13 +108,16 @@ def run(cfg: DictConfig) -> dict[str, float]:
         fit = fit_constants(measure, target, start, bounds, int(cfg.max_evaluations), progress)
         bar.close()
         cos_before, cos_after = similarities(target, before), similarities(target, fit.fields)
+        size_before, size_after = size_ratios(target, before), size_ratios(target, fit.fields)
         kinds = np.array([c.kind for c in contacts])
         metrics = _metrics(cos_before, cos_after, kinds, relative_error(target, before), fit.error)
+        metrics.update({"size_ratio_before": float(np.nanmean(size_before)),
+                        "size_ratio_after": float(np.nanmean(size_after))})
         metrics.update({f"fitted_{k}": v for k, v in fit.values.items()})
         metrics.update({"evaluations": float(fit.evaluations), "reference_seconds": reference_seconds,
                         "reference_contacts_per_s": len(contacts) / reference_seconds})
         yaml_path = write_calibrated_yaml(cfg, fit.values, metrics, out, mlrun)
-        _write_contacts_csv(out / "contacts.csv", contacts, cos_before, cos_after)
+        _write_contacts_csv(out / "contacts.csv", contacts, cos_before, cos_after, size_before, size_after)
         from touchlab.plots import pin_field_quiver
 
         shown = _quiver_selection(contacts, int(cfg.quiver_contacts))
@@ -137,7 +141,9 @@ def run(cfg: DictConfig) -> dict[str, float]:
     print(f"[touchlab calibrate] mean cosine similarity {metrics['cosine_before']:.3f} -> {metrics['cosine_after']:.3f} "
           f"(presses {metrics['cosine_before_taps']:.3f} -> {metrics['cosine_after_taps']:.3f}, "
           f"slides {metrics['cosine_before_slides']:.3f} -> {metrics['cosine_after_slides']:.3f}); "
-          f"field error {metrics['error_before']:.3f} -> {metrics['error_after']:.3f} after {fit.evaluations} trials")
+          f"field error {metrics['error_before']:.3f} -> {metrics['error_after']:.3f}, field size "
+          f"{cfg.sensor.name}/{cfg.reference.name} {metrics['size_ratio_before']:.2f} -> "
+          f"{metrics['size_ratio_after']:.2f} after {fit.evaluations} trials")
     print("[touchlab calibrate] fitted: " + ", ".join(f"{k}={v:.4g}" for k, v in fit.values.items()))
     print(f"[touchlab calibrate] wrote {yaml_path}" + (f" and installed the values in {installed}" if installed else ""))
     return metrics
@@ -168,14 +174,16 @@ def _quiver_selection(contacts: list[Contact], count: int) -> list[int]:
     return sorted(set(chosen)) + slides[:count]
 
 
-def _write_contacts_csv(path: Path, contacts: list[Contact], before: np.ndarray, after: np.ndarray) -> None:
+def _write_contacts_csv(path: Path, contacts: list[Contact], *columns: np.ndarray) -> None:
+    """One row per contact: cosine before and after, then field size (fast / reference) before and after."""
     with atomic_open(path, "w", newline="") as fh:
         writer = csv.writer(fh)
-        writer.writerow(["kind", "r_mm", "theta_deg", "depth_mm", "slide_direction_deg", "cosine_before", "cosine_after"])
-        for c, b, a in zip(contacts, before, after):
+        writer.writerow(["kind", "r_mm", "theta_deg", "depth_mm", "slide_direction_deg", "cosine_before", "cosine_after",
+                         "size_ratio_before", "size_ratio_after"])
+        for i, c in enumerate(contacts):
             direction = "" if c.slide_direction is None else f"{math.degrees(c.slide_direction):.0f}"
             writer.writerow([c.kind, f"{c.r * 1e3:g}", f"{math.degrees(c.theta):g}", f"{c.depth * 1e3:g}", direction,
-                             "" if np.isnan(b) else f"{b:.4f}", "" if np.isnan(a) else f"{a:.4f}"])
+                             *("" if np.isnan(col[i]) else f"{col[i]:.4f}" for col in columns)])
 
 
 def _provenance(cfg: DictConfig, metrics: dict[str, float], mlrun: object) -> str:
