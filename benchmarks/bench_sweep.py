@@ -3,7 +3,8 @@
 Each sweep is the real command (``touchlab follow -m ...``, oracle perception so no model is
 needed, one torch thread per job) against its own local MLflow store in a temp folder, timed from
 launch to exit; the speed-up is the 1-worker wall time over the 2-worker one (target ≥ 1.7× on
-2 cores). Every sweep must end with 4 FINISHED child runs, or the timing is not reported.
+2 cores). With ``--repeats N`` the two sweeps alternate N times and the median pair's ratio is
+reported. Every sweep must end with 4 FINISHED child runs, or the timing is not reported.
 
 The store exists before the timed sweep (made untimed, as a lab's store is after its first run);
 ``--fresh-store`` times the very first sweep instead, which also creates MLflow's tables (~1.4 s).
@@ -61,24 +62,30 @@ def time_sweep(workers: int, steps: int, fresh_store: bool) -> tuple[float, floa
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--steps", type=int, default=650, help="follow steps per job (1 mm steps: the spiral ends after ~660)")
-    parser.add_argument("--repeats", type=int, default=1, help="timed sweeps per worker count (median)")
+    parser.add_argument("--repeats", type=int, default=1,
+                        help="1-worker / 2-worker sweep pairs, run alternately; the speed-up is the median pair's")
     parser.add_argument("--fresh-store", action="store_true", help="time each sweep against a new MLflow store")
     args = parser.parse_args()
+    runs = {1: [], 2: []}
+    for _ in range(args.repeats):  # 1 and 2 workers alternate, so a drift in the shared host hits both alike
+        for workers in (1, 2):
+            runs[workers].append(time_sweep(workers, args.steps, args.fresh_store))
+    ratios = [one[0] / two[0] for one, two in zip(runs[1], runs[2])]
     times, starts, jobs, tails = {}, {}, {}, {}
-    for workers in (1, 2):
-        runs = [time_sweep(workers, args.steps, args.fresh_store) for _ in range(args.repeats)]
-        times[workers] = statistics.median(r[0] for r in runs)
-        starts[workers] = statistics.median(r[1] for r in runs)
-        jobs[workers] = statistics.median(r[2] for r in runs)
-        tails[workers] = statistics.median(r[0] - r[1] - r[2] for r in runs)
-    speedup = times[1] / times[2]
+    for workers, sweeps in runs.items():
+        times[workers] = statistics.median(r[0] for r in sweeps)
+        starts[workers] = statistics.median(r[1] for r in sweeps)
+        jobs[workers] = statistics.median(r[2] for r in sweeps)
+        tails[workers] = statistics.median(r[0] - r[1] - r[2] for r in sweeps)
+    speedup = statistics.median(ratios)
     print(f"machine: {platform.machine()}, {os.cpu_count()} cores, Python {platform.python_version()}")
     store = "a new MLflow store per sweep" if args.fresh_store else "an existing MLflow store"
     print(f"4 follow jobs x {args.steps} steps (oracle, spiral, 1 mm steps), {store}, median of {args.repeats}:")
     for w in (1, 2):
         print(f"  {w} worker{'s' if w > 1 else ' '}: {times[w]:6.1f} s  (first job starts at {starts[w]:4.1f} s; "
               f"jobs {jobs[w]:5.1f} s; after the last job {tails[w]:4.1f} s)")
-    print(f"  speed-up : {speedup:.2f}x (target >= {TARGET}x) {'OK' if speedup >= TARGET else 'BELOW TARGET'}; "
+    spread = f" (pairs: {', '.join(f'{r:.2f}x' for r in ratios)})" if len(ratios) > 1 else ""
+    print(f"  speed-up : {speedup:.2f}x{spread} (target >= {TARGET}x) {'OK' if speedup >= TARGET else 'BELOW TARGET'}; "
           f"the jobs alone: {jobs[1] / jobs[2]:.2f}x")
     print("  (1 worker runs the jobs inside the launching process; 2 workers are new processes that import")
     print("   MLflow, MuJoCo, SciPy and Matplotlib first, which is the later start of the first job)")
