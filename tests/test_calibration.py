@@ -79,7 +79,8 @@ def test_touchlab_calibrate_fits_logs_and_installs_the_values(tmp_path, outputs)
     (run,) = mlflow.search_runs(experiment_names=["calibrate"], output_format="list")
     m = run.data.metrics
     assert run.info.status == "FINISHED" and m["evaluations"] >= 1
-    assert m["error_after"] <= m["error_before"] and 0 < m["size_ratio_after"] < 3 and -1 <= m["cosine_before"] <= 1 and -1 <= m["cosine_after"] <= 1
+    assert m["error_after"] <= m["error_before"] and 0 < m["size_ratio_after"] < 3
+    assert -1 <= m["cosine_before"] <= 1 and -1 <= m["cosine_after"] <= 1
     assert {"cosine_before_taps", "cosine_after_slides"} <= set(m)
     sigma = m["fitted_membrane_sigma_mm"]
     assert 0.5 <= sigma <= 8.0

@@ -2,17 +2,16 @@
 from __future__ import annotations
 
 import gc
-import importlib
 
 import pytest
 
 from touchlab.cli import main
+from touchlab.jobs import follow
 
 
 def test_each_job_starts_unfrozen_and_ends_frozen(outputs, monkeypatch: pytest.MonkeyPatch) -> None:
-    job = importlib.import_module("touchlab.jobs.follow")
     frozen_during_job = []
-    monkeypatch.setattr(job, "run", lambda cfg: frozen_during_job.append(gc.get_freeze_count()))
+    monkeypatch.setattr(follow, "run", lambda cfg: frozen_during_job.append(gc.get_freeze_count()))
     try:
         gc.freeze()  # as a worker process is after its previous job
         for _ in range(2):

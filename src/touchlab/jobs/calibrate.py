@@ -174,8 +174,10 @@ def _quiver_selection(contacts: list[Contact], count: int) -> list[int]:
     return sorted(set(chosen)) + slides[:count]
 
 
-def _write_contacts_csv(path: Path, contacts: list[Contact], *columns: np.ndarray) -> None:
+def _write_contacts_csv(path: Path, contacts: list[Contact], cos_before: np.ndarray, cos_after: np.ndarray,
+                        size_before: np.ndarray, size_after: np.ndarray) -> None:
     """One row per contact: cosine before and after, then field size (fast / reference) before and after."""
+    columns = (cos_before, cos_after, size_before, size_after)
     with atomic_open(path, "w", newline="") as fh:
         writer = csv.writer(fh)
         writer.writerow(["kind", "r_mm", "theta_deg", "depth_mm", "slide_direction_deg", "cosine_before", "cosine_after",
