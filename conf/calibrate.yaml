@@ -21,13 +21,15 @@ taps:                              # presses: every combination
   r_mm: [-6.0, -3.0, 0.0, 3.0, 6.0, 9.0]   # the training range
   theta_deg: [-30.0, 0.0, 30.0]
   depth_mm: [1.5, 3.5]             # tip depth below the surface at the bottom of the press (a tap reaches 3.5)
+  lift_mm: [1.5]                   # each press also read after rising this far (short of its depth): a tap's way up
 slides:                            # a press then a slide, one per direction of the sensor frame
   directions_deg: [0.0, 90.0, 180.0, 270.0]
   r_mm: 0.0
   depth_mm: 1.5                    # the paper's sliding depth
   distance_mm: 6.0
   frames: 10
-fit: [membrane_sigma_mm, drape_length_mm, pin_length_mm, normal_push, shear_max_mm, shear_length_mm]
+fit: [membrane_sigma_mm, drape_length_mm, pin_length_mm, normal_push, shear_max_mm, shear_length_mm, press_shear_mm,
+  press_shear_length_mm]
 bounds:
   membrane_sigma_mm: [0.5, 8.0]
   drape_length_mm: [0.0, 6.0]
@@ -35,6 +37,8 @@ bounds:
   normal_push: [0.0, 1.0]
   shear_max_mm: [0.0, 5.0]
   shear_length_mm: [0.05, 30.0]
+  press_shear_mm: [0.0, 2.0]
+  press_shear_length_mm: [0.05, 10.0]
 max_evaluations: 300
 install: true                      # also write the fitted values into conf/sensor/tactip_sim.yaml (the default)
 quiver_contacts: 8                 # contacts drawn in the quiver plot

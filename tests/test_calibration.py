@@ -45,6 +45,27 @@ def test_the_contact_set_is_every_press_then_one_slide_per_direction():
     assert contacts[3].theta == pytest.approx(math.radians(30)) and contacts[5].slide_direction == pytest.approx(math.pi / 2)
 
 
+def test_a_lift_is_each_press_short_of_its_depth_read_on_the_way_up():
+    contacts = contact_set([-3, 0], [0], [1.5, 3.5], [90], 0.0, 1.5, 6.0, 10, lift_mm=[1.5])
+    assert [c.kind for c in contacts] == ["tap"] * 4 + ["lift"] * 2 + ["slide"]  # 1.5 mm presses cannot rise 1.5 mm
+    assert all(c.depth == pytest.approx(3.5 * MM) and c.lift == pytest.approx(1.5 * MM) for c in contacts[4:6])
+    assert "lifted 1.5 mm" in contacts[4].label
+
+
+def test_a_lift_reads_the_unloading_field(world, disk):
+    """Without press shear the fast sensor has no hysteresis: 3.5 mm lifted 1.5 mm is the 2 mm press; with it, not."""
+    robot = SimRobot(world)
+    contour, index = disk.contour, disk.contour.index_facing(math.pi / 2)
+    lift, press = Contact(0.0, 0.0, 3.5 * MM, lift=1.5 * MM), Contact(0.0, 0.0, 2.0 * MM)
+    fields = {}
+    for shear in (0.0, 0.3):
+        sensor = TactipSim(world, noise_std=0.0, press_shear_mm=shear)
+        fields[shear] = [run_contact(robot, sensor, contour, index, c) for c in (lift, press)]
+    np.testing.assert_allclose(fields[0.0][0], fields[0.0][1], atol=1e-9)
+    assert np.abs(fields[0.0][0]).max() > 1.0  # pixels: the contact moved the pins
+    assert relative_error([fields[0.3][1]], [fields[0.3][0]]) > 0.1
+
+
 def test_the_fit_recovers_constants_a_reference_was_made_with(world, disk):
     """A tactip_sim with known constants as the reference: the search must find them again."""
     robot = SimRobot(world)
@@ -71,7 +92,7 @@ def test_touchlab_calibrate_fits_logs_and_installs_the_values(tmp_path, outputs)
     conf = tmp_path / "conf"
     shutil.copytree(REPO / "conf", conf)
     env = cli_env(outputs) | {"TOUCHLAB_CONF": str(conf)}
-    proc = subprocess.run([TOUCHLAB, "calibrate", "taps.r_mm=[-3,0]", "taps.theta_deg=[0]", "taps.depth_mm=[2.5]",
+    proc = subprocess.run([TOUCHLAB, "calibrate", "taps.r_mm=[-3,0]", "taps.theta_deg=[0]", "taps.depth_mm=[2.5]", "taps.lift_mm=[1.0]",
                            "slides.directions_deg=[90]", "max_evaluations=12", "fit=[membrane_sigma_mm]"],
                           capture_output=True, text=True, env=env, timeout=600)
     assert proc.returncode == 0, proc.stderr[-3000:]
@@ -81,7 +102,7 @@ def test_touchlab_calibrate_fits_logs_and_installs_the_values(tmp_path, outputs)
     assert run.info.status == "FINISHED" and m["evaluations"] >= 1
     assert m["error_after"] <= m["error_before"] and 0 < m["size_ratio_after"] < 3
     assert -1 <= m["cosine_before"] <= 1 and -1 <= m["cosine_after"] <= 1
-    assert {"cosine_before_taps", "cosine_after_slides"} <= set(m)
+    assert {"cosine_before_taps", "cosine_after_lifts", "cosine_after_slides"} <= set(m)
     sigma = m["fitted_membrane_sigma_mm"]
     assert 0.5 <= sigma <= 8.0
     artifacts = {a.path for a in mlflow.MlflowClient().list_artifacts(run.info.run_id)}
@@ -89,7 +110,8 @@ def test_touchlab_calibrate_fits_logs_and_installs_the_values(tmp_path, outputs)
     run_folder = next((outputs / "runs" / "calibrate").iterdir())
     with open(run_folder / "contacts.csv") as fh:
         rows = list(csv.DictReader(fh))
-    assert [r["kind"] for r in rows] == ["tap", "tap", "slide"]
+    assert [r["kind"] for r in rows] == ["tap", "tap", "lift", "lift", "slide"]
+    assert [r["lift_mm"] for r in rows] == ["0", "0", "1", "1", "0"]
     assert all(0 < float(r["size_ratio_after"]) < 3 for r in rows if r["cosine_after"])
     assert OmegaConf.load(run_folder / "tactip_sim_calibrated.yaml").membrane_sigma_mm == pytest.approx(sigma, abs=1e-4)
     installed = (conf / "sensor" / "tactip_sim.yaml").read_text()

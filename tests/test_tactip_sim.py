@@ -153,6 +153,32 @@ def test_a_vertical_tap_gives_no_shear(world: World, disk: Disk) -> None:
     np.testing.assert_allclose(tapped, sensor.last_pins)
 
 
+def test_pressing_shears_the_contact_outward_and_lifting_inward(world: World, disk: Disk) -> None:
+    """press_shear_mm > 0: at 2 mm deep a tap's way down has its contacting pins further out than its way up."""
+    pose = edge_pose(disk, 0.0, 0.0, -1.5 * MM)
+    down_depths, up_depths = np.arange(-1.0, 3.75, 0.5), np.arange(3.0, -1.75, -0.5)
+    seen = {}
+    for shear in (0.0, 0.3):
+        sensor = TactipSim(world, noise_std=0.0, press_shear_mm=shear, press_shear_length_mm=0.5)
+        press(sensor, world, pose)
+        for way, depths in (("down", down_depths), ("up", up_depths)):
+            for depth in depths:
+                world.set_sensor_pose(pose.moved(z=disk.surface_z() - depth * MM))
+                image = sensor.read()
+                if np.isclose(depth, 2.0):
+                    contact = (sensor.last_uplift > 0.2 * MM) & sensor._outward.any(axis=1)  # the centre pin has no outward
+                    radial = np.sum(sensor.press_shear * sensor._outward, axis=1)
+                    seen[shear, way] = (sensor.last_pins.copy(), radial, contact)
+        assert not sensor.press_shear.any()  # lifted clear: no contact, no shear
+        np.testing.assert_array_equal(image, sensor.reference_image())
+    np.testing.assert_allclose(seen[0.0, "down"][0], seen[0.0, "up"][0])  # no hysteresis without it
+    _, down, contact = seen[0.3, "down"]
+    _, up, _ = seen[0.3, "up"]
+    assert contact.sum() >= 7
+    assert np.all(down[contact] > 0.2 * MM) and np.all(up[contact] < -0.2 * MM)  # towards ±0.3 mm, lagging over 0.5 mm
+    assert np.abs(seen[0.3, "down"][0] - seen[0.3, "up"][0]).max() > 1.0  # pixels
+
+
 def test_same_seed_same_images_different_seed_different_noise(world: World, disk: Disk) -> None:
     sensor = TactipSim(world, noise_std=3.0, tilt_jitter_deg=1.0)
     pose = edge_pose(disk, 0.0, 0.2, 3 * MM)

@@ -15,6 +15,8 @@ output: pins                 # pins (TacTip camera image) | depth (pad indentati
 image_size: [128, 128]
 shear_max_mm: 0.1242         # friction-limited shear of a contacting pin while sliding (calibrated)
 shear_length_mm: 0.0752      # distance over which shear builds up / relaxes (first-order lag) (calibrated)
+press_shear_mm: 0.0           # radial shear of a contacting pin while pressing (outward) or lifting (inward): the skin's hysteresis
+press_shear_length_mm: 0.5    # vertical travel over which that shear builds up / reverses
 normal_push: 0.6487          # 0: skin lifted straight up by the uplift; 1: pushed along its inward normal (calibrated)
 tilt_jitter_deg: 0.0         # random roll/pitch tilt per reset (collection sets ±1°)
 noise_std: 3.0               # pixel noise (grey levels)

@@ -28,7 +28,9 @@ HOLD_FRAMES = 2  # frames held at the bottom before the field is read (the refer
 @dataclass(frozen=True)
 class Contact:
     """One calibration contact on the edge: ``r`` (m, + off the object), ``theta`` (rad), ``depth`` (m)
-    below the surface; a slide adds ``slide_direction`` (rad in the sensor frame) and its distance."""
+    below the surface; a slide adds ``slide_direction`` (rad in the sensor frame) and its distance; a
+    lift rises ``lift`` (m) after the press, at the press's speed, and is read on the way up (a
+    tap's unloading frames, which differ from its loading ones at the same depth)."""
 
     r: float
     theta: float
@@ -36,24 +38,31 @@ class Contact:
     slide_direction: float | None = None
     slide_distance: float = 0.0
     slide_frames: int = 0
+    lift: float = 0.0
 
     @property
     def kind(self) -> str:
-        return "tap" if self.slide_direction is None else "slide"
+        if self.slide_direction is not None:
+            return "slide"
+        return "lift" if self.lift > 0 else "tap"
 
     @property
     def label(self) -> str:
         text = f"r {self.r / MM:+.0f} mm, θ {math.degrees(self.theta):+.0f}°, {self.depth / MM:.1f} mm deep"
         if self.slide_direction is not None:
             text += f", slide {math.degrees(self.slide_direction):.0f}°"
+        if self.lift > 0:
+            text += f", lifted {self.lift / MM:.1f} mm"
         return text
 
 
 def contact_set(r_mm: Sequence[float], theta_deg: Sequence[float], depth_mm: Sequence[float],
                 slide_directions_deg: Sequence[float], slide_r_mm: float, slide_depth_mm: float,
-                slide_distance_mm: float, slide_frames: int) -> list[Contact]:
-    """Every (r, θ, depth) press, then one slide per direction."""
+                slide_distance_mm: float, slide_frames: int, lift_mm: Sequence[float] = ()) -> list[Contact]:
+    """Every (r, θ, depth) press, each also lifted by every ``lift_mm`` short of its depth, then one slide per direction."""
     taps = [Contact(r * MM, math.radians(t), d * MM) for d in depth_mm for r in r_mm for t in theta_deg]
+    taps += [Contact(r * MM, math.radians(t), d * MM, lift=u * MM)
+             for u in lift_mm if u > 0 for d in depth_mm if u < d for r in r_mm for t in theta_deg]
     slides = [Contact(slide_r_mm * MM, 0.0, slide_depth_mm * MM, math.radians(a), slide_distance_mm * MM,
                       int(slide_frames)) for a in slide_directions_deg]
     return taps + slides
@@ -72,6 +81,12 @@ def run_contact(robot: RobotBackend, sensor: SensorBackend, contour: Contour, in
         sensor.read()
     for _ in range(HOLD_FRAMES):
         sensor.read()
+    if contact.lift > 0:
+        bottom = robot.pose
+        press_step = (start_above + contact.depth) / PRESS_FRAMES
+        for z in np.linspace(bottom.z, bottom.z + contact.lift, max(1, math.ceil(contact.lift / press_step - 1e-9)) + 1)[1:]:
+            robot.move_to(bottom.moved(z=float(z)))
+            sensor.read()
     if contact.slide_direction is not None:
         bottom = robot.pose
         heading = bottom.yaw + contact.slide_direction

@@ -41,6 +41,8 @@ def validate(cfg: DictConfig) -> None:
             raise TouchlabError(f"taps.{key}={values!r}: must be a non-empty list of numbers")
         for v in values:
             check_number(f"taps.{key}", v, *({"r_mm": (-15, 15), "theta_deg": (-90, 90), "depth_mm": (0.1, 5)}[key]))
+    for v in cfg.taps.get("lift_mm") or []:
+        check_number("taps.lift_mm", v, 0, 5)
     for v in cfg.slides.directions_deg:
         check_number("slides.directions_deg", v, -360, 360)
     check_number("slides.r_mm", cfg.slides.r_mm, -15, 15)
@@ -66,7 +68,7 @@ def validate(cfg: DictConfig) -> None:
 def contacts_from(cfg: DictConfig) -> list[Contact]:
     return contact_set(list(cfg.taps.r_mm), list(cfg.taps.theta_deg), list(cfg.taps.depth_mm),
                        list(cfg.slides.directions_deg), float(cfg.slides.r_mm), float(cfg.slides.depth_mm),
-                       float(cfg.slides.distance_mm), int(cfg.slides.frames))
+                       float(cfg.slides.distance_mm), int(cfg.slides.frames), list(cfg.taps.get("lift_mm") or []))
 
 
 def run(cfg: DictConfig) -> dict[str, float]:
@@ -136,11 +138,13 @@ def run(cfg: DictConfig) -> dict[str, float]:
             mlflow.log_artifact(str(yaml_path))
     untouched = int(metrics["untouched_contacts"])
     print(f"[touchlab calibrate] {len(contacts)} contacts ({int((kinds == 'tap').sum())} presses, "
-          f"{int((kinds == 'slide').sum())} slides); reference {cfg.reference.name} took {reference_seconds:.0f} s"
+          f"{int((kinds == 'lift').sum())} lifts, {int((kinds == 'slide').sum())} slides); reference {cfg.reference.name} took {reference_seconds:.0f} s"
           + (f"; {untouched} touched nothing in either sensor and are left out of the means" if untouched else ""))
     print(f"[touchlab calibrate] mean cosine similarity {metrics['cosine_before']:.3f} -> {metrics['cosine_after']:.3f} "
           f"(presses {metrics['cosine_before_taps']:.3f} -> {metrics['cosine_after_taps']:.3f}, "
-          f"slides {metrics['cosine_before_slides']:.3f} -> {metrics['cosine_after_slides']:.3f}); "
+          + (f"lifts {metrics['cosine_before_lifts']:.3f} -> {metrics['cosine_after_lifts']:.3f}, "
+             if "cosine_after_lifts" in metrics else "")
+          + f"slides {metrics['cosine_before_slides']:.3f} -> {metrics['cosine_after_slides']:.3f}); "
           f"field error {metrics['error_before']:.3f} -> {metrics['error_after']:.3f}, field size "
           f"{cfg.sensor.name}/{cfg.reference.name} {metrics['size_ratio_before']:.2f} -> "
           f"{metrics['size_ratio_after']:.2f} after {fit.evaluations} trials")
@@ -156,7 +160,7 @@ def _metrics(cos_before: np.ndarray, cos_after: np.ndarray, kinds: np.ndarray, e
     metrics = {"cosine_before": float(np.nanmean(cos_before)), "cosine_after": float(np.nanmean(cos_after)),
                "error_before": error_before, "error_after": error_after,
                "untouched_contacts": float(untouched.sum())}
-    for kind in ("tap", "slide"):
+    for kind in ("tap", "lift", "slide"):
         chosen = (kinds == kind) & ~untouched
         if chosen.any():
             metrics[f"cosine_before_{kind}s"] = float(np.nanmean(cos_before[chosen]))
@@ -168,7 +172,7 @@ def _metrics(cos_before: np.ndarray, cos_after: np.ndarray, kinds: np.ndarray, e
 def _quiver_selection(contacts: list[Contact], count: int) -> list[int]:
     """Up to ``count`` contacts spread over the set, the slides always among them."""
     slides = [i for i, c in enumerate(contacts) if c.kind == "slide"]
-    taps = [i for i, c in enumerate(contacts) if c.kind == "tap"]
+    taps = [i for i, c in enumerate(contacts) if c.kind != "slide"]
     keep = max(0, count - len(slides))
     chosen = [taps[int(round(j))] for j in np.linspace(0, len(taps) - 1, keep)] if keep and taps else []
     return sorted(set(chosen)) + slides[:count]
@@ -180,11 +184,13 @@ def _write_contacts_csv(path: Path, contacts: list[Contact], cos_before: np.ndar
     columns = (cos_before, cos_after, size_before, size_after)
     with atomic_open(path, "w", newline="") as fh:
         writer = csv.writer(fh)
-        writer.writerow(["kind", "r_mm", "theta_deg", "depth_mm", "slide_direction_deg", "cosine_before", "cosine_after",
+        writer.writerow(["kind", "r_mm", "theta_deg", "depth_mm", "lift_mm", "slide_direction_deg", "cosine_before",
+                         "cosine_after",
                          "size_ratio_before", "size_ratio_after"])
         for i, c in enumerate(contacts):
             direction = "" if c.slide_direction is None else f"{math.degrees(c.slide_direction):.0f}"
-            writer.writerow([c.kind, f"{c.r * 1e3:g}", f"{math.degrees(c.theta):g}", f"{c.depth * 1e3:g}", direction,
+            writer.writerow([c.kind, f"{c.r * 1e3:g}", f"{math.degrees(c.theta):g}", f"{c.depth * 1e3:g}",
+                             f"{c.lift * 1e3:g}", direction,
                              *("" if np.isnan(col[i]) else f"{col[i]:.4f}" for col in columns)])
 
 

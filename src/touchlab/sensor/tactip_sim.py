@@ -4,7 +4,8 @@ Each frame: sample the object's height under the pad on a grid in the sensor fra
 object's height raster, or from the world's orthographic depth camera), take the penetration of the
 pad, drape the skin past the object's edges (``membrane.Drape``), smooth it into a membrane uplift
 and its gradient at the pins with precomputed (pins × samples) matrices, move and tilt each pin,
-add friction-limited shear while sliding, and photograph the pin tips with a pinhole camera inside
+add friction-limited shear while sliding and while pressing or lifting (the skin's hysteresis
+between loading and unloading), and photograph the pin tips with a pinhole camera inside
 the tip.
 
 Frame and image conventions: the sensor frame has its origin at the pad tip, x along the sensor's
@@ -61,7 +62,7 @@ class TactipSim(SensorBackend):
 
     Attributes others use: ``reference_pins`` and ``last_pins`` ((127, 2) pixel coordinates with no
     contact / of the last frame), ``last_uplift`` (membrane uplift at each pin, m), ``shear``
-    ((127, 2) sensor-frame shear, m), ``tilt`` ((roll, pitch) jitter drawn at the last reset, rad).
+    ((127, 2) sensor-frame shear, m), ``press_shear`` (the same, from pressing and lifting), ``tilt`` ((roll, pitch) jitter drawn at the last reset, rad).
     """
 
     def __init__(
@@ -80,6 +81,8 @@ class TactipSim(SensorBackend):
         image_size: Sequence[int] = (128, 128),
         shear_max_mm: float = 1.0,
         shear_length_mm: float = 2.0,
+        press_shear_mm: float = 0.0,
+        press_shear_length_mm: float = 0.5,
         normal_push: float = 0.0,
         tilt_jitter_deg: float = 0.0,
         noise_std: float = 3.0,
@@ -107,6 +110,8 @@ class TactipSim(SensorBackend):
         shape = tuple(int(_check("image_size", s, 8, 4096)) for s in image_size)
         self.shear_max = _check("shear_max_mm", shear_max_mm, 0, pad_radius_mm) * MM
         self.shear_length = _check("shear_length_mm", shear_length_mm, 0, 1000, low_open=True) * MM
+        self.press_shear_max = _check("press_shear_mm", press_shear_mm, 0, pad_radius_mm) * MM
+        self.press_shear_length = _check("press_shear_length_mm", press_shear_length_mm, 0, 1000, low_open=True) * MM
         self.normal_push = _check("normal_push", normal_push, 0, 1)
         self.tilt_jitter = np.radians(_check("tilt_jitter_deg", tilt_jitter_deg, 0, 10))
         noise = _check("noise_std", noise_std, 0, 100)
@@ -153,6 +158,10 @@ class TactipSim(SensorBackend):
         self.last_uplift = np.zeros(len(self.lattice))
         self.last_indentation = np.zeros(len(self._sample_x), dtype=np.float32)
         self.shear = np.zeros((len(self.lattice), 2))
+        self.press_shear = np.zeros((len(self.lattice), 2))
+        base = self.lattice.base[:, :2]
+        spread = np.linalg.norm(base, axis=1, keepdims=True)
+        self._outward = np.divide(base, spread, out=np.zeros_like(base), where=spread > 0)
         self.tilt = (0.0, 0.0)
         self._prev_pose: Pose | None = None
         self._rng = np.random.default_rng(seed)
@@ -187,6 +196,7 @@ class TactipSim(SensorBackend):
         if seed is not None:
             self._rng = np.random.default_rng(seed)
         self.shear[:] = 0.0
+        self.press_shear[:] = 0.0
         self._prev_pose = None
         roll, pitch = self._rng.uniform(-self.tilt_jitter, self.tilt_jitter, size=2)
         self.tilt = (float(roll), float(pitch))
@@ -236,13 +246,23 @@ class TactipSim(SensorBackend):
         tips = self.lattice.base + self.lattice.length * normal
         tips += (w * self.normal_push)[:, None] * self.lattice.normal
         tips[:, 2] += w * (1.0 - self.normal_push)
-        tips[:, :2] += self.shear
+        tips[:, :2] += self.shear + self.press_shear
         return tips
 
     def _update_shear(self, pose: Pose, contact: np.ndarray) -> None:
-        """Friction-limited shear: lag towards −shear_max·(motion direction) over shear_length of travel."""
+        """Friction-limited shear: lag towards −shear_max·(motion direction) over shear_length of travel.
+
+        Pressing and lifting shear the contact radially: towards +press_shear_max outward (pressing)
+        or inward (lifting), lagging over press_shear_length of vertical travel, so a tap's frames
+        differ on the way down and up at the same depth.
+        """
         prev = self._prev_pose
         self._prev_pose = pose
+        if prev is not None and self.press_shear_max > 0 and pose.z != prev.z:
+            rise = pose.z - prev.z
+            target = -np.sign(rise) * self.press_shear_max * contact[:, None] * self._outward
+            self.press_shear = target + (self.press_shear - target) * np.exp(-abs(rise) / self.press_shear_length)
+        self.press_shear[contact <= 0] = 0.0
         if prev is not None:
             dx, dy = pose.x - prev.x, pose.y - prev.y
             c, s = np.cos(pose.yaw), np.sin(pose.yaw)
@@ -257,7 +277,7 @@ class TactipSim(SensorBackend):
         """The frame at the world's current sensor pose (updates shear from the last read's pose)."""
         pose = self.world.sensor_pose
         h = self.indentation(pose)
-        if not h.any() and not self.shear.any():
+        if not h.any() and not self.shear.any() and not self.press_shear.any():
             return self._read_untouched(pose, h)
         field = (self._operator @ self._drape(h)).astype(float)
         self.last_indentation = h
