@@ -7,6 +7,7 @@ defaults:
   - sensor: tactip_sim
   - motion: tap
   - override hydra/launcher: joblib
+  - override hydra/sweeper: touchlab   # Hydra's basic sweeper, checking only the first job's config (touchlab checked every value)
   - _self_
 hydra:
   job:

@@ -2,6 +2,7 @@
 defaults:
   - base
   - override hydra/launcher: joblib
+  - override hydra/sweeper: touchlab   # Hydra's basic sweeper, checking only the first job's config (touchlab checked every value)
   - _self_
 hydra:
   job:

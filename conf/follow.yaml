@@ -10,6 +10,7 @@ defaults:
   - motion: tap
   - policy: servo
   - override hydra/launcher: joblib
+  - override hydra/sweeper: touchlab   # Hydra's basic sweeper, checking only the first job's config (touchlab checked every value)
   - _self_
 hydra:
   job:

@@ -157,6 +157,7 @@ def test_a_vertex_list_is_an_outline():
     ("follow", "r_init_mm=0,2,abc", r"^r_init_mm='abc': must be a number"),  # every value of a sweep
     ("follow", "+experiment=glob(nothing*)", r"the glob matches no option of 'experiment'"),
     ("collect", "sensor=tactip_nope", r"valid options for 'sensor'"),
+    ("follow", "object=disk,nope", r"^object='nope' is not an available option; valid options for 'object'"),
     ("follow", "motion=[0,0]", r"^motion=\[0, 0\]: a config group takes an option name; options: slide, tap$"),
     ("train", "model.conv_channels=8", r"must be a list"),
     ("report", "group_by=abc", r"must be a list"),

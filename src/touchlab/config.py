@@ -87,12 +87,7 @@ def check_overrides(job: str, overrides: list[str]) -> None:
         raise TouchlabError(f"could not parse the overrides {items}: {exc}") from None
     check_group_choices(items)
     groups = set(config_groups())
-    choices = []
-    for override in parsed:
-        if override.key_or_group in groups and not override.is_delete():
-            first = _first_choice(override)
-            choices.append(f"{'+' if override.is_add() else ''}{override.key_or_group}={first}")
-    reference = _reference(job, tuple(choices))
+    reference = _reference(job, _first_choices(parsed))
     for override in parsed:
         key = override.key_or_group
         if key.startswith("hydra") or key in groups or override.package or override.is_delete():
@@ -110,6 +105,19 @@ def check_overrides(job: str, overrides: list[str]) -> None:
             _check_type(job, key, value, default)
 
 
+def _first_choices(parsed: list[Any]) -> tuple[str, ...]:
+    """The group overrides with each group's first option, every option of a sweep checked to exist."""
+    from touchlab.plugins import config_groups
+
+    groups = set(config_groups())
+    choices = []
+    for override in parsed:
+        if override.key_or_group in groups and not override.is_delete():
+            first = _group_options(override)[0]
+            choices.append(f"{'+' if override.is_add() else ''}{override.key_or_group}={first}")
+    return tuple(choices)
+
+
 def tracking_uris(job: str, overrides: list[str]) -> list[str]:
     """The MLflow tracking URIs the job's runs would use with these overrides (every sweep value); [] when off."""
     from hydra.core.override_parser.overrides_parser import OverridesParser
@@ -125,29 +133,35 @@ def tracking_uris(job: str, overrides: list[str]) -> list[str]:
         return []
     if "tracking.uri" in given:
         return [str(uri) for uri in given["tracking.uri"]]
-    cfg = compose(job, [])
+    cfg = OmegaConf.create(_reference(job, _first_choices(parsed)))  # the composition check_overrides made
     uri = OmegaConf.select(cfg, "tracking.uri")
     return [str(uri)] if uri is not None and cfg.tracking.get("enabled", True) else []
 
 
-def _first_choice(override: Any) -> str:
-    """The first option a group override selects (a glob is matched against the group's options)."""
+def _group_options(override: Any) -> list[str]:
+    """Every option a group override selects, each checked to exist (a glob is matched against the group's options).
+
+    A sweep's later values are checked here too: the sweeper composes only its first job before launching.
+    """
     from hydra.core.override_parser.types import Glob
 
     from touchlab.plugins import available_options
 
-    if not override.is_sweep_override():
-        return _option_name(override, override.value())
+    options = available_options(override.key_or_group)
     value = override.value()
     if isinstance(value, Glob):
-        options = available_options(override.key_or_group)
         matches = [o for o in options if any(fnmatch(o, p) for p in value.include)
                    and not any(fnmatch(o, p) for p in value.exclude)]
         if not matches:
             raise TouchlabError(f"{override.input_line}: the glob matches no option of {override.key_or_group!r}; "
                                 f"options: {', '.join(options)}")
-        return matches[0]
-    return [_option_name(override, v) for v in override.sweep_iterator()][0]
+        return matches
+    names = [_option_name(override, v) for v in (override.sweep_iterator() if override.is_sweep_override() else [value])]
+    for name in names:
+        if name not in options:
+            raise TouchlabError(f"{override.key_or_group}={name!r} is not an available option; "
+                                f"valid options for {override.key_or_group!r}: {', '.join(options)}")
+    return names
 
 
 def _option_name(override: Any, value: Any) -> str:
