@@ -18,6 +18,7 @@ hydra:
 tracking:
   experiment: calibrate
 contour_angle_deg: 90.0            # the disk's 12 o'clock edge, where the training taps are
+hold_frames: 2                     # frames held at the bottom before a press is read (0: read as a tap passes, still moving)
 taps:                              # presses: every combination
   r_mm: [-6.0, -3.0, 0.0, 3.0, 6.0, 9.0]   # the training range
   theta_deg: [-30.0, 0.0, 30.0]

@@ -10,13 +10,13 @@ from shapely.geometry import Polygon
 
 from touchlab.config import check_overrides, compose
 from touchlab.errors import TouchlabError
-from touchlab.jobs import collect, evaluate, follow, import_data, report, reproduce, show, train
+from touchlab.jobs import calibrate, collect, evaluate, follow, import_data, report, reproduce, show, train
 from touchlab.object.planar import PlanarObject
 from touchlab.validate import check_number, check_range
 
 VALIDATORS = {"collect": collect.validate, "train": train.validate, "follow": follow.validate,
               "evaluate": evaluate.validate, "import": import_data.validate, "report": report.validate,
-              "show": show.validate, "reproduce": reproduce.validate}
+              "show": show.validate, "reproduce": reproduce.validate, "calibrate": calibrate.validate}
 CONFIGS = {job: compose(job, ["perception=oracle"] if job == "follow" else []) for job in VALIDATORS}
 PROPERTY = settings(max_examples=50, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 
@@ -48,6 +48,9 @@ NUMERIC = {
     ("show", "tap.r_mm"): (-20, 20, False, False, False),
     ("reproduce", "preset.train_taps"): (10, None, True, False, False),
     ("reproduce", "preset.test_taps"): (1, None, True, False, False),
+    ("calibrate", "hold_frames"): (0, 100, True, False, False),
+    ("calibrate", "max_evaluations"): (1, None, True, False, False),
+    ("calibrate", "quiver_contacts"): (0, None, True, False, False),
 }
 OPTIONAL = {("train", "shift_augmentation"): (0, 0.5, False, False, True),
             ("train", "threads"): (1, None, True, False, False),

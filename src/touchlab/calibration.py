@@ -22,7 +22,7 @@ from touchlab.sensor.base import SensorBackend
 
 MM = 1e-3
 PRESS_FRAMES = 10  # frames of the press from above the surface to the contact depth
-HOLD_FRAMES = 2  # frames held at the bottom before the field is read (the reference settles)
+HOLD_FRAMES = 2  # default frames held at the bottom before the field is read (the reference settles)
 
 
 @dataclass(frozen=True)
@@ -59,7 +59,8 @@ class Contact:
 def contact_set(r_mm: Sequence[float], theta_deg: Sequence[float], depth_mm: Sequence[float],
                 slide_directions_deg: Sequence[float], slide_r_mm: float, slide_depth_mm: float,
                 slide_distance_mm: float, slide_frames: int, lift_mm: Sequence[float] = ()) -> list[Contact]:
-    """Every (r, θ, depth) press, each also lifted by every ``lift_mm`` short of its depth, then one slide per direction."""
+    """Every (r, θ, depth) press, each also lifted by every ``lift_mm`` short of its depth, then one slide
+    per direction."""
     taps = [Contact(r * MM, math.radians(t), d * MM) for d in depth_mm for r in r_mm for t in theta_deg]
     taps += [Contact(r * MM, math.radians(t), d * MM, lift=u * MM)
              for u in lift_mm if u > 0 for d in depth_mm if u < d for r in r_mm for t in theta_deg]
@@ -69,7 +70,7 @@ def contact_set(r_mm: Sequence[float], theta_deg: Sequence[float], depth_mm: Seq
 
 
 def run_contact(robot: RobotBackend, sensor: SensorBackend, contour: Contour, index: int, contact: Contact,
-                start_above: float = 1.5 * MM) -> np.ndarray:
+                start_above: float = 1.5 * MM, hold_frames: int = HOLD_FRAMES) -> np.ndarray:
     """Press (and slide) ``sensor`` through ``contact`` at contour point ``index``; its pin field (pixels)."""
     pose = contour.edge_pose(index, contact.r, contact.theta)
     top = robot.surface_z
@@ -79,12 +80,13 @@ def run_contact(robot: RobotBackend, sensor: SensorBackend, contour: Contour, in
     for z in np.linspace(top + start_above, top - contact.depth, PRESS_FRAMES + 1)[1:]:
         robot.move_to(pose.moved(z=float(z)))
         sensor.read()
-    for _ in range(HOLD_FRAMES):
+    for _ in range(hold_frames):
         sensor.read()
     if contact.lift > 0:
         bottom = robot.pose
         press_step = (start_above + contact.depth) / PRESS_FRAMES
-        for z in np.linspace(bottom.z, bottom.z + contact.lift, max(1, math.ceil(contact.lift / press_step - 1e-9)) + 1)[1:]:
+        frames = max(1, math.ceil(contact.lift / press_step - 1e-9))
+        for z in np.linspace(bottom.z, bottom.z + contact.lift, frames + 1)[1:]:
             robot.move_to(bottom.moved(z=float(z)))
             sensor.read()
     if contact.slide_direction is not None:

@@ -50,6 +50,7 @@ def validate(cfg: DictConfig) -> None:
     check_number("slides.distance_mm", cfg.slides.distance_mm, 0, 50, open_lo=True)
     check_number("slides.frames", cfg.slides.frames, 1, 200, integer=True)
     check_number("max_evaluations", cfg.max_evaluations, 1, integer=True)
+    check_number("hold_frames", cfg.hold_frames, 0, 100, integer=True)
     check_number("quiver_contacts", cfg.quiver_contacts, 0, integer=True)
     check_number("contour_angle_deg", cfg.contour_angle_deg, -360, 360)
     if not cfg.fit:
@@ -83,7 +84,7 @@ def run(cfg: DictConfig) -> dict[str, float]:
         index = contour.index_facing(math.radians(float(cfg.contour_angle_deg)))
         reference = build_kind("sensor", cfg.reference, world=rig.world)
         began = time.perf_counter()
-        target = [run_contact(rig.robot, reference, contour, index, c)
+        target = [run_contact(rig.robot, reference, contour, index, c, hold_frames=int(cfg.hold_frames))
                   for c in tqdm(contacts, desc=f"reference {cfg.reference.name}", unit="contact")]
         reference_seconds = time.perf_counter() - began
         reference_pins = np.asarray(reference.reference_pins)
@@ -93,7 +94,8 @@ def run(cfg: DictConfig) -> dict[str, float]:
             sensor_cfg = OmegaConf.merge(cfg.sensor, values)
             sensor = build_kind("sensor", sensor_cfg, world=rig.world)
             try:
-                return [run_contact(rig.robot, sensor, contour, index, c) for c in contacts]
+                return [run_contact(rig.robot, sensor, contour, index, c, hold_frames=int(cfg.hold_frames))
+                        for c in contacts]
             finally:
                 sensor.close()
 
