@@ -23,15 +23,15 @@ taps:                              # presses: every combination
   r_mm: [-6.0, -3.0, 0.0, 3.0, 6.0, 9.0]   # the training range
   theta_deg: [-30.0, 0.0, 30.0]
   depth_mm: [1.5, 3.5]             # tip depth below the surface at the bottom of the press (a tap reaches 3.5)
-  lift_mm: [1.5]                   # each press also read after rising this far (short of its depth): a tap's way up
+  lift_mm: []                      # also read each press after rising this far (short of its depth): a tap's way up
 slides:                            # a press then a slide, one per direction of the sensor frame
   directions_deg: [0.0, 90.0, 180.0, 270.0]
   r_mm: 0.0
   depth_mm: 1.5                    # the paper's sliding depth
   distance_mm: 6.0
   frames: 10
-fit: [membrane_sigma_mm, drape_length_mm, pin_length_mm, normal_push, shear_max_mm, shear_length_mm, press_shear_mm,
-  press_shear_length_mm]
+fit: [membrane_sigma_mm, drape_length_mm, pin_length_mm, normal_push, shear_max_mm, shear_length_mm]
+# with lifts, add press_shear_mm and press_shear_length_mm (the skin's hysteresis between loading and unloading)
 bounds:
   membrane_sigma_mm: [0.5, 8.0]
   drape_length_mm: [0.0, 6.0]
