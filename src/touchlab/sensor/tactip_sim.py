@@ -62,7 +62,8 @@ class TactipSim(SensorBackend):
 
     Attributes others use: ``reference_pins`` and ``last_pins`` ((127, 2) pixel coordinates with no
     contact / of the last frame), ``last_uplift`` (membrane uplift at each pin, m), ``shear``
-    ((127, 2) sensor-frame shear, m), ``press_shear`` (the same, from pressing and lifting), ``tilt`` ((roll, pitch) jitter drawn at the last reset, rad).
+    ((127, 2) sensor-frame shear, m), ``press_shear`` (the same, from pressing and lifting), ``tilt``
+    ((roll, pitch) jitter drawn at the last reset, rad).
     """
 
     def __init__(
