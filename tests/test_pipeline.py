@@ -68,6 +68,8 @@ def test_collect_train_evaluate_beats_constant_predictor(outputs):
     assert all(r.data.params["sensor.name"] == "tactip_sim" for r in collections)
     artifacts = {a.path for a in mlflow.MlflowClient().list_artifacts(evaluation.info.run_id)}
     assert {"error_heatmaps.png", "error_vs_r.png", "predictions.csv", "config.yaml"} <= artifacts
+    frames = int(metrics["frames"]) // 40
+    assert all(f"central_bias_r_mm_frame{k}" in metrics for k in range(frames)) and frames == 7
 
 
 def test_killed_collection_resumes_with_no_tap_lost_or_duplicated(outputs):

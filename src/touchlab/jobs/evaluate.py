@@ -18,11 +18,12 @@ from touchlab.validate import check_number
 
 @dataclass(frozen=True)
 class Errors:
-    """Per-frame truth and prediction, and the summary numbers the paper reports."""
+    """Per-frame truth and prediction (tap-major, ``frames_per_tap`` frames each), and the summary numbers."""
 
     true: np.ndarray
     pred: np.ndarray
     central_band_mm: float
+    frames_per_tap: int = 1
 
     @property
     def err(self) -> np.ndarray:
@@ -40,16 +41,31 @@ class Errors:
             "central_frames": float(central.sum()),
         }
 
+    def by_frame(self) -> dict[str, np.ndarray]:
+        """Central-band r error at each frame position of a tap (0 = first kept frame): mean (bias) and MAE.
 
-def predict_dataset(model: EdgePoseModel, path: Path, batch_size: int = 512) -> tuple[np.ndarray, np.ndarray]:
-    """(true, predicted) (r_mm, theta_deg) for every frame of every tap in the dataset at ``path``."""
+        A sensor whose frames differ on a tap's way down and way up at the same depth shows here as
+        biases of opposite sign at the two ends, though the tap's mean error may be small.
+        """
+        n = self.frames_per_tap
+        err = self.err[:, 0].reshape(-1, n)
+        central = (np.abs(self.true[:, 0]) <= self.central_band_mm).reshape(-1, n)[:, 0]
+        if not central.any():
+            return {"bias_r_mm": np.full(n, np.nan), "mae_r_mm": np.full(n, np.nan)}
+        return {"bias_r_mm": err[central].mean(0), "mae_r_mm": np.abs(err[central]).mean(0)}
+
+
+def predict_dataset(model: EdgePoseModel, path: Path,
+                    batch_size: int = 512) -> tuple[np.ndarray, np.ndarray, int]:
+    """(true, predicted) (r_mm, theta_deg) for every frame of every tap in the dataset at ``path``, tap by tap,
+    and the frames per tap."""
     with open_dataset(path) as data:
         images = data.load_images()
         targets = data.targets()
     n_taps, n_frames = images.shape[:2]
     flat = images.reshape(n_taps * n_frames, *images.shape[2:])
     preds = np.concatenate([model.predict(flat[i:i + batch_size]) for i in range(0, len(flat), batch_size)])
-    return np.repeat(targets, n_frames, axis=0), preds
+    return np.repeat(targets, n_frames, axis=0), preds, n_frames
 
 
 def validate(cfg: DictConfig) -> None:
@@ -69,9 +85,11 @@ def evaluate(model: EdgePoseModel, path: Path, cfg: DictConfig, out: Path) -> di
     """Errors, plots and a per-frame CSV in ``out``; everything logged to the active MLflow run."""
     from touchlab.plots import error_against_r, error_heatmaps
 
-    true, pred = predict_dataset(model, path, int(cfg.batch_size))
-    errors = Errors(true, pred, float(cfg.central_band_mm))
+    true, pred, frames = predict_dataset(model, path, int(cfg.batch_size))
+    errors = Errors(true, pred, float(cfg.central_band_mm), frames)
     metrics = errors.summary()
+    for name, values in errors.by_frame().items():
+        metrics.update({f"central_{name}_frame{k}": float(v) for k, v in enumerate(values)})
     err = errors.err
     figures = {
         "error_heatmaps.png": error_heatmaps(true[:, 0], true[:, 1], err[:, 0], err[:, 1]),
@@ -82,8 +100,10 @@ def evaluate(model: EdgePoseModel, path: Path, cfg: DictConfig, out: Path) -> di
     csv_path = out / "predictions.csv"
     with atomic_open(csv_path, "w", newline="") as fh:
         writer = csv.writer(fh)
-        writer.writerow(["true_r_mm", "true_theta_deg", "pred_r_mm", "pred_theta_deg"])
-        writer.writerows(np.column_stack([true, pred]).round(4).tolist())
+        writer.writerow(["tap", "frame", "true_r_mm", "true_theta_deg", "pred_r_mm", "pred_theta_deg"])
+        taps, frame = np.divmod(np.arange(len(true)), frames)
+        rows = np.column_stack([true, pred]).round(4).tolist()
+        writer.writerows([[int(t), int(f), *row] for t, f, row in zip(taps, frame, rows)])
     import mlflow
 
     if mlflow.active_run() is not None:
@@ -104,5 +124,8 @@ def run(cfg: DictConfig) -> dict[str, float]:
     print(f"[touchlab evaluate] {path.name}: MAE r {metrics['mae_r_mm']:.3f} mm, θ {metrics['mae_theta_deg']:.2f}°; "
           f"central band (|r| ≤ {cfg.central_band_mm} mm): r {metrics['central_mae_r_mm']:.3f} mm, "
           f"θ {metrics['central_mae_theta_deg']:.2f}°")
+    if errors_by_frame := {k: v for k, v in metrics.items() if k.startswith("central_bias_r_mm_frame")}:
+        print("[touchlab evaluate] central r bias by frame of the tap (first to last kept, mm): "
+              + " ".join(f"{v:+.2f}" for v in errors_by_frame.values()))
     print(f"[touchlab evaluate] plots and predictions.csv in {out}")
     return metrics
