@@ -1,8 +1,8 @@
 """Hydra's basic sweeper that checks a batch by composing its first job's config only.
 
 Before launching anything, Hydra's ``BasicSweeper`` composes every job's config in the launching
-process to catch composition errors early: ~0.15 s per job here, so a 100-job sweep's workers wait
-~15 s, and a 4-job sweep ~0.6 s. touchlab's CLI has already checked every value of every sweep
+process to catch composition errors early: ~0.08 s per job here, so a 100-job sweep's workers
+wait ~8 s, and a 4-job sweep ~0.25 s. touchlab's CLI has already checked every value of every sweep
 override (keys, types and every group option) before Hydra starts, so composing the first job
 still catches a config that does not compose at all, and the workers compose each job as before.
 """
