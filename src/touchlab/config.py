@@ -34,22 +34,12 @@ JOB_MODULES = {"import": "import_data"}  # job names that are Python keywords
 
 
 def check_group_choices(overrides: list[str]) -> None:
-    """Reject ``group=option`` overrides naming an option that does not exist, listing the valid ones."""
-    from touchlab.plugins import available_options, config_groups
+    """Reject ``group=option`` overrides naming an option that does not exist (every value of a sweep),
+    listing the valid ones."""
+    from hydra.core.override_parser.overrides_parser import OverridesParser
 
-    groups = set(config_groups())
-    for item in overrides:
-        if "=" not in item or item.startswith(("~", "hydra")):
-            continue
-        key, value = item.split("=", 1)
-        key = key.lstrip("+")
-        if key not in groups or "," in value or value.startswith(("choice(", "range(", "glob(")):
-            continue
-        options = available_options(key)
-        if value not in options:
-            raise TouchlabError(
-                f"{key}={value!r} is not an available option; valid options for {key!r}: {', '.join(options)}"
-            )
+    items = [o for o in overrides if "=" in o and not o.startswith(("~", "hydra"))]
+    _first_choices(OverridesParser.create().parse_overrides(items))
 
 
 def compose(job: str, overrides: list[str] | None = None) -> DictConfig:
@@ -85,9 +75,8 @@ def check_overrides(job: str, overrides: list[str]) -> None:
         parsed = OverridesParser.create().parse_overrides(items)
     except HydraException as exc:
         raise TouchlabError(f"could not parse the overrides {items}: {exc}") from None
-    check_group_choices(items)
     groups = set(config_groups())
-    reference = _reference(job, _first_choices(parsed))
+    reference = _reference(job, _first_choices(parsed))  # checks every group option, sweeps included
     for override in parsed:
         key = override.key_or_group
         if key.startswith("hydra") or key in groups or override.package or override.is_delete():
