@@ -10,7 +10,7 @@ defaults:
   - sensor: tactip_sim             # the fast sensor whose constants are fitted
   - sensor@reference: tactip_flex  # the reference it is fitted to
   - override hydra/launcher: joblib
-  - override hydra/sweeper: touchlab   # Hydra's basic sweeper, checking only the first job's config (touchlab checked every value)
+  - override hydra/sweeper: touchlab   # checks only the first job's config (README: Sweeps)
   - _self_
 hydra:
   job:

@@ -10,7 +10,7 @@ defaults:
   - motion: tap
   - policy: servo
   - override hydra/launcher: joblib
-  - override hydra/sweeper: touchlab   # Hydra's basic sweeper, checking only the first job's config (touchlab checked every value)
+  - override hydra/sweeper: touchlab   # checks only the first job's config (README: Sweeps)
   - _self_
 hydra:
   job:

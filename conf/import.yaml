@@ -4,7 +4,7 @@
 defaults:
   - base
   - override hydra/launcher: joblib
-  - override hydra/sweeper: touchlab   # Hydra's basic sweeper, checking only the first job's config (touchlab checked every value)
+  - override hydra/sweeper: touchlab   # checks only the first job's config (README: Sweeps)
   - _self_
 hydra:
   job:

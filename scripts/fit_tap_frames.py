@@ -21,7 +21,7 @@ from omegaconf import OmegaConf
 from scipy.optimize import minimize
 
 from touchlab.config import compose
-from touchlab.motion import Tap, peak_frames
+from touchlab.motion import Tap, peak_frames, peak_window
 from touchlab.plugins import build, build_kind
 from touchlab.rig import build_rig
 
@@ -55,8 +55,7 @@ def tap_fields(rig, sensor, tap: Tap) -> list[np.ndarray]:  # noqa: ANN001
         sensor.reset(seed=0)
         result = tap.run(rig.robot, recorder, contour.edge_pose(index, r * MM, math.radians(theta), 0.0))
         _, peak = peak_frames(result.frames, KEPT, return_peak=True)
-        start = int(np.clip(peak - KEPT // 2, 0, len(result.frames) - KEPT))
-        out.append(np.array(recorder.fields[start:start + KEPT]))
+        out.append(np.array(recorder.fields)[peak_window(peak, KEPT, len(result.frames))])
     return out
 
 

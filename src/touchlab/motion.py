@@ -115,9 +115,14 @@ def peak_frames(frames: np.ndarray, keep: int = 7, return_peak: bool = False):
     if not 1 <= keep <= len(frames):
         raise TouchlabError(f"cannot keep {keep} frames of a {len(frames)}-frame sequence")
     peak = int(np.argmax([rms_change(frame, frames[0]) for frame in frames]))
-    start = int(np.clip(peak - keep // 2, 0, len(frames) - keep))
-    kept = frames[start:start + keep]
+    kept = frames[peak_window(peak, keep, len(frames))]
     return (kept, peak) if return_peak else kept
+
+
+def peak_window(peak: int, keep: int, length: int) -> slice:
+    """The ``keep`` indices centred on ``peak``, shifted to stay inside a ``length``-frame sequence."""
+    start = int(np.clip(peak - keep // 2, 0, length - keep))
+    return slice(start, start + keep)
 
 
 def rms_change(frame: np.ndarray, first: np.ndarray) -> float:

@@ -83,8 +83,9 @@ def run(cfg: DictConfig) -> dict[str, float]:
         contour = rig.object.contour
         index = contour.index_facing(math.radians(float(cfg.contour_angle_deg)))
         reference = build_kind("sensor", cfg.reference, world=rig.world)
+        hold = int(cfg.hold_frames)
         began = time.perf_counter()
-        target = [run_contact(rig.robot, reference, contour, index, c, hold_frames=int(cfg.hold_frames))
+        target = [run_contact(rig.robot, reference, contour, index, c, hold_frames=hold)
                   for c in tqdm(contacts, desc=f"reference {cfg.reference.name}", unit="contact")]
         reference_seconds = time.perf_counter() - began
         reference_pins = np.asarray(reference.reference_pins)
@@ -94,8 +95,7 @@ def run(cfg: DictConfig) -> dict[str, float]:
             sensor_cfg = OmegaConf.merge(cfg.sensor, values)
             sensor = build_kind("sensor", sensor_cfg, world=rig.world)
             try:
-                return [run_contact(rig.robot, sensor, contour, index, c, hold_frames=int(cfg.hold_frames))
-                        for c in contacts]
+                return [run_contact(rig.robot, sensor, contour, index, c, hold_frames=hold) for c in contacts]
             finally:
                 sensor.close()
 
@@ -140,7 +140,8 @@ def run(cfg: DictConfig) -> dict[str, float]:
             mlflow.log_artifact(str(yaml_path))
     untouched = int(metrics["untouched_contacts"])
     print(f"[touchlab calibrate] {len(contacts)} contacts ({int((kinds == 'tap').sum())} presses, "
-          f"{int((kinds == 'lift').sum())} lifts, {int((kinds == 'slide').sum())} slides); reference {cfg.reference.name} took {reference_seconds:.0f} s"
+          f"{int((kinds == 'lift').sum())} lifts, {int((kinds == 'slide').sum())} slides); "
+          f"reference {cfg.reference.name} took {reference_seconds:.0f} s"
           + (f"; {untouched} touched nothing in either sensor and are left out of the means" if untouched else ""))
     print(f"[touchlab calibrate] mean cosine similarity {metrics['cosine_before']:.3f} -> {metrics['cosine_after']:.3f} "
           f"(presses {metrics['cosine_before_taps']:.3f} -> {metrics['cosine_after_taps']:.3f}, "
@@ -186,9 +187,8 @@ def _write_contacts_csv(path: Path, contacts: list[Contact], cos_before: np.ndar
     columns = (cos_before, cos_after, size_before, size_after)
     with atomic_open(path, "w", newline="") as fh:
         writer = csv.writer(fh)
-        writer.writerow(["kind", "r_mm", "theta_deg", "depth_mm", "lift_mm", "slide_direction_deg", "cosine_before",
-                         "cosine_after",
-                         "size_ratio_before", "size_ratio_after"])
+        writer.writerow(["kind", "r_mm", "theta_deg", "depth_mm", "lift_mm", "slide_direction_deg",
+                         "cosine_before", "cosine_after", "size_ratio_before", "size_ratio_after"])
         for i, c in enumerate(contacts):
             direction = "" if c.slide_direction is None else f"{math.degrees(c.slide_direction):.0f}"
             writer.writerow([c.kind, f"{c.r * 1e3:g}", f"{math.degrees(c.theta):g}", f"{c.depth * 1e3:g}",

@@ -259,11 +259,12 @@ class TactipSim(SensorBackend):
         """
         prev = self._prev_pose
         self._prev_pose = pose
-        if prev is not None and self.press_shear_max > 0 and pose.z != prev.z:
-            rise = pose.z - prev.z
-            target = -np.sign(rise) * self.press_shear_max * contact[:, None] * self._outward
-            self.press_shear = target + (self.press_shear - target) * np.exp(-abs(rise) / self.press_shear_length)
-        self.press_shear[contact <= 0] = 0.0
+        if self.press_shear_max > 0:  # off by default: no work on the hot path
+            if prev is not None and pose.z != prev.z:
+                rise = pose.z - prev.z
+                target = -np.sign(rise) * self.press_shear_max * contact[:, None] * self._outward
+                self.press_shear = target + (self.press_shear - target) * np.exp(-abs(rise) / self.press_shear_length)
+            self.press_shear[contact <= 0] = 0.0
         if prev is not None:
             dx, dy = pose.x - prev.x, pose.y - prev.y
             c, s = np.cos(pose.yaw), np.sin(pose.yaw)
