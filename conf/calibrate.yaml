@@ -1,6 +1,6 @@
 # touchlab calibrate: fit tactip_sim's constants to the soft-pad reference tactip_flex (DESIGN.md §3).
-# The same presses and slides on the disk edge go through both sensors; their pin-displacement
-# fields are compared and the constants in `fit` searched (bounded Powell) to match them.
+# The same presses, slides and whole taps on the disk edge go through both sensors; their
+# pin-displacement fields are compared and the constants in `fit` searched (bounded Powell) to match them.
 #   touchlab calibrate                      # fits, logs to MLflow, writes the values into conf/sensor/tactip_sim.yaml
 #   touchlab calibrate install=false        # only writes <run dir>/tactip_sim_calibrated.yaml
 defaults:
@@ -9,6 +9,7 @@ defaults:
   - robot: sim
   - sensor: tactip_sim             # the fast sensor whose constants are fitted
   - sensor@reference: tactip_flex  # the reference it is fitted to
+  - motion: tap                    # the tap of tap_frames (the one datasets are collected with)
   - override hydra/launcher: joblib
   - override hydra/sweeper: touchlab   # checks only the first job's config (README: Sweeps)
   - _self_
@@ -30,8 +31,17 @@ slides:                            # a press then a slide, one per direction of 
   depth_mm: 1.5                    # the paper's sliding depth
   distance_mm: 6.0
   frames: 10
-fit: [membrane_sigma_mm, drape_length_mm, pin_length_mm, normal_push, shear_max_mm, shear_length_mm]
-# with lifts, add press_shear_mm and press_shear_length_mm (the skin's hysteresis between loading and unloading)
+tap_frames:                        # whole taps of `motion`: each frame a dataset keeps is a contact (the way down and up)
+  r_mm: [-4.5, -3.0, -1.5, 0.0, 1.5, 3.0, 4.5]
+  theta_deg: [0.0, 30.0]
+  frames_kept: 7                   # as collect's frames_kept
+fit: [membrane_sigma_mm, drape_length_mm, pin_length_mm, normal_push, shear_max_mm, shear_length_mm,
+      press_shear_mm, press_shear_length_mm]   # the last two: the skin's hysteresis (a tap's way down vs up)
+weights:                           # how much each contact of a kind counts in the fit (0: reported, not fitted)
+  tap: 0.0                         # presses: reported, not fitted (a tap never holds still; its frames are `frame`)
+  lift: 1.0
+  slide: 1.0
+  frame: 1.0                       # kept frames of tap_frames
 bounds:
   membrane_sigma_mm: [0.5, 8.0]
   drape_length_mm: [0.0, 6.0]
@@ -41,6 +51,6 @@ bounds:
   shear_length_mm: [0.05, 30.0]
   press_shear_mm: [0.0, 2.0]
   press_shear_length_mm: [0.05, 10.0]
-max_evaluations: 300
+max_evaluations: 500
 install: true                      # also write the fitted values into conf/sensor/tactip_sim.yaml (the default)
 quiver_contacts: 8                 # contacts drawn in the quiver plot

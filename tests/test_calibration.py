@@ -10,9 +10,10 @@ import pytest
 from omegaconf import OmegaConf
 
 from conftest import REPO, TOUCHLAB, cli_env
-from touchlab.calibration import (Contact, contact_set, cosine_similarity, fit_constants, relative_error, run_contact,
-                                  size_ratios)
+from touchlab.calibration import (Contact, contact_set, cosine_similarity, fit_constants, measure_fields,
+                                  relative_error, run_contact, size_ratios)
 from touchlab.jobs import calibrate as calibrate_job
+from touchlab.motion import Tap
 from touchlab.robot.sim import SimRobot
 from touchlab.sensor.tactip_sim import TactipSim
 
@@ -26,6 +27,8 @@ def test_cosine_similarity_and_relative_error_of_pin_fields():
     assert cosine_similarity(field, np.zeros_like(field)) == 0.0
     assert math.isnan(cosine_similarity(np.zeros_like(field), np.zeros_like(field)))  # no contact in either: no say
     assert relative_error([field], [field]) == 0.0 and relative_error([field], [2 * field]) == pytest.approx(1.0)
+    assert relative_error([field, field], [2 * field, 1.5 * field], weights=[0.0, 1.0]) == pytest.approx(0.25)
+    assert relative_error([field, field], [2 * field, 1.5 * field], weights=[1.0, 3.0]) == pytest.approx(0.4375)
     assert size_ratios([field, np.zeros_like(field)], [0.9 * field, field])[0] == pytest.approx(0.9)
     assert math.isnan(size_ratios([np.zeros_like(field)], [field])[0])  # the reference did not move
 
@@ -50,6 +53,38 @@ def test_a_lift_is_each_press_short_of_its_depth_read_on_the_way_up():
     assert [c.kind for c in contacts] == ["tap"] * 4 + ["lift"] * 2 + ["slide"]  # 1.5 mm presses cannot rise 1.5 mm
     assert all(c.depth == pytest.approx(3.5 * MM) and c.lift == pytest.approx(1.5 * MM) for c in contacts[4:6])
     assert "lifted 1.5 mm" in contacts[4].label
+
+
+def test_tap_frame_contacts_are_the_kept_frames_of_one_tap_per_pose(world, disk):
+    contacts = contact_set([], [0], [1.5], [], 0.0, 1.5, 6.0, 10, tap_r_mm=[-3, 0], tap_theta_deg=[0], frames_kept=5)
+    assert [c.kind for c in contacts] == ["frame"] * 10 and [c.frame for c in contacts[:5]] == [0, 1, 2, 3, 4]
+    assert contacts[5].r == pytest.approx(0.0) and contacts[0].depth == pytest.approx(3.5 * MM)
+    assert "kept frame 3" in contacts[2].label
+    sensor = TactipSim(world, noise_std=0.0)
+    fields = measure_fields(SimRobot(world), sensor, disk.contour, disk.contour.index_facing(math.pi / 2), contacts,
+                            Tap(), frames_kept=5)
+    sizes = [float(np.linalg.norm(f)) for f in fields]
+    assert np.argmax(sizes[:5]) == 2 and np.argmax(sizes[5:]) == 2  # the window is centred on the tap's peak
+    assert sizes[1] < sizes[2] > sizes[3] and min(sizes) > 1.0  # pixels: every kept frame is in contact
+    assert sizes[7] < sizes[2]  # at r = 0 less of the pad is on the object than at r = -3 mm
+    with pytest.raises(ValueError, match="tap motion"):
+        measure_fields(SimRobot(world), sensor, disk.contour, 0, contacts[:1])
+
+
+def test_the_fit_recovers_press_shear_from_tap_frames(world, disk):
+    """Press shear changes a tap's way down against its way up: a fit on tap frames finds its size."""
+    robot, tap = SimRobot(world), Tap()
+    contour, index = disk.contour, disk.contour.index_facing(math.pi / 2)
+    contacts = contact_set([], [0], [1.5], [], 0.0, 1.5, 6.0, 10, tap_r_mm=[-3, 1.5], tap_theta_deg=[0])
+
+    def measure(values):
+        return measure_fields(robot, TactipSim(world, noise_std=0.0, **values), contour, index, contacts, tap)
+
+    reference = measure({"press_shear_mm": 0.3})
+    fit = fit_constants(measure, reference, {"press_shear_mm": 0.05}, {"press_shear_mm": (0.0, 1.0)}, 60)
+    assert relative_error(reference, measure({"press_shear_mm": 0.0})) > 0.01  # without it the frames differ
+    assert fit.values["press_shear_mm"] == pytest.approx(0.3, abs=0.01)
+    assert fit.error < 1e-4
 
 
 def test_a_lift_reads_the_unloading_field(world, disk):
@@ -93,7 +128,7 @@ def test_touchlab_calibrate_fits_logs_and_installs_the_values(tmp_path, outputs)
     shutil.copytree(REPO / "conf", conf)
     env = cli_env(outputs) | {"TOUCHLAB_CONF": str(conf)}
     proc = subprocess.run([TOUCHLAB, "calibrate", "taps.r_mm=[-3,0]", "taps.theta_deg=[0]", "taps.depth_mm=[2.5]", "taps.lift_mm=[1.0]",
-                           "slides.directions_deg=[90]", "max_evaluations=12", "fit=[membrane_sigma_mm]"],
+                           "slides.directions_deg=[90]", "tap_frames.r_mm=[0]", "tap_frames.theta_deg=[0]", "max_evaluations=12", "fit=[membrane_sigma_mm,press_shear_length_mm]"],
                           capture_output=True, text=True, env=env, timeout=600)
     assert proc.returncode == 0, proc.stderr[-3000:]
     mlflow.set_tracking_uri(f"sqlite:///{outputs}/mlflow.db")
@@ -102,7 +137,7 @@ def test_touchlab_calibrate_fits_logs_and_installs_the_values(tmp_path, outputs)
     assert run.info.status == "FINISHED" and m["evaluations"] >= 1
     assert m["error_after"] <= m["error_before"] and 0 < m["size_ratio_after"] < 3
     assert -1 <= m["cosine_before"] <= 1 and -1 <= m["cosine_after"] <= 1
-    assert {"cosine_before_taps", "cosine_after_lifts", "cosine_after_slides"} <= set(m)
+    assert {"cosine_before_taps", "cosine_after_lifts", "cosine_after_slides", "cosine_after_frames"} <= set(m)
     sigma = m["fitted_membrane_sigma_mm"]
     assert 0.5 <= sigma <= 8.0
     artifacts = {a.path for a in mlflow.MlflowClient().list_artifacts(run.info.run_id)}
@@ -110,13 +145,16 @@ def test_touchlab_calibrate_fits_logs_and_installs_the_values(tmp_path, outputs)
     run_folder = next((outputs / "runs" / "calibrate").iterdir())
     with open(run_folder / "contacts.csv") as fh:
         rows = list(csv.DictReader(fh))
-    assert [r["kind"] for r in rows] == ["tap", "tap", "lift", "lift", "slide"]
-    assert [r["lift_mm"] for r in rows] == ["0", "0", "1", "1", "0"]
+    assert [r["kind"] for r in rows] == ["tap", "tap", "lift", "lift", "slide"] + ["frame"] * 7
+    assert [r["lift_mm"] for r in rows[:5]] == ["0", "0", "1", "1", "0"]
+    assert [r["frame"] for r in rows[4:]] == ["", "1", "2", "3", "4", "5", "6", "7"]
     assert all(0 < float(r["size_ratio_after"]) < 3 for r in rows if r["cosine_after"])
     assert OmegaConf.load(run_folder / "tactip_sim_calibrated.yaml").membrane_sigma_mm == pytest.approx(sigma, abs=1e-4)
     installed = (conf / "sensor" / "tactip_sim.yaml").read_text()
     assert f"membrane_sigma_mm: {round(sigma, 4):g}" in installed
     assert "# calibration: calibrated to tactip_flex" in installed and run.info.run_id in installed
     assert installed.count("# calibration:") == 1
-    assert OmegaConf.load(conf / "sensor" / "tactip_sim.yaml").membrane_sigma_mm == pytest.approx(round(sigma, 4))
+    installed_cfg = OmegaConf.load(conf / "sensor" / "tactip_sim.yaml")
+    assert installed_cfg.membrane_sigma_mm == pytest.approx(round(sigma, 4))
+    assert installed_cfg.press_shear_length_mm == pytest.approx(round(m["fitted_press_shear_length_mm"], 4))  # a number
     assert (REPO / "conf" / "sensor" / "tactip_sim.yaml").read_text() != installed  # only the copy changed

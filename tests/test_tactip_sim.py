@@ -1,6 +1,8 @@
 """Physics of the fast simulated TacTip on the real disk in a real MuJoCo world (no mocks)."""
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pytest
 
@@ -177,6 +179,29 @@ def test_pressing_shears_the_contact_outward_and_lifting_inward(world: World, di
     assert contact.sum() >= 7
     assert np.all(down[contact] > 0.2 * MM) and np.all(up[contact] < -0.2 * MM)  # towards ±0.3 mm, lagging over 0.5 mm
     assert np.abs(seen[0.3, "down"][0] - seen[0.3, "up"][0]).max() > 1.0  # pixels
+
+
+def test_sliding_hands_the_press_shear_over_to_the_sliding_shear(world: World, disk: Disk) -> None:
+    """The press shear fades over shear_length of horizontal travel; a vertical move keeps it."""
+    pose = edge_pose(disk, -3.0 * MM, 0.0, -1.5 * MM)
+    sensor = TactipSim(world, noise_std=0.0, press_shear_mm=0.3, press_shear_length_mm=0.5, shear_length_mm=0.5)
+    press(sensor, world, pose)
+    bottom = pose.moved(z=disk.surface_z() - 2.0 * MM)
+    for z in np.linspace(pose.z, bottom.z, 8):
+        world.set_sensor_pose(pose.moved(z=float(z)))
+        sensor.read()
+    pressed = np.abs(sensor.press_shear).max()
+    assert pressed > 0.2 * MM
+    world.set_sensor_pose(bottom)
+    sensor.read()  # no motion: nothing fades
+    assert np.abs(sensor.press_shear).max() == pytest.approx(pressed)
+    world.set_sensor_pose(bottom.moved(x=bottom.x + 0.5 * MM))
+    sensor.read()
+    assert np.abs(sensor.press_shear).max() == pytest.approx(pressed * math.exp(-1.0), rel=0.02)  # one shear length
+    for k in range(2, 8):
+        world.set_sensor_pose(bottom.moved(x=bottom.x + 0.5 * MM * k))
+        sensor.read()
+    assert np.abs(sensor.press_shear).max() < 0.01 * pressed and np.abs(sensor.shear).max() > 0.5 * sensor.shear_max
 
 
 def test_same_seed_same_images_different_seed_different_noise(world: World, disk: Disk) -> None:

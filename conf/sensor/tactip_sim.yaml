@@ -1,23 +1,23 @@
 # Fast phenomenological TacTip (DESIGN.md §3): rigid hemispherical pad, 127 pins, membrane
 # smoothing, friction-limited shear, pinhole camera. A sensor variant is a copy of this file.
-# calibration: calibrated to tactip_flex by touchlab calibrate on 2026-12-13 (MLflow run 6d7aac882bdf4f858101fab922695dd2): mean pin-field cosine 0.878 -> 0.951; fitted membrane_sigma_mm, drape_length_mm, pin_length_mm, normal_push, shear_max_mm, shear_length_mm (bounds and contacts: conf/calibrate.yaml)
+# calibration: calibrated to tactip_flex by touchlab calibrate on 2026-12-13 (MLflow run 0b05d15afa164cf8909d6afa2ee4e6de): mean pin-field cosine 0.957 -> 0.957; fitted shear_max_mm, shear_length_mm (bounds and contacts: conf/calibrate.yaml)
 _target_: touchlab.sensor.tactip_sim.TactipSim
 name: tactip_sim
 pad_radius_mm: 20.0
 pin_rings: 6                 # hexagonal rings around the centre pin: 1 + 3·n·(n+1) pins (6 → 127)
 max_polar_deg: 65.0          # polar angle of the outermost ring on the hemisphere
-pin_length_mm: 3.9371        # (calibrated)
-membrane_sigma_mm: 1.8749    # (calibrated)
-drape_length_mm: 2.1558      # decay length of the skin draping past an object's edge (0: no drape) (calibrated)
+pin_length_mm: 3.984         # (calibrated)
+membrane_sigma_mm: 1.9363    # (calibrated)
+drape_length_mm: 2.3241      # decay length of the skin draping past an object's edge (0: no drape) (calibrated)
 sample_spacing_mm: 0.75      # grid on which the object height under the pad is sampled
 height_source: raster        # raster (signed-distance height map, no GL) | depth_camera (MuJoCo render)
 output: pins                 # pins (TacTip camera image) | depth (pad indentation image, Tactile-Gym style)
 image_size: [128, 128]
-shear_max_mm: 0.1242         # friction-limited shear of a contacting pin while sliding (calibrated)
+shear_max_mm: 0.1188         # friction-limited shear of a contacting pin while sliding (calibrated)
 shear_length_mm: 0.0752      # distance over which shear builds up / relaxes (first-order lag) (calibrated)
-press_shear_mm: 0.0           # radial shear of a contacting pin while pressing (outward) or lifting (inward): the skin's hysteresis
-press_shear_length_mm: 0.5    # vertical travel over which that shear builds up / reverses
-normal_push: 0.6487          # 0: skin lifted straight up by the uplift; 1: pushed along its inward normal (calibrated)
+press_shear_mm: 0.189        # radial shear of a contacting pin while pressing (outward) or lifting (inward): the skin's hysteresis (calibrated)
+press_shear_length_mm: 1.744 # vertical travel over which that shear builds up / reverses (calibrated)
+normal_push: 0.6884          # 0: skin lifted straight up by the uplift; 1: pushed along its inward normal (calibrated)
 tilt_jitter_deg: 0.0         # random roll/pitch tilt per reset (collection sets ±1°)
 noise_std: 3.0               # pixel noise (grey levels)
 blur_px: 0.8

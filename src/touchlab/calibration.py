@@ -1,22 +1,23 @@
 """Calibrating the fast sensor against the reference one: the same contacts, pin fields compared.
 
-A *contact* is a press onto the edge (r, θ, depth) or a press followed by a slide in one
-direction of the sensor frame. Each sensor's *pin field* at the end of a contact is the image
-displacement of every pin from its rest place ((pins, 2) pixels: ``last_pins − reference_pins``).
+A *contact* is a press onto the edge (r, θ, depth), a press followed by a slide in one direction
+of the sensor frame, or one kept frame of a whole dynamic tap (the motion the datasets are collected
+with: what a CNN sees, the way down and the way up). Each sensor's *pin field* at a contact is the
+image displacement of every pin from its rest place ((pins, 2) pixels: ``last_pins − reference_pins``).
 The fit looks for the ``tactip_sim`` constants whose fields match ``tactip_flex``'s over the set,
 by least squares on the fields (direction and size), and reports the cosine similarity per contact.
 """
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass
 
 import numpy as np
 from scipy.optimize import minimize
 
 from touchlab.contour import Contour
-from touchlab.pose import Pose
+from touchlab.motion import Tap, peak_frames, peak_window
 from touchlab.robot.base import RobotBackend
 from touchlab.sensor.base import SensorBackend
 
@@ -30,7 +31,8 @@ class Contact:
     """One calibration contact on the edge: ``r`` (m, + off the object), ``theta`` (rad), ``depth`` (m)
     below the surface; a slide adds ``slide_direction`` (rad in the sensor frame) and its distance; a
     lift rises ``lift`` (m) after the press, at the press's speed, and is read on the way up (a
-    tap's unloading frames, which differ from its loading ones at the same depth)."""
+    tap's unloading frames, which differ from its loading ones at the same depth); a ``frame`` is
+    that index of the frames kept around the peak of a dynamic tap at (r, θ), ``depth`` its bottom."""
 
     r: float
     theta: float
@@ -39,15 +41,20 @@ class Contact:
     slide_distance: float = 0.0
     slide_frames: int = 0
     lift: float = 0.0
+    frame: int | None = None
 
     @property
     def kind(self) -> str:
+        if self.frame is not None:
+            return "frame"
         if self.slide_direction is not None:
             return "slide"
         return "lift" if self.lift > 0 else "tap"
 
     @property
     def label(self) -> str:
+        if self.frame is not None:
+            return f"tap r {self.r / MM:+.1f} mm, θ {math.degrees(self.theta):+.0f}°, kept frame {self.frame + 1}"
         text = f"r {self.r / MM:+.0f} mm, θ {math.degrees(self.theta):+.0f}°, {self.depth / MM:.1f} mm deep"
         if self.slide_direction is not None:
             text += f", slide {math.degrees(self.slide_direction):.0f}°"
@@ -58,15 +65,19 @@ class Contact:
 
 def contact_set(r_mm: Sequence[float], theta_deg: Sequence[float], depth_mm: Sequence[float],
                 slide_directions_deg: Sequence[float], slide_r_mm: float, slide_depth_mm: float,
-                slide_distance_mm: float, slide_frames: int, lift_mm: Sequence[float] = ()) -> list[Contact]:
-    """Every (r, θ, depth) press, each also lifted by every ``lift_mm`` short of its depth, then one slide
-    per direction."""
+                slide_distance_mm: float, slide_frames: int, lift_mm: Sequence[float] = (),
+                tap_r_mm: Sequence[float] = (), tap_theta_deg: Sequence[float] = (), frames_kept: int = 7,
+                tap_depth_mm: float = 3.5) -> list[Contact]:
+    """Every (r, θ, depth) press, each also lifted by every ``lift_mm`` short of its depth, one slide per
+    direction, then the ``frames_kept`` kept frames of a dynamic tap at every (``tap_r_mm``, ``tap_theta_deg``)."""
     taps = [Contact(r * MM, math.radians(t), d * MM) for d in depth_mm for r in r_mm for t in theta_deg]
     taps += [Contact(r * MM, math.radians(t), d * MM, lift=u * MM)
              for u in lift_mm if u > 0 for d in depth_mm if u < d for r in r_mm for t in theta_deg]
     slides = [Contact(slide_r_mm * MM, 0.0, slide_depth_mm * MM, math.radians(a), slide_distance_mm * MM,
                       int(slide_frames)) for a in slide_directions_deg]
-    return taps + slides
+    frames = [Contact(r * MM, math.radians(t), tap_depth_mm * MM, frame=k)
+              for r in tap_r_mm for t in tap_theta_deg for k in range(int(frames_kept))]
+    return taps + slides + frames
 
 
 def run_contact(robot: RobotBackend, sensor: SensorBackend, contour: Contour, index: int, contact: Contact,
@@ -101,6 +112,50 @@ def run_contact(robot: RobotBackend, sensor: SensorBackend, contour: Contour, in
     return field
 
 
+class _PinRecorder:
+    """Passes a sensor's frames through and keeps each frame's pin field (pixels) as it is read."""
+
+    def __init__(self, sensor: SensorBackend) -> None:
+        self.sensor, self.fields = sensor, []
+
+    def read(self) -> np.ndarray:
+        image = self.sensor.read()
+        self.fields.append(np.asarray(self.sensor.last_pins, float) - np.asarray(self.sensor.reference_pins, float))
+        return image
+
+
+def run_tap_frames(robot: RobotBackend, sensor: SensorBackend, contour: Contour, index: int, tap: Tap, r: float,
+                   theta: float, frames_kept: int) -> list[np.ndarray]:
+    """The pin fields of the ``frames_kept`` frames a dataset keeps of one tap at (``r``, ``theta``).
+
+    The tap and the choice of frames (around the peak of the sensor's own images) are the ones
+    ``touchlab collect`` makes, so each sensor is compared on the frames a model would see of it.
+    """
+    recorder = _PinRecorder(sensor)
+    sensor.reset(seed=0)
+    result = tap.run(robot, recorder, contour.edge_pose(index, r, theta, 0.0))
+    _, peak = peak_frames(result.frames, frames_kept, return_peak=True)
+    return recorder.fields[peak_window(peak, frames_kept, len(result.frames))]
+
+
+def measure_fields(robot: RobotBackend, sensor: SensorBackend, contour: Contour, index: int,
+                   contacts: Iterable[Contact], tap: Tap | None = None, hold_frames: int = HOLD_FRAMES,
+                   frames_kept: int = 7) -> list[np.ndarray]:
+    """Each contact's pin field, in order; the kept frames of the tap at one (r, θ) come from one tap."""
+    fields, taps = [], {}
+    for contact in contacts:
+        if contact.frame is None:
+            fields.append(run_contact(robot, sensor, contour, index, contact, hold_frames=hold_frames))
+            continue
+        if tap is None:
+            raise ValueError("tap-frame contacts need the tap motion")
+        key = (contact.r, contact.theta)
+        if key not in taps:
+            taps[key] = run_tap_frames(robot, sensor, contour, index, tap, contact.r, contact.theta, frames_kept)
+        fields.append(taps[key][contact.frame])
+    return fields
+
+
 def cosine_similarity(a: np.ndarray, b: np.ndarray) -> float:
     """Cosine of the angle between two pin fields taken as flat vectors (1 = same pattern).
 
@@ -125,14 +180,21 @@ def size_ratios(reference: Sequence[np.ndarray], fields: Sequence[np.ndarray]) -
                      for r, f in zip(reference, fields)])
 
 
-def relative_error(reference: Sequence[np.ndarray], fields: Sequence[np.ndarray]) -> float:
-    """Mean over the contacts of ‖f − f_ref‖² / ‖f_ref‖²: 0 when the fields match in direction and size.
+def relative_error(reference: Sequence[np.ndarray], fields: Sequence[np.ndarray],
+                   weights: Sequence[float] | None = None) -> float:
+    """Weighted mean over the contacts of ‖f − f_ref‖² / ‖f_ref‖²: 0 when the fields match in direction and size.
 
-    Each contact counts alike, so the light touches (the pad just over the edge, whose small fields
-    a model must still tell apart) weigh as much as the deep presses.
+    Each contact counts alike unless ``weights`` (one per contact) says otherwise, so the light
+    touches (the pad just over the edge, whose small fields a model must still tell apart) weigh as
+    much as the deep presses. Contacts whose reference pins did not move are left out.
     """
-    terms = [float(np.sum((f - r) ** 2)) / float(np.sum(r ** 2)) for r, f in zip(reference, fields) if np.any(r)]
-    return float(np.mean(terms)) if terms else float("inf")
+    weights = np.ones(len(reference)) if weights is None else np.asarray(weights, dtype=float)
+    terms = [(w, float(np.sum((f - r) ** 2)) / float(np.sum(r ** 2)))
+             for r, f, w in zip(reference, fields, weights) if np.any(r) and w > 0]
+    if not terms:
+        return float("inf")
+    w, e = np.array(terms).T
+    return float(np.sum(w * e) / np.sum(w))
 
 
 @dataclass(frozen=True)
@@ -147,8 +209,9 @@ class FitResult:
 
 def fit_constants(measure: Callable[[dict[str, float]], list[np.ndarray]], reference: list[np.ndarray],
                   start: dict[str, float], bounds: dict[str, tuple[float, float]], max_evaluations: int,
-                  progress: Callable[[int, float], None] | None = None) -> FitResult:
-    """Minimise :func:`relative_error` over the constants named in ``start`` (bounded Powell search).
+                  progress: Callable[[int, float], None] | None = None,
+                  weights: Sequence[float] | None = None) -> FitResult:
+    """Minimise :func:`relative_error` (with ``weights``) over the constants named in ``start`` (bounded Powell).
 
     ``measure(values)`` returns the fast sensor's fields for the contact set with those values.
     """
@@ -164,7 +227,7 @@ def fit_constants(measure: Callable[[dict[str, float]], list[np.ndarray]], refer
         key = tuple(np.round(np.clip(x, lo, hi), 6))
         if key not in cache:
             fields = measure(unpack(np.array(key)))
-            cache[key] = (relative_error(reference, fields), fields)
+            cache[key] = (relative_error(reference, fields, weights), fields)
             if progress is not None:
                 progress(len(cache), min(v[0] for v in cache.values()))
         return cache[key][0]

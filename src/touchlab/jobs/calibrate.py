@@ -1,8 +1,8 @@
 """``touchlab calibrate``: fit the fast sensor's constants to the soft-pad reference (issue: sensor fidelity).
 
-Runs a fixed set of edge contacts (presses over r, θ and depth; slides in four directions)
-through ``reference`` (``tactip_flex``) once and through ``sensor`` (``tactip_sim``) for every
-trial set of constants, compares the pin-displacement fields, keeps the constants that match best
+Runs a fixed set of edge contacts (presses over r, θ and depth; slides in four directions; the
+kept frames of whole dynamic taps, as a dataset keeps them) through ``reference``
+(``tactip_flex``) once and through ``sensor`` (``tactip_sim``) for every trial set of constants, compares the pin-displacement fields, keeps the constants that match best
 and writes them to a YAML (and, with ``install=true``, into the sensor's own config file, which
 every job uses by default). Before/after similarities, per-contact numbers and a quiver plot of
 the fields go to MLflow.
@@ -20,17 +20,19 @@ import numpy as np
 from omegaconf import DictConfig, OmegaConf
 from tqdm import tqdm
 
-from touchlab.calibration import (Contact, contact_set, fit_constants, relative_error, run_contact, similarities,
+from touchlab.calibration import (Contact, contact_set, fit_constants, measure_fields, relative_error, similarities,
                                   size_ratios)
 from touchlab.config import CONF_DIR
 from touchlab.errors import TouchlabError
 from touchlab.files import atomic_open, atomic_write_text
-from touchlab.plugins import build_kind
+from touchlab.motion import Tap
+from touchlab.plugins import build, build_kind
 from touchlab.rig import build_rig
 from touchlab.tracking import log_figure, run_dir, tracked_run
 from touchlab.validate import check_number, check_range
 
 CALIBRATION_NOTE = "# calibration:"
+KINDS = ("tap", "lift", "slide", "frame")  # presses, lifts, slides, kept frames of taps (Contact.kind)
 
 
 def validate(cfg: DictConfig) -> None:
@@ -43,6 +45,10 @@ def validate(cfg: DictConfig) -> None:
             check_number(f"taps.{key}", v, *({"r_mm": (-15, 15), "theta_deg": (-90, 90), "depth_mm": (0.1, 5)}[key]))
     for v in cfg.taps.get("lift_mm") or []:
         check_number("taps.lift_mm", v, 0, 5)
+    for key, lo, hi in (("r_mm", -15, 15), ("theta_deg", -90, 90)):
+        for v in cfg.tap_frames[key] or []:
+            check_number(f"tap_frames.{key}", v, lo, hi)
+    check_number("tap_frames.frames_kept", cfg.tap_frames.frames_kept, 1, 100, integer=True)
     for v in cfg.slides.directions_deg:
         check_number("slides.directions_deg", v, -360, 360)
     check_number("slides.r_mm", cfg.slides.r_mm, -15, 15)
@@ -50,6 +56,8 @@ def validate(cfg: DictConfig) -> None:
     check_number("slides.distance_mm", cfg.slides.distance_mm, 0, 50, open_lo=True)
     check_number("slides.frames", cfg.slides.frames, 1, 200, integer=True)
     check_number("max_evaluations", cfg.max_evaluations, 1, integer=True)
+    for kind in KINDS:
+        check_number(f"weights.{kind}", cfg.weights[kind], 0)
     check_number("hold_frames", cfg.hold_frames, 0, 100, integer=True)
     check_number("quiver_contacts", cfg.quiver_contacts, 0, integer=True)
     check_number("contour_angle_deg", cfg.contour_angle_deg, -360, 360)
@@ -66,27 +74,35 @@ def validate(cfg: DictConfig) -> None:
             raise TouchlabError(f"bounds.{key}=[{lo:g}, {hi:g}]: the minimum must be below the maximum")
 
 
-def contacts_from(cfg: DictConfig) -> list[Contact]:
+def contacts_from(cfg: DictConfig, tap: Tap) -> list[Contact]:
     return contact_set(list(cfg.taps.r_mm), list(cfg.taps.theta_deg), list(cfg.taps.depth_mm),
                        list(cfg.slides.directions_deg), float(cfg.slides.r_mm), float(cfg.slides.depth_mm),
-                       float(cfg.slides.distance_mm), int(cfg.slides.frames), list(cfg.taps.get("lift_mm") or []))
+                       float(cfg.slides.distance_mm), int(cfg.slides.frames), list(cfg.taps.get("lift_mm") or []),
+                       list(cfg.tap_frames.r_mm or []), list(cfg.tap_frames.theta_deg or []),
+                       int(cfg.tap_frames.frames_kept), (tap.depth - tap.start_above) * 1e3)
 
 
 def run(cfg: DictConfig) -> dict[str, float]:
     validate(cfg)
     out = run_dir()
     out.mkdir(parents=True, exist_ok=True)
-    contacts = contacts_from(cfg)
+    tap = build(cfg.motion, Tap, kind="motion")
+    contacts = contacts_from(cfg, tap)
+    kinds = np.array([c.kind for c in contacts])
+    weights = [float(cfg.weights[k]) for k in kinds]
+    if not any(weights):
+        raise TouchlabError(f"weights={OmegaConf.to_container(cfg.weights)}: every contact of this set has weight 0, "
+                            f"so nothing would be fitted; give {', '.join(sorted(set(kinds)))} a weight > 0")
     fitted_keys = [str(k) for k in cfg.fit]
     with tracked_run(cfg, "calibrate", run_name=f"calibrate-{cfg.sensor.name}-to-{cfg.reference.name}") as mlrun, \
             build_rig(cfg) as rig:
         contour = rig.object.contour
         index = contour.index_facing(math.radians(float(cfg.contour_angle_deg)))
         reference = build_kind("sensor", cfg.reference, world=rig.world)
-        hold = int(cfg.hold_frames)
+        how = {"tap": tap, "hold_frames": int(cfg.hold_frames), "frames_kept": int(cfg.tap_frames.frames_kept)}
         began = time.perf_counter()
-        target = [run_contact(rig.robot, reference, contour, index, c, hold_frames=hold)
-                  for c in tqdm(contacts, desc=f"reference {cfg.reference.name}", unit="contact")]
+        target = measure_fields(rig.robot, reference, contour, index,
+                                tqdm(contacts, desc=f"reference {cfg.reference.name}", unit="contact"), **how)
         reference_seconds = time.perf_counter() - began
         reference_pins = np.asarray(reference.reference_pins)
         reference.close()
@@ -95,7 +111,7 @@ def run(cfg: DictConfig) -> dict[str, float]:
             sensor_cfg = OmegaConf.merge(cfg.sensor, values)
             sensor = build_kind("sensor", sensor_cfg, world=rig.world)
             try:
-                return [run_contact(rig.robot, sensor, contour, index, c, hold_frames=hold) for c in contacts]
+                return measure_fields(rig.robot, sensor, contour, index, contacts, **how)
             finally:
                 sensor.close()
 
@@ -109,12 +125,17 @@ def run(cfg: DictConfig) -> dict[str, float]:
             bar.set_postfix(error=f"{best:.3f}")
             bar.refresh()
 
-        fit = fit_constants(measure, target, start, bounds, int(cfg.max_evaluations), progress)
+        fit = fit_constants(measure, target, start, bounds, int(cfg.max_evaluations), progress, weights)
         bar.close()
         cos_before, cos_after = similarities(target, before), similarities(target, fit.fields)
         size_before, size_after = size_ratios(target, before), size_ratios(target, fit.fields)
-        kinds = np.array([c.kind for c in contacts])
-        metrics = _metrics(cos_before, cos_after, kinds, relative_error(target, before), fit.error)
+        metrics = _metrics(cos_before, cos_after, kinds, relative_error(target, before, weights), fit.error)
+        for kind in KINDS:
+            chosen = [i for i, k in enumerate(kinds) if k == kind]
+            if chosen:
+                metrics[f"error_before_{kind}s"] = relative_error([target[i] for i in chosen], [before[i] for i in chosen])
+                metrics[f"error_after_{kind}s"] = relative_error([target[i] for i in chosen],
+                                                                 [fit.fields[i] for i in chosen])
         metrics.update({"size_ratio_before": float(np.nanmean(size_before)),
                         "size_ratio_after": float(np.nanmean(size_after))})
         metrics.update({f"fitted_{k}": v for k, v in fit.values.items()})
@@ -139,15 +160,19 @@ def run(cfg: DictConfig) -> dict[str, float]:
             mlflow.log_artifact(str(out / "contacts.csv"))
             mlflow.log_artifact(str(yaml_path))
     untouched = int(metrics["untouched_contacts"])
+    tap_count = len({(c.r, c.theta) for c in contacts if c.kind == "frame"})
     print(f"[touchlab calibrate] {len(contacts)} contacts ({int((kinds == 'tap').sum())} presses, "
-          f"{int((kinds == 'lift').sum())} lifts, {int((kinds == 'slide').sum())} slides); "
+          f"{int((kinds == 'lift').sum())} lifts, {int((kinds == 'slide').sum())} slides, "
+          f"{int((kinds == 'frame').sum())} kept frames of {tap_count} taps); "
           f"reference {cfg.reference.name} took {reference_seconds:.0f} s"
           + (f"; {untouched} touched nothing in either sensor and are left out of the means" if untouched else ""))
     print(f"[touchlab calibrate] mean cosine similarity {metrics['cosine_before']:.3f} -> {metrics['cosine_after']:.3f} "
           f"(presses {metrics['cosine_before_taps']:.3f} -> {metrics['cosine_after_taps']:.3f}, "
           + (f"lifts {metrics['cosine_before_lifts']:.3f} -> {metrics['cosine_after_lifts']:.3f}, "
              if "cosine_after_lifts" in metrics else "")
-          + f"slides {metrics['cosine_before_slides']:.3f} -> {metrics['cosine_after_slides']:.3f}); "
+          + f"slides {metrics['cosine_before_slides']:.3f} -> {metrics['cosine_after_slides']:.3f}"
+          + (f", tap frames {metrics['cosine_before_frames']:.3f} -> {metrics['cosine_after_frames']:.3f}"
+             if "cosine_after_frames" in metrics else "") + "); "
           f"field error {metrics['error_before']:.3f} -> {metrics['error_after']:.3f}, field size "
           f"{cfg.sensor.name}/{cfg.reference.name} {metrics['size_ratio_before']:.2f} -> "
           f"{metrics['size_ratio_after']:.2f} after {fit.evaluations} trials")
@@ -163,7 +188,7 @@ def _metrics(cos_before: np.ndarray, cos_after: np.ndarray, kinds: np.ndarray, e
     metrics = {"cosine_before": float(np.nanmean(cos_before)), "cosine_after": float(np.nanmean(cos_after)),
                "error_before": error_before, "error_after": error_after,
                "untouched_contacts": float(untouched.sum())}
-    for kind in ("tap", "lift", "slide"):
+    for kind in KINDS:
         chosen = (kinds == kind) & ~untouched
         if chosen.any():
             metrics[f"cosine_before_{kind}s"] = float(np.nanmean(cos_before[chosen]))
@@ -187,12 +212,12 @@ def _write_contacts_csv(path: Path, contacts: list[Contact], cos_before: np.ndar
     columns = (cos_before, cos_after, size_before, size_after)
     with atomic_open(path, "w", newline="") as fh:
         writer = csv.writer(fh)
-        writer.writerow(["kind", "r_mm", "theta_deg", "depth_mm", "lift_mm", "slide_direction_deg",
+        writer.writerow(["kind", "r_mm", "theta_deg", "depth_mm", "lift_mm", "slide_direction_deg", "frame",
                          "cosine_before", "cosine_after", "size_ratio_before", "size_ratio_after"])
         for i, c in enumerate(contacts):
             direction = "" if c.slide_direction is None else f"{math.degrees(c.slide_direction):.0f}"
             writer.writerow([c.kind, f"{c.r * 1e3:g}", f"{math.degrees(c.theta):g}", f"{c.depth * 1e3:g}",
-                             f"{c.lift * 1e3:g}", direction,
+                             f"{c.lift * 1e3:g}", direction, "" if c.frame is None else c.frame + 1,
                              *("" if np.isnan(col[i]) else f"{col[i]:.4f}" for col in columns)])
 
 
@@ -230,7 +255,7 @@ def install(cfg: DictConfig, values: dict[str, float], metrics: dict[str, float]
         i = matches[0]
         comment = (pattern.match(lines[i]).group(4) or "#").removesuffix(" (calibrated)")
         head = f"{key}: {round(value, 4):g}"
-        lines[i] = f"{head:<29}{comment} (calibrated)" if comment != "#" else f"{head:<29}# (calibrated)"
+        lines[i] = f"{head:<28} {comment} (calibrated)" if comment != "#" else f"{head:<28} # (calibrated)"
     header = next((i for i, line in enumerate(lines) if not line.startswith("#")), len(lines))
     lines.insert(header, f"{CALIBRATION_NOTE} {_provenance(cfg, metrics, mlrun)}; fitted "
                          f"{', '.join(values)} (bounds and contacts: conf/calibrate.yaml)")

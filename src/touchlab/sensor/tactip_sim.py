@@ -255,11 +255,12 @@ class TactipSim(SensorBackend):
 
         Pressing and lifting shear the contact radially: towards +press_shear_max outward (pressing)
         or inward (lifting), lagging over press_shear_length of vertical travel, so a tap's frames
-        differ on the way down and up at the same depth.
+        differ on the way down and up at the same depth. Sliding hands the skin over to the
+        sliding shear: the press shear fades over shear_length of travel, as the sliding shear builds.
         """
         prev = self._prev_pose
         self._prev_pose = pose
-        if self.press_shear_max > 0:  # off by default: no work on the hot path
+        if self.press_shear_max > 0:  # 0 turns it off: no work per frame
             if prev is not None and pose.z != prev.z:
                 rise = pose.z - prev.z
                 target = -np.sign(rise) * self.press_shear_max * contact[:, None] * self._outward
@@ -272,7 +273,10 @@ class TactipSim(SensorBackend):
             distance = float(np.hypot(*local))
             if distance > 0:
                 target = -self.shear_max * contact[:, None] * (local / distance)[None, :]
-                self.shear = target + (self.shear - target) * np.exp(-distance / self.shear_length)
+                fade = np.exp(-distance / self.shear_length)
+                self.shear = target + (self.shear - target) * fade
+                if self.press_shear_max > 0:
+                    self.press_shear *= fade
         self.shear[contact <= 0] = 0.0
 
     def read(self) -> np.ndarray:
