@@ -12,6 +12,8 @@ from omegaconf import OmegaConf
 from conftest import REPO, TOUCHLAB, cli_env
 from touchlab.calibration import (Contact, contact_set, cosine_similarity, fit_constants, measure_fields,
                                   relative_error, run_contact, size_ratios)
+from touchlab.config import compose
+from touchlab.errors import TouchlabError
 from touchlab.jobs import calibrate as calibrate_job
 from touchlab.motion import Tap
 from touchlab.robot.sim import SimRobot
@@ -85,6 +87,14 @@ def test_the_fit_recovers_press_shear_from_tap_frames(world, disk):
     assert relative_error(reference, measure({"press_shear_mm": 0.0})) > 0.01  # without it the frames differ
     assert fit.values["press_shear_mm"] == pytest.approx(0.3, abs=0.01)
     assert fit.error < 1e-4
+
+
+def test_a_calibration_whose_every_contact_has_weight_zero_stops_before_simulating(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    cfg = compose("calibrate", ["weights.tap=0", "weights.slide=0", "weights.frame=0", "tracking.enabled=false"])
+    with pytest.raises(TouchlabError, match=r"every contact of this set has weight 0.*frame, slide, tap"):
+        calibrate_job.run(cfg)
+    assert not list(tmp_path.iterdir())  # nothing was run or written
 
 
 def test_a_lift_reads_the_unloading_field(world, disk):
