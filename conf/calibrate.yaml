@@ -51,6 +51,7 @@ bounds:
   shear_length_mm: [0.05, 30.0]
   press_shear_mm: [0.0, 2.0]
   press_shear_length_mm: [0.05, 10.0]
+  release_length_mm: [0.0, 5.0]
 max_evaluations: 500
 install: true                      # also write the fitted values into conf/sensor/tactip_sim.yaml (the default)
 quiver_contacts: 8                 # contacts drawn in the quiver plot

@@ -181,6 +181,28 @@ def test_pressing_shears_the_contact_outward_and_lifting_inward(world: World, di
     assert np.abs(seen[0.3, "down"][0] - seen[0.3, "up"][0]).max() > 1.0  # pixels
 
 
+def test_a_release_lag_keeps_the_way_up_pressed_harder_than_the_way_down(world: World, disk: Disk) -> None:
+    """release_length_mm > 0: on the way up each frame keeps exp(−rise/ℓ) of the last frame's extra uplift."""
+    pose = edge_pose(disk, -3.0 * MM, 0.0, -1.5 * MM)
+    down, up = np.arange(-1.0, 3.75, 0.5), np.arange(3.0, -1.75, -0.5)
+    uplift = {}
+    for lag in (0.0, 0.5):
+        sensor = TactipSim(world, noise_std=0.0, release_length_mm=lag)
+        press(sensor, world, pose)
+        for way, depths in (("down", down), ("up", up)):
+            for depth in depths:
+                world.set_sensor_pose(pose.moved(z=disk.surface_z() - depth * MM))
+                image = sensor.read()
+                uplift[lag, way, round(float(depth), 1)] = sensor.last_uplift.copy()
+        np.testing.assert_array_equal(image, sensor.reference_image())  # lifted clear: the skin is free
+    np.testing.assert_allclose(uplift[0.0, "down", 2.0], uplift[0.0, "up", 2.0])  # no lag: no hysteresis
+    np.testing.assert_allclose(uplift[0.5, "down", 2.0], uplift[0.0, "down", 2.0])  # pressing follows at once
+    keep = math.exp(-0.5 / 0.5)  # 0.5 mm of rise per frame over a 0.5 mm lag
+    expected = uplift[0.0, "up", 2.0] + keep * (uplift[0.5, "up", 2.5] - uplift[0.0, "up", 2.0])
+    np.testing.assert_allclose(uplift[0.5, "up", 2.0], expected, rtol=1e-5, atol=1e-9)
+    assert (uplift[0.5, "up", 2.0] - uplift[0.0, "up", 2.0]).max() > 0.1 * MM
+
+
 def test_sliding_hands_the_press_shear_over_to_the_sliding_shear(world: World, disk: Disk) -> None:
     """The press shear fades over shear_length of horizontal travel; a vertical move keeps it."""
     pose = edge_pose(disk, -3.0 * MM, 0.0, -1.5 * MM)

@@ -84,6 +84,7 @@ class TactipSim(SensorBackend):
         shear_length_mm: float = 2.0,
         press_shear_mm: float = 0.0,
         press_shear_length_mm: float = 0.5,
+        release_length_mm: float = 0.0,
         normal_push: float = 0.0,
         tilt_jitter_deg: float = 0.0,
         noise_std: float = 3.0,
@@ -113,6 +114,7 @@ class TactipSim(SensorBackend):
         self.shear_length = _check("shear_length_mm", shear_length_mm, 0, 1000, low_open=True) * MM
         self.press_shear_max = _check("press_shear_mm", press_shear_mm, 0, pad_radius_mm) * MM
         self.press_shear_length = _check("press_shear_length_mm", press_shear_length_mm, 0, 1000, low_open=True) * MM
+        self.release_length = _check("release_length_mm", release_length_mm, 0, 1000) * MM
         self.normal_push = _check("normal_push", normal_push, 0, 1)
         self.tilt_jitter = np.radians(_check("tilt_jitter_deg", tilt_jitter_deg, 0, 10))
         noise = _check("noise_std", noise_std, 0, 100)
@@ -160,6 +162,7 @@ class TactipSim(SensorBackend):
         self.last_indentation = np.zeros(len(self._sample_x), dtype=np.float32)
         self.shear = np.zeros((len(self.lattice), 2))
         self.press_shear = np.zeros((len(self.lattice), 2))
+        self._held = np.zeros(3 * len(self.lattice))
         base = self.lattice.base[:, :2]
         spread = np.linalg.norm(base, axis=1, keepdims=True)
         self._outward = np.divide(base, spread, out=np.zeros_like(base), where=spread > 0)
@@ -198,6 +201,7 @@ class TactipSim(SensorBackend):
             self._rng = np.random.default_rng(seed)
         self.shear[:] = 0.0
         self.press_shear[:] = 0.0
+        self._held[:] = 0.0
         self._prev_pose = None
         roll, pitch = self._rng.uniform(-self.tilt_jitter, self.tilt_jitter, size=2)
         self.tilt = (float(roll), float(pitch))
@@ -286,6 +290,8 @@ class TactipSim(SensorBackend):
         if not h.any() and not self.shear.any() and not self.press_shear.any():
             return self._read_untouched(pose, h)
         field = (self._operator @ self._drape(h)).astype(float)
+        if self.release_length > 0:
+            field = self._lag_release(pose, field, h)
         self.last_indentation = h
         self.last_uplift = field[: len(self.lattice)]
         self._update_shear(pose, np.clip(self.last_uplift / CONTACT_UPLIFT, 0.0, 1.0))
@@ -294,6 +300,16 @@ class TactipSim(SensorBackend):
         if self.output == "depth":
             return self.depth_image(h, self._rng)
         return self.camera.draw(uv, radius, self._rng)
+
+    def _lag_release(self, pose: Pose, field: np.ndarray, h: np.ndarray) -> np.ndarray:
+        """On the way up the skin lets go of the object late: the membrane field relaxes towards the
+        one the geometry gives over ``release_length`` of rise (pressing follows at once; once the
+        object no longer touches the pad, the skin is free)."""
+        prev = self._prev_pose
+        if prev is not None and pose.z > prev.z and h.any():
+            field = field + (self._held - field) * np.exp(-(pose.z - prev.z) / self.release_length)
+        self._held = field if h.any() else np.zeros_like(field)
+        return field
 
     def _read_untouched(self, pose: Pose, h: np.ndarray) -> np.ndarray:
         """No contact and no shear: the pins rest at the reference, so only fresh noise is drawn.
