@@ -288,6 +288,7 @@ class TactipSim(SensorBackend):
         pose = self.world.sensor_pose
         h = self.indentation(pose)
         if not h.any() and not self.shear.any() and not self.press_shear.any():
+            self._held[:] = 0.0  # nothing touches: the skin is free
             return self._read_untouched(pose, h)
         field = (self._operator @ self._drape(h)).astype(float)
         if self.release_length > 0:
