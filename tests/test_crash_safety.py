@@ -136,8 +136,13 @@ def test_a_damaged_checkpoint_is_one_clear_error(tmp_path):
 def test_a_sigkilled_sweep_leaves_no_run_running_after_the_next_sweep(outputs):
     args = [TOUCHLAB, "follow", "-m", "perception=oracle", "max_steps=100000", "object=spiral", "policy.step_mm=0.3",
             "r_init_mm=0,1"]
-    proc = subprocess.Popen(args, env=cli_env(outputs), stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
-                            start_new_session=True)
+    outputs.mkdir(parents=True, exist_ok=True)
+    assert runs(outputs, "follow") == []  # create the store now: polling a fresh one while the sweep creates it
+    # races two schema migrations (MLflow's alembic), which breaks the store for both
+    log = outputs.parent / "killed_sweep.log"
+    with open(log, "w") as stderr:
+        proc = subprocess.Popen(args, env=cli_env(outputs), stdout=subprocess.DEVNULL, stderr=stderr,
+                                start_new_session=True)
     deadline = time.time() + 180
     started = []
     while len(started) < 3 and time.time() < deadline and proc.poll() is None:
@@ -146,7 +151,7 @@ def test_a_sigkilled_sweep_leaves_no_run_running_after_the_next_sweep(outputs):
         except Exception:  # store or experiment not created yet
             pass
         time.sleep(0.2)
-    assert len(started) == 3, "the parent and both child runs did not start"
+    assert len(started) == 3, f"the parent and both child runs did not start: {log.read_text()[-3000:]}"
     assert {run.info.status for run in started} == {"RUNNING"}
     os.killpg(proc.pid, signal.SIGKILL)  # the launcher and its joblib workers, as when a node dies
     proc.wait()
