@@ -2,9 +2,10 @@
 
 Runs a fixed set of edge contacts (presses over r, θ and depth; slides in four directions; the
 kept frames of whole dynamic taps, as a dataset keeps them) through ``reference``
-(``tactip_flex``) once and through ``sensor`` (``tactip_sim``) for every trial set of constants, compares the pin-displacement fields, keeps the constants that match best
-and writes them to a YAML (and, with ``install=true``, into the sensor's own config file, which
-every job uses by default). Before/after similarities, per-contact numbers and a quiver plot of
+(``tactip_flex``) once and through ``sensor`` (``tactip_sim``) for every trial set of constants,
+compares the pin-displacement fields, keeps the constants that match best and writes them to a
+YAML (and, with ``install=true``, into the sensor's own config file, which every job uses by
+default). Before/after similarities, per-contact numbers and a quiver plot of
 the fields go to MLflow.
 """
 from __future__ import annotations
@@ -33,6 +34,7 @@ from touchlab.validate import check_number, check_range
 
 CALIBRATION_NOTE = "# calibration:"
 KINDS = ("tap", "lift", "slide", "frame")  # presses, lifts, slides, kept frames of taps (Contact.kind)
+CONTACT_RANGES = {"r_mm": (-15, 15), "theta_deg": (-90, 90), "depth_mm": (0.1, 5)}  # allowed per contact
 
 
 def validate(cfg: DictConfig) -> None:
@@ -42,12 +44,12 @@ def validate(cfg: DictConfig) -> None:
         if isinstance(values, str) or not hasattr(values, "__len__") or not values:
             raise TouchlabError(f"taps.{key}={values!r}: must be a non-empty list of numbers")
         for v in values:
-            check_number(f"taps.{key}", v, *({"r_mm": (-15, 15), "theta_deg": (-90, 90), "depth_mm": (0.1, 5)}[key]))
+            check_number(f"taps.{key}", v, *CONTACT_RANGES[key])
     for v in cfg.taps.get("lift_mm") or []:
         check_number("taps.lift_mm", v, 0, 5)
-    for key, lo, hi in (("r_mm", -15, 15), ("theta_deg", -90, 90)):
+    for key in ("r_mm", "theta_deg"):
         for v in cfg.tap_frames[key] or []:
-            check_number(f"tap_frames.{key}", v, lo, hi)
+            check_number(f"tap_frames.{key}", v, *CONTACT_RANGES[key])
     check_number("tap_frames.frames_kept", cfg.tap_frames.frames_kept, 1, 100, integer=True)
     for v in cfg.slides.directions_deg:
         check_number("slides.directions_deg", v, -360, 360)
@@ -131,11 +133,10 @@ def run(cfg: DictConfig) -> dict[str, float]:
         size_before, size_after = size_ratios(target, before), size_ratios(target, fit.fields)
         metrics = _metrics(cos_before, cos_after, kinds, relative_error(target, before, weights), fit.error)
         for kind in KINDS:
-            chosen = [i for i, k in enumerate(kinds) if k == kind]
-            if chosen:
-                metrics[f"error_before_{kind}s"] = relative_error([target[i] for i in chosen], [before[i] for i in chosen])
-                metrics[f"error_after_{kind}s"] = relative_error([target[i] for i in chosen],
-                                                                 [fit.fields[i] for i in chosen])
+            mask = kinds == kind  # as weights: this kind's contacts alone, each alike
+            if mask.any():
+                metrics[f"error_before_{kind}s"] = relative_error(target, before, mask)
+                metrics[f"error_after_{kind}s"] = relative_error(target, fit.fields, mask)
         metrics.update({"size_ratio_before": float(np.nanmean(size_before)),
                         "size_ratio_after": float(np.nanmean(size_after))})
         metrics.update({f"fitted_{k}": v for k, v in fit.values.items()})

@@ -288,7 +288,8 @@ class TactipSim(SensorBackend):
         pose = self.world.sensor_pose
         h = self.indentation(pose)
         if not h.any() and not self.shear.any() and not self.press_shear.any():
-            self._held[:] = 0.0  # nothing touches: the skin is free
+            if self.release_length > 0:
+                self._held[:] = 0.0  # nothing touches: the skin is free
             return self._read_untouched(pose, h)
         field = (self._operator @ self._drape(h)).astype(float)
         if self.release_length > 0:
@@ -306,10 +307,10 @@ class TactipSim(SensorBackend):
         """On the way up the skin lets go of the object late: the membrane field relaxes towards the
         one the geometry gives over ``release_length`` of rise (pressing follows at once; once the
         object no longer touches the pad, the skin is free)."""
-        prev = self._prev_pose
-        if prev is not None and pose.z > prev.z and h.any():
+        prev, touching = self._prev_pose, bool(h.any())
+        if prev is not None and pose.z > prev.z and touching:
             field = field + (self._held - field) * np.exp(-(pose.z - prev.z) / self.release_length)
-        self._held = field if h.any() else np.zeros_like(field)
+        self._held = field if touching else np.zeros_like(field)
         return field
 
     def _read_untouched(self, pose: Pose, h: np.ndarray) -> np.ndarray:
