@@ -35,6 +35,7 @@ tap_frames:                        # whole taps of `motion`: each frame a datase
   r_mm: [-4.5, -3.0, -1.5, 0.0, 1.5, 3.0, 4.5]
   theta_deg: [0.0, 30.0]
   frames_kept: 7                   # as collect's frames_kept
+  hysteresis: false                # also compare each tap's way up − way down at the same depth (frames_kept // 2 contacts per tap)
 fit: [membrane_sigma_mm, drape_length_mm, pin_length_mm, normal_push, shear_max_mm, shear_length_mm,
       press_shear_mm, press_shear_length_mm]   # the last two: the skin's hysteresis (a tap's way down vs up)
 weights:                           # how much each contact of a kind counts in the fit (0: reported, not fitted)
@@ -42,6 +43,7 @@ weights:                           # how much each contact of a kind counts in t
   lift: 1.0
   slide: 1.0
   frame: 1.0                       # kept frames of tap_frames
+  hysteresis: 1.0                  # their way-up − way-down differences (with tap_frames.hysteresis)
 bounds:
   membrane_sigma_mm: [0.5, 8.0]
   drape_length_mm: [0.0, 6.0]
@@ -51,6 +53,8 @@ bounds:
   shear_length_mm: [0.05, 30.0]
   press_shear_mm: [0.0, 2.0]
   press_shear_length_mm: [0.05, 10.0]
+  edge_shear_mm: [0.0, 2.0]
+  edge_shear_length_mm: [0.05, 10.0]
   release_length_mm: [0.0, 5.0]
 max_evaluations: 500
 install: true                      # also write the fitted values into conf/sensor/tactip_sim.yaml (the default)

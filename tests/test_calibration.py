@@ -73,6 +73,24 @@ def test_tap_frame_contacts_are_the_kept_frames_of_one_tap_per_pose(world, disk)
         measure_fields(SimRobot(world), sensor, disk.contour, 0, contacts[:1])
 
 
+def test_hysteresis_contacts_are_each_taps_way_up_minus_its_way_down(world, disk):
+    contacts = contact_set([], [0], [1.5], [], 0.0, 1.5, 6.0, 10, tap_r_mm=[0], tap_theta_deg=[0], frames_kept=5,
+                           hysteresis=True)
+    assert [c.kind for c in contacts] == ["frame"] * 5 + ["hysteresis"] * 2 and [c.frame for c in contacts[5:]] == [0, 1]
+    assert "way up − way down" in contacts[5].label
+    robot, index = SimRobot(world), disk.contour.index_facing(math.pi / 2)
+    for shear in (0.0, 0.3):
+        sensor = TactipSim(world, noise_std=0.0, press_shear_mm=shear)
+        fields = measure_fields(robot, sensor, disk.contour, index, contacts, Tap(), frames_kept=5)
+        np.testing.assert_array_equal(fields[5], fields[4] - fields[0])  # kept frames 5 − 1, 4 − 2: the same depths
+        np.testing.assert_array_equal(fields[6], fields[3] - fields[1])
+        sizes = [float(np.linalg.norm(f)) for f in fields[5:]]
+        if shear == 0:
+            assert max(sizes) < 1e-3  # no hysteresis term: at one depth down and up are the same frame
+        else:
+            assert min(sizes) > 1.0  # pixels
+
+
 def test_the_fit_recovers_press_shear_from_tap_frames(world, disk):
     """Press shear changes a tap's way down against its way up: a fit on tap frames finds its size."""
     robot, tap = SimRobot(world), Tap()
@@ -87,6 +105,23 @@ def test_the_fit_recovers_press_shear_from_tap_frames(world, disk):
     assert relative_error(reference, measure({"press_shear_mm": 0.0})) > 0.01  # without it the frames differ
     assert fit.values["press_shear_mm"] == pytest.approx(0.3, abs=0.01)
     assert fit.error < 1e-4
+
+
+def test_the_fit_recovers_edge_shear_from_hysteresis_alone(world, disk):
+    """Edge shear moves a tap's contact sideways between the way down and up: hysteresis contacts find its size."""
+    robot, tap = SimRobot(world), Tap()
+    contour, index = disk.contour, disk.contour.index_facing(math.pi / 2)
+    contacts = [c for c in contact_set([], [0], [1.5], [], 0.0, 1.5, 6.0, 10, tap_r_mm=[-3, 1.5], tap_theta_deg=[30],
+                                       hysteresis=True) if c.kind == "hysteresis"]
+
+    def measure(values):
+        return measure_fields(robot, TactipSim(world, noise_std=0.0, press_shear_mm=0.1, **values), contour, index,
+                              contacts, tap)
+
+    reference = measure({"edge_shear_mm": 0.2})
+    fit = fit_constants(measure, reference, {"edge_shear_mm": 0.05}, {"edge_shear_mm": (0.0, 1.0)}, 60)
+    assert relative_error(reference, measure({"edge_shear_mm": 0.0})) > 0.1  # without it the hysteresis differs
+    assert fit.values["edge_shear_mm"] == pytest.approx(0.2, abs=0.01)
 
 
 def test_a_calibration_whose_every_contact_has_weight_zero_stops_before_simulating(tmp_path, monkeypatch):
@@ -138,7 +173,7 @@ def test_touchlab_calibrate_fits_logs_and_installs_the_values(tmp_path, outputs)
     shutil.copytree(REPO / "conf", conf)
     env = cli_env(outputs) | {"TOUCHLAB_CONF": str(conf)}
     proc = subprocess.run([TOUCHLAB, "calibrate", "taps.r_mm=[-3,0]", "taps.theta_deg=[0]", "taps.depth_mm=[2.5]", "taps.lift_mm=[1.0]",
-                           "slides.directions_deg=[90]", "tap_frames.r_mm=[0]", "tap_frames.theta_deg=[0]", "max_evaluations=12", "fit=[membrane_sigma_mm,press_shear_length_mm]"],
+                           "slides.directions_deg=[90]", "tap_frames.r_mm=[0]", "tap_frames.theta_deg=[0]", "tap_frames.hysteresis=true", "max_evaluations=12", "fit=[membrane_sigma_mm,press_shear_length_mm]"],
                           capture_output=True, text=True, env=env, timeout=600)
     assert proc.returncode == 0, proc.stderr[-3000:]
     mlflow.set_tracking_uri(f"sqlite:///{outputs}/mlflow.db")
@@ -147,7 +182,8 @@ def test_touchlab_calibrate_fits_logs_and_installs_the_values(tmp_path, outputs)
     assert run.info.status == "FINISHED" and m["evaluations"] >= 1
     assert m["error_after"] <= m["error_before"] and 0 < m["size_ratio_after"] < 3
     assert -1 <= m["cosine_before"] <= 1 and -1 <= m["cosine_after"] <= 1
-    assert {"cosine_before_taps", "cosine_after_lifts", "cosine_after_slides", "cosine_after_frames"} <= set(m)
+    assert {"cosine_before_taps", "cosine_after_lifts", "cosine_after_slides", "cosine_after_frames",
+            "cosine_after_hysteresis", "error_after_hysteresis"} <= set(m)
     sigma = m["fitted_membrane_sigma_mm"]
     assert 0.5 <= sigma <= 8.0
     artifacts = {a.path for a in mlflow.MlflowClient().list_artifacts(run.info.run_id)}
@@ -155,9 +191,9 @@ def test_touchlab_calibrate_fits_logs_and_installs_the_values(tmp_path, outputs)
     run_folder = next((outputs / "runs" / "calibrate").iterdir())
     with open(run_folder / "contacts.csv") as fh:
         rows = list(csv.DictReader(fh))
-    assert [r["kind"] for r in rows] == ["tap", "tap", "lift", "lift", "slide"] + ["frame"] * 7
+    assert [r["kind"] for r in rows] == ["tap", "tap", "lift", "lift", "slide"] + ["frame"] * 7 + ["hysteresis"] * 3
     assert [r["lift_mm"] for r in rows[:5]] == ["0", "0", "1", "1", "0"]
-    assert [r["frame"] for r in rows[4:]] == ["", "1", "2", "3", "4", "5", "6", "7"]
+    assert [r["frame"] for r in rows[4:]] == ["", "1", "2", "3", "4", "5", "6", "7", "1", "2", "3"]
     assert all(0 < float(r["size_ratio_after"]) < 3 for r in rows if r["cosine_after"])
     assert OmegaConf.load(run_folder / "tactip_sim_calibrated.yaml").membrane_sigma_mm == pytest.approx(sigma, abs=1e-4)
     installed = (conf / "sensor" / "tactip_sim.yaml").read_text()

@@ -181,6 +181,51 @@ def test_pressing_shears_the_contact_outward_and_lifting_inward(world: World, di
     assert np.abs(seen[0.3, "down"][0] - seen[0.3, "up"][0]).max() > 1.0  # pixels
 
 
+def test_the_contact_asymmetry_points_at_the_object_side_of_an_edge_and_vanishes_inside(world: World,
+                                                                                       disk: Disk) -> None:
+    """At an edge turned θ the indentation's centroid lies towards the object (sensor −n); well inside, none."""
+    sensor = TactipSim(world, noise_std=0.0)
+    theta = math.radians(30.0)
+    object_side = -np.array([math.cos(theta), -math.sin(theta)])  # −n in the sensor frame
+    sizes = []
+    for r in (-3.0 * MM, 0.0, 3.0 * MM):
+        asymmetry = sensor.contact_asymmetry(sensor.indentation(edge_pose(disk, r, theta, 2.0 * MM)))
+        assert asymmetry @ object_side > 0.99 * np.linalg.norm(asymmetry)  # the direction
+        sizes.append(np.linalg.norm(asymmetry))
+    assert 0.3 < sizes[0] < sizes[1] <= 1.0 and sizes[2] == pytest.approx(1.0)  # grows as the edge cuts further in
+    inside = sensor.indentation(edge_pose(disk, -30.0 * MM, theta, 2.0 * MM))
+    assert inside.any() and np.linalg.norm(sensor.contact_asymmetry(inside)) < 0.02
+    assert not sensor.contact_asymmetry(np.zeros_like(inside)).any()
+
+
+def test_an_edge_shears_the_contact_towards_the_object_pressing_and_back_lifting(world: World, disk: Disk) -> None:
+    """edge_shear_mm > 0: at 2 mm deep a tap's contacting pins are sheared towards the object on the way
+    down and towards the free side on the way up, lagging over edge_shear_length; lifted clear, none."""
+    theta = math.radians(30.0)
+    normal = np.array([math.cos(theta), -math.sin(theta)])  # the edge's outward normal, sensor frame
+    pose = edge_pose(disk, 0.0, theta, -1.5 * MM)
+    seen = {}
+    for shear in (0.0, 0.3):
+        sensor = TactipSim(world, noise_std=0.0, edge_shear_mm=shear, edge_shear_length_mm=0.5)
+        press(sensor, world, pose)
+        for way, depths in (("down", np.arange(-1.0, 3.75, 0.5)), ("up", np.arange(3.0, -1.75, -0.5))):
+            for depth in depths:
+                world.set_sensor_pose(pose.moved(z=disk.surface_z() - depth * MM))
+                image = sensor.read()
+                if np.isclose(depth, 2.0):
+                    seen[shear, way] = (sensor.last_pins.copy(), sensor.edge_shear @ normal,
+                                        sensor.last_uplift > 0.2 * MM)
+        assert not sensor.edge_shear.any()
+        np.testing.assert_array_equal(image, sensor.reference_image())
+    np.testing.assert_allclose(seen[0.0, "down"][0], seen[0.0, "up"][0])  # none without it
+    _, down, contact = seen[0.3, "down"]
+    _, up, _ = seen[0.3, "up"]
+    assert contact.sum() >= 7
+    assert np.all(down[contact] < -0.2 * MM) and np.all(up[contact] > 0.2 * MM)  # towards ∓0.3 mm along n
+    moved = (seen[0.3, "up"][0] - seen[0.3, "down"][0])[contact]
+    assert np.mean(moved[:, 0]) > 1.0 and np.mean(moved[:, 1]) > 0.3  # image: +n is right and, at θ = 30°, down
+
+
 def test_a_release_lag_keeps_the_way_up_pressed_harder_than_the_way_down(world: World, disk: Disk) -> None:
     """release_length_mm > 0: on the way up each frame keeps exp(−rise/ℓ) of the last frame's extra uplift."""
     pose = edge_pose(disk, -3.0 * MM, 0.0, -1.5 * MM)
@@ -203,27 +248,30 @@ def test_a_release_lag_keeps_the_way_up_pressed_harder_than_the_way_down(world: 
     assert (uplift[0.5, "up", 2.0] - uplift[0.0, "up", 2.0]).max() > 0.1 * MM
 
 
-def test_sliding_hands_the_press_shear_over_to_the_sliding_shear(world: World, disk: Disk) -> None:
-    """The press shear fades over shear_length of horizontal travel; a vertical move keeps it."""
+def test_sliding_hands_the_press_and_edge_shears_over_to_the_sliding_shear(world: World, disk: Disk) -> None:
+    """The press and edge shears fade over shear_length of horizontal travel; a vertical move keeps them."""
     pose = edge_pose(disk, -3.0 * MM, 0.0, -1.5 * MM)
-    sensor = TactipSim(world, noise_std=0.0, press_shear_mm=0.3, press_shear_length_mm=0.5, shear_length_mm=0.5)
+    sensor = TactipSim(world, noise_std=0.0, press_shear_mm=0.3, press_shear_length_mm=0.5, shear_length_mm=0.5,
+                       edge_shear_mm=0.2)
     press(sensor, world, pose)
     bottom = pose.moved(z=disk.surface_z() - 2.0 * MM)
     for z in np.linspace(pose.z, bottom.z, 8):
         world.set_sensor_pose(pose.moved(z=float(z)))
         sensor.read()
-    pressed = np.abs(sensor.press_shear).max()
-    assert pressed > 0.2 * MM
+    pressed, edge = np.abs(sensor.press_shear).max(), np.abs(sensor.edge_shear).max()
+    assert pressed > 0.2 * MM and edge > 0.05 * MM
     world.set_sensor_pose(bottom)
     sensor.read()  # no motion: nothing fades
     assert np.abs(sensor.press_shear).max() == pytest.approx(pressed)
     world.set_sensor_pose(bottom.moved(x=bottom.x + 0.5 * MM))
     sensor.read()
     assert np.abs(sensor.press_shear).max() == pytest.approx(pressed * math.exp(-1.0), rel=0.02)  # one shear length
+    assert np.abs(sensor.edge_shear).max() == pytest.approx(edge * math.exp(-1.0), rel=0.02)
     for k in range(2, 8):
         world.set_sensor_pose(bottom.moved(x=bottom.x + 0.5 * MM * k))
         sensor.read()
-    assert np.abs(sensor.press_shear).max() < 0.01 * pressed and np.abs(sensor.shear).max() > 0.5 * sensor.shear_max
+    assert np.abs(sensor.press_shear).max() < 0.01 * pressed and np.abs(sensor.edge_shear).max() < 0.01 * edge
+    assert np.abs(sensor.shear).max() > 0.5 * sensor.shear_max
 
 
 def test_same_seed_same_images_different_seed_different_noise(world: World, disk: Disk) -> None:

@@ -53,6 +53,7 @@ NUMERIC = {
     ("calibrate", "quiver_contacts"): (0, None, True, False, False),
     ("calibrate", "tap_frames.frames_kept"): (1, 100, True, False, False),
     ("calibrate", "weights.frame"): (0, None, False, False, False),
+    ("calibrate", "weights.hysteresis"): (0, None, False, False, False),
 }
 OPTIONAL = {("train", "shift_augmentation"): (0, 0.5, False, False, True),
             ("train", "threads"): (1, None, True, False, False),

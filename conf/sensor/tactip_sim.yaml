@@ -17,6 +17,8 @@ shear_max_mm: 0.1188         # friction-limited shear of a contacting pin while 
 shear_length_mm: 0.0752      # distance over which shear builds up / relaxes (first-order lag) (calibrated)
 press_shear_mm: 0.189        # radial shear of a contacting pin while pressing (outward) or lifting (inward): the skin's hysteresis (calibrated)
 press_shear_length_mm: 1.744 # vertical travel over which that shear builds up / reverses (calibrated)
+edge_shear_mm: 0.0           # sideways shear of a contacting pin at an edge: towards the object while pressing, back while lifting
+edge_shear_length_mm: 0.5    # vertical travel over which that shear builds up / reverses
 release_length_mm: 0.0       # rise over which the skin lets go of the object on the way up (0: at once)
 normal_push: 0.6884          # 0: skin lifted straight up by the uplift; 1: pushed along its inward normal (calibrated)
 tilt_jitter_deg: 0.0         # random roll/pitch tilt per reset (collection sets ±1°)

@@ -1,8 +1,9 @@
 """Calibrating the fast sensor against the reference one: the same contacts, pin fields compared.
 
 A *contact* is a press onto the edge (r, θ, depth), a press followed by a slide in one direction
-of the sensor frame, or one kept frame of a whole dynamic tap (the motion the datasets are collected
-with: what a CNN sees, the way down and the way up). Each sensor's *pin field* at a contact is the
+of the sensor frame, one kept frame of a whole dynamic tap (the motion the datasets are collected
+with: what a CNN sees, the way down and the way up), or a tap's *hysteresis*: a rising kept frame
+minus the descending one at the same depth (how the skin's unloading differs from its loading). Each sensor's *pin field* at a contact is the
 image displacement of every pin from its rest place ((pins, 2) pixels: ``last_pins − reference_pins``).
 The fit looks for the ``tactip_sim`` constants whose fields match ``tactip_flex``'s over the set,
 by least squares on the fields (direction and size), and reports the cosine similarity per contact.
@@ -32,7 +33,8 @@ class Contact:
     below the surface; a slide adds ``slide_direction`` (rad in the sensor frame) and its distance; a
     lift rises ``lift`` (m) after the press, at the press's speed, and is read on the way up (a
     tap's unloading frames, which differ from its loading ones at the same depth); a ``frame`` is
-    that index of the frames kept around the peak of a dynamic tap at (r, θ), ``depth`` its bottom."""
+    that index of the frames kept around the peak of a dynamic tap at (r, θ), ``depth`` its bottom;
+    with ``hysteresis`` the contact is kept frame ``n − 1 − frame`` (rising) minus ``frame`` (descending)."""
 
     r: float
     theta: float
@@ -42,17 +44,21 @@ class Contact:
     slide_frames: int = 0
     lift: float = 0.0
     frame: int | None = None
+    hysteresis: bool = False
 
     @property
     def kind(self) -> str:
         if self.frame is not None:
-            return "frame"
+            return "hysteresis" if self.hysteresis else "frame"
         if self.slide_direction is not None:
             return "slide"
         return "lift" if self.lift > 0 else "tap"
 
     @property
     def label(self) -> str:
+        if self.hysteresis:
+            return (f"tap r {self.r / MM:+.1f} mm, θ {math.degrees(self.theta):+.0f}°, way up − way down "
+                    f"(kept frames, descending {self.frame + 1})")
         if self.frame is not None:
             return f"tap r {self.r / MM:+.1f} mm, θ {math.degrees(self.theta):+.0f}°, kept frame {self.frame + 1}"
         text = f"r {self.r / MM:+.0f} mm, θ {math.degrees(self.theta):+.0f}°, {self.depth / MM:.1f} mm deep"
@@ -67,9 +73,10 @@ def contact_set(r_mm: Sequence[float], theta_deg: Sequence[float], depth_mm: Seq
                 slide_directions_deg: Sequence[float], slide_r_mm: float, slide_depth_mm: float,
                 slide_distance_mm: float, slide_frames: int, lift_mm: Sequence[float] = (),
                 tap_r_mm: Sequence[float] = (), tap_theta_deg: Sequence[float] = (), frames_kept: int = 7,
-                tap_depth_mm: float = 3.5) -> list[Contact]:
+                tap_depth_mm: float = 3.5, hysteresis: bool = False) -> list[Contact]:
     """Every (r, θ, depth) press, each also lifted by every ``lift_mm`` short of its depth, one slide per
-    direction, then the ``frames_kept`` kept frames of a dynamic tap at every (``tap_r_mm``, ``tap_theta_deg``)."""
+    direction, then the ``frames_kept`` kept frames of a dynamic tap at every (``tap_r_mm``, ``tap_theta_deg``)
+    and, with ``hysteresis``, each of those taps' ``frames_kept // 2`` differences way up − way down."""
     taps = [Contact(r * MM, math.radians(t), d * MM) for d in depth_mm for r in r_mm for t in theta_deg]
     taps += [Contact(r * MM, math.radians(t), d * MM, lift=u * MM)
              for u in lift_mm if u > 0 for d in depth_mm if u < d for r in r_mm for t in theta_deg]
@@ -77,6 +84,9 @@ def contact_set(r_mm: Sequence[float], theta_deg: Sequence[float], depth_mm: Seq
                       int(slide_frames)) for a in slide_directions_deg]
     frames = [Contact(r * MM, math.radians(t), tap_depth_mm * MM, frame=k)
               for r in tap_r_mm for t in tap_theta_deg for k in range(int(frames_kept))]
+    if hysteresis:
+        frames += [Contact(r * MM, math.radians(t), tap_depth_mm * MM, frame=k, hysteresis=True)
+                   for r in tap_r_mm for t in tap_theta_deg for k in range(int(frames_kept) // 2)]
     return taps + slides + frames
 
 
@@ -141,7 +151,7 @@ def run_tap_frames(robot: RobotBackend, sensor: SensorBackend, contour: Contour,
 def measure_fields(robot: RobotBackend, sensor: SensorBackend, contour: Contour, index: int,
                    contacts: Iterable[Contact], tap: Tap | None = None, hold_frames: int = HOLD_FRAMES,
                    frames_kept: int = 7) -> list[np.ndarray]:
-    """Each contact's pin field, in order; the kept frames of the tap at one (r, θ) come from one tap."""
+    """Each contact's pin field, in order; the kept frames (and hysteresis) at one (r, θ) come from one tap."""
     fields, taps = [], {}
     for contact in contacts:
         if contact.frame is None:
@@ -152,7 +162,8 @@ def measure_fields(robot: RobotBackend, sensor: SensorBackend, contour: Contour,
         key = (contact.r, contact.theta)
         if key not in taps:
             taps[key] = run_tap_frames(robot, sensor, contour, index, tap, contact.r, contact.theta, frames_kept)
-        fields.append(taps[key][contact.frame])
+        kept = taps[key]
+        fields.append(kept[-1 - contact.frame] - kept[contact.frame] if contact.hysteresis else kept[contact.frame])
     return fields
 
 

@@ -1,7 +1,8 @@
 """``touchlab calibrate``: fit the fast sensor's constants to the soft-pad reference (issue: sensor fidelity).
 
 Runs a fixed set of edge contacts (presses over r, θ and depth; slides in four directions; the
-kept frames of whole dynamic taps, as a dataset keeps them) through ``reference``
+kept frames of whole dynamic taps, as a dataset keeps them, and optionally their way-up − way-down
+differences) through ``reference``
 (``tactip_flex``) once and through ``sensor`` (``tactip_sim``) for every trial set of constants,
 compares the pin-displacement fields, keeps the constants that match best and writes them to a
 YAML (and, with ``install=true``, into the sensor's own config file, which every job uses by
@@ -33,7 +34,7 @@ from touchlab.tracking import log_figure, run_dir, tracked_run
 from touchlab.validate import check_number, check_range
 
 CALIBRATION_NOTE = "# calibration:"
-KINDS = ("tap", "lift", "slide", "frame")  # presses, lifts, slides, kept frames of taps (Contact.kind)
+KINDS = ("tap", "lift", "slide", "frame", "hysteresis")  # presses, lifts, slides, kept frames of taps, up − down (Contact.kind)
 CONTACT_RANGES = {"r_mm": (-15, 15), "theta_deg": (-90, 90), "depth_mm": (0.1, 5)}  # allowed per contact
 
 
@@ -81,7 +82,8 @@ def contacts_from(cfg: DictConfig, tap: Tap) -> list[Contact]:
                        list(cfg.slides.directions_deg), float(cfg.slides.r_mm), float(cfg.slides.depth_mm),
                        float(cfg.slides.distance_mm), int(cfg.slides.frames), list(cfg.taps.get("lift_mm") or []),
                        list(cfg.tap_frames.r_mm or []), list(cfg.tap_frames.theta_deg or []),
-                       int(cfg.tap_frames.frames_kept), (tap.depth - tap.start_above) * 1e3)
+                       int(cfg.tap_frames.frames_kept), (tap.depth - tap.start_above) * 1e3,
+                       bool(cfg.tap_frames.hysteresis))
 
 
 def run(cfg: DictConfig) -> dict[str, float]:
@@ -135,10 +137,11 @@ def run(cfg: DictConfig) -> dict[str, float]:
         for kind in KINDS:
             mask = kinds == kind  # as weights: this kind's contacts alone, each alike
             if mask.any():
-                metrics[f"error_before_{kind}s"] = relative_error(target, before, mask)
-                metrics[f"error_after_{kind}s"] = relative_error(target, fit.fields, mask)
-        metrics.update({"size_ratio_before": float(np.nanmean(size_before)),
-                        "size_ratio_after": float(np.nanmean(size_after))})
+                metrics[f"error_before_{_plural(kind)}"] = relative_error(target, before, mask)
+                metrics[f"error_after_{_plural(kind)}"] = relative_error(target, fit.fields, mask)
+        fields = kinds != "hysteresis"
+        metrics.update({"size_ratio_before": float(np.nanmean(size_before[fields])),
+                        "size_ratio_after": float(np.nanmean(size_after[fields]))})
         metrics.update({f"fitted_{k}": v for k, v in fit.values.items()})
         metrics.update({"evaluations": float(fit.evaluations), "reference_seconds": reference_seconds,
                         "reference_contacts_per_s": len(contacts) / reference_seconds})
@@ -164,7 +167,9 @@ def run(cfg: DictConfig) -> dict[str, float]:
     tap_count = len({(c.r, c.theta) for c in contacts if c.kind == "frame"})
     print(f"[touchlab calibrate] {len(contacts)} contacts ({int((kinds == 'tap').sum())} presses, "
           f"{int((kinds == 'lift').sum())} lifts, {int((kinds == 'slide').sum())} slides, "
-          f"{int((kinds == 'frame').sum())} kept frames of {tap_count} taps); "
+          f"{int((kinds == 'frame').sum())} kept frames of {tap_count} taps"
+          + (f", {int((kinds == 'hysteresis').sum())} of their way-up − way-down differences"
+             if (kinds == "hysteresis").any() else "") + "); "
           f"reference {cfg.reference.name} took {reference_seconds:.0f} s"
           + (f"; {untouched} touched nothing in either sensor and are left out of the means" if untouched else ""))
     print(f"[touchlab calibrate] mean cosine similarity {metrics['cosine_before']:.3f} -> {metrics['cosine_after']:.3f} "
@@ -173,7 +178,9 @@ def run(cfg: DictConfig) -> dict[str, float]:
              if "cosine_after_lifts" in metrics else "")
           + f"slides {metrics['cosine_before_slides']:.3f} -> {metrics['cosine_after_slides']:.3f}"
           + (f", tap frames {metrics['cosine_before_frames']:.3f} -> {metrics['cosine_after_frames']:.3f}"
-             if "cosine_after_frames" in metrics else "") + "); "
+             if "cosine_after_frames" in metrics else "")
+          + (f", hysteresis {metrics['cosine_before_hysteresis']:.3f} -> {metrics['cosine_after_hysteresis']:.3f}"
+             if "cosine_after_hysteresis" in metrics else "") + "); "
           f"field error {metrics['error_before']:.3f} -> {metrics['error_after']:.3f}, field size "
           f"{cfg.sensor.name}/{cfg.reference.name} {metrics['size_ratio_before']:.2f} -> "
           f"{metrics['size_ratio_after']:.2f} after {fit.evaluations} trials")
@@ -182,19 +189,27 @@ def run(cfg: DictConfig) -> dict[str, float]:
     return metrics
 
 
+def _plural(kind: str) -> str:
+    """The metric-name form of a contact kind: taps, lifts, slides, frames, hysteresis."""
+    return kind if kind.endswith("s") else kind + "s"
+
+
 def _metrics(cos_before: np.ndarray, cos_after: np.ndarray, kinds: np.ndarray, error_before: float,
              error_after: float) -> dict[str, float]:
-    """Mean cosines overall and per kind; contacts that moved no pin in either sensor (NaN) are left out."""
+    """Mean cosines overall (over the fields: hysteresis differences only in their own) and per kind;
+    contacts that moved no pin in either sensor (NaN) are left out."""
     untouched = np.isnan(cos_before) & np.isnan(cos_after)
-    metrics = {"cosine_before": float(np.nanmean(cos_before)), "cosine_after": float(np.nanmean(cos_after)),
+    fields = kinds != "hysteresis"
+    metrics = {"cosine_before": float(np.nanmean(cos_before[fields])),
+               "cosine_after": float(np.nanmean(cos_after[fields])),
                "error_before": error_before, "error_after": error_after,
                "untouched_contacts": float(untouched.sum())}
     for kind in KINDS:
         chosen = (kinds == kind) & ~untouched
         if chosen.any():
-            metrics[f"cosine_before_{kind}s"] = float(np.nanmean(cos_before[chosen]))
-            metrics[f"cosine_after_{kind}s"] = float(np.nanmean(cos_after[chosen]))
-            metrics[f"cosine_after_{kind}s_min"] = float(np.nanmin(cos_after[chosen]))
+            metrics[f"cosine_before_{_plural(kind)}"] = float(np.nanmean(cos_before[chosen]))
+            metrics[f"cosine_after_{_plural(kind)}"] = float(np.nanmean(cos_after[chosen]))
+            metrics[f"cosine_after_{_plural(kind)}_min"] = float(np.nanmin(cos_after[chosen]))
     return metrics
 
 

@@ -5,7 +5,8 @@ object's height raster, or from the world's orthographic depth camera), take the
 pad, drape the skin past the object's edges (``membrane.Drape``), smooth it into a membrane uplift
 and its gradient at the pins with precomputed (pins × samples) matrices, move and tilt each pin,
 add friction-limited shear while sliding and while pressing or lifting (the skin's hysteresis
-between loading and unloading), and photograph the pin tips with a pinhole camera inside
+between loading and unloading: radially about the pad's axis, and along the contact's asymmetry
+at an edge), and photograph the pin tips with a pinhole camera inside
 the tip.
 
 Frame and image conventions: the sensor frame has its origin at the pad tip, x along the sensor's
@@ -62,7 +63,8 @@ class TactipSim(SensorBackend):
 
     Attributes others use: ``reference_pins`` and ``last_pins`` ((127, 2) pixel coordinates with no
     contact / of the last frame), ``last_uplift`` (membrane uplift at each pin, m), ``shear``
-    ((127, 2) sensor-frame shear, m), ``press_shear`` (the same, from pressing and lifting), ``tilt``
+    ((127, 2) sensor-frame shear, m), ``press_shear`` and ``edge_shear`` (the same, from pressing and
+    lifting: radial, and along the contact's asymmetry), ``tilt``
     ((roll, pitch) jitter drawn at the last reset, rad).
     """
 
@@ -84,6 +86,8 @@ class TactipSim(SensorBackend):
         shear_length_mm: float = 2.0,
         press_shear_mm: float = 0.0,
         press_shear_length_mm: float = 0.5,
+        edge_shear_mm: float = 0.0,
+        edge_shear_length_mm: float = 0.5,
         release_length_mm: float = 0.0,
         normal_push: float = 0.0,
         tilt_jitter_deg: float = 0.0,
@@ -114,6 +118,8 @@ class TactipSim(SensorBackend):
         self.shear_length = _check("shear_length_mm", shear_length_mm, 0, 1000, low_open=True) * MM
         self.press_shear_max = _check("press_shear_mm", press_shear_mm, 0, pad_radius_mm) * MM
         self.press_shear_length = _check("press_shear_length_mm", press_shear_length_mm, 0, 1000, low_open=True) * MM
+        self.edge_shear_max = _check("edge_shear_mm", edge_shear_mm, 0, pad_radius_mm) * MM
+        self.edge_shear_length = _check("edge_shear_length_mm", edge_shear_length_mm, 0, 1000, low_open=True) * MM
         self.release_length = _check("release_length_mm", release_length_mm, 0, 1000) * MM
         self.normal_push = _check("normal_push", normal_push, 0, 1)
         self.tilt_jitter = np.radians(_check("tilt_jitter_deg", tilt_jitter_deg, 0, 10))
@@ -162,6 +168,8 @@ class TactipSim(SensorBackend):
         self.last_indentation = np.zeros(len(self._sample_x), dtype=np.float32)
         self.shear = np.zeros((len(self.lattice), 2))
         self.press_shear = np.zeros((len(self.lattice), 2))
+        self.edge_shear = np.zeros((len(self.lattice), 2))
+        self._asymmetry_scale = sigma
         self._held = np.zeros(3 * len(self.lattice))
         base = self.lattice.base[:, :2]
         spread = np.linalg.norm(base, axis=1, keepdims=True)
@@ -201,6 +209,7 @@ class TactipSim(SensorBackend):
             self._rng = np.random.default_rng(seed)
         self.shear[:] = 0.0
         self.press_shear[:] = 0.0
+        self.edge_shear[:] = 0.0
         self._held[:] = 0.0
         self._prev_pose = None
         roll, pitch = self._rng.uniform(-self.tilt_jitter, self.tilt_jitter, size=2)
@@ -251,25 +260,42 @@ class TactipSim(SensorBackend):
         tips = self.lattice.base + self.lattice.length * normal
         tips += (w * self.normal_push)[:, None] * self.lattice.normal
         tips[:, 2] += w * (1.0 - self.normal_push)
-        tips[:, :2] += self.shear + self.press_shear
+        tips[:, :2] += self.shear + self.press_shear + self.edge_shear
         return tips
 
-    def _update_shear(self, pose: Pose, contact: np.ndarray) -> None:
+    def contact_asymmetry(self, h: np.ndarray) -> np.ndarray:
+        """Sensor-frame (x, y) pointing from the pad's axis to the indentation's centroid, of length
+        |centroid| / σ capped at 1: 0 for a press centred on the pad, 1 pointing at the object's side
+        when an edge cuts the contact patch off-centre by more than the membrane's σ."""
+        total = float(h.sum())
+        if total <= 0:
+            return np.zeros(2)
+        centroid = np.array([h @ self._sample_x, h @ self._sample_y]) / total
+        return centroid / max(float(np.hypot(*centroid)), self._asymmetry_scale)
+
+    def _update_shear(self, pose: Pose, contact: np.ndarray, h: np.ndarray) -> None:
         """Friction-limited shear: lag towards −shear_max·(motion direction) over shear_length of travel.
 
         Pressing and lifting shear the contact radially: towards +press_shear_max outward (pressing)
         or inward (lifting), lagging over press_shear_length of vertical travel, so a tap's frames
-        differ on the way down and up at the same depth. Sliding hands the skin over to the
-        sliding shear: the press shear fades over shear_length of travel, as the sliding shear builds.
+        differ on the way down and up at the same depth. At an edge they also shear it sideways:
+        towards the object's side (``contact_asymmetry``) by up to edge_shear_max while pressing and
+        back towards the free side while lifting, lagging over edge_shear_length. Sliding hands the
+        skin over to the sliding shear: both fade over shear_length of travel, as the sliding shear builds.
         """
         prev = self._prev_pose
         self._prev_pose = pose
+        rise = 0.0 if prev is None else pose.z - prev.z
         if self.press_shear_max > 0:  # 0 turns it off: no work per frame
-            if prev is not None and pose.z != prev.z:
-                rise = pose.z - prev.z
+            if rise:
                 target = -np.sign(rise) * self.press_shear_max * contact[:, None] * self._outward
                 self.press_shear = target + (self.press_shear - target) * np.exp(-abs(rise) / self.press_shear_length)
             self.press_shear[contact <= 0] = 0.0
+        if self.edge_shear_max > 0:
+            if rise:
+                target = -np.sign(rise) * self.edge_shear_max * contact[:, None] * self.contact_asymmetry(h)[None, :]
+                self.edge_shear = target + (self.edge_shear - target) * np.exp(-abs(rise) / self.edge_shear_length)
+            self.edge_shear[contact <= 0] = 0.0
         if prev is not None:
             dx, dy = pose.x - prev.x, pose.y - prev.y
             c, s = np.cos(pose.yaw), np.sin(pose.yaw)
@@ -279,15 +305,15 @@ class TactipSim(SensorBackend):
                 target = -self.shear_max * contact[:, None] * (local / distance)[None, :]
                 fade = np.exp(-distance / self.shear_length)
                 self.shear = target + (self.shear - target) * fade
-                if self.press_shear_max > 0:
-                    self.press_shear *= fade
+                self.press_shear *= fade
+                self.edge_shear *= fade
         self.shear[contact <= 0] = 0.0
 
     def read(self) -> np.ndarray:
         """The frame at the world's current sensor pose (updates shear from the last read's pose)."""
         pose = self.world.sensor_pose
         h = self.indentation(pose)
-        if not h.any() and not self.shear.any() and not self.press_shear.any():
+        if not h.any() and not self.shear.any() and not self.press_shear.any() and not self.edge_shear.any():
             if self.release_length > 0:
                 self._held[:] = 0.0  # nothing touches: the skin is free
             return self._read_untouched(pose, h)
@@ -296,7 +322,7 @@ class TactipSim(SensorBackend):
             field = self._lag_release(pose, field, h)
         self.last_indentation = h
         self.last_uplift = field[: len(self.lattice)]
-        self._update_shear(pose, np.clip(self.last_uplift / CONTACT_UPLIFT, 0.0, 1.0))
+        self._update_shear(pose, np.clip(self.last_uplift / CONTACT_UPLIFT, 0.0, 1.0), h)
         uv, radius = self.camera.project(self.pin_tips(field))
         self.last_pins = uv
         if self.output == "depth":
