@@ -57,5 +57,6 @@ bounds:
   edge_shear_length_mm: [0.05, 10.0]
   release_length_mm: [0.0, 5.0]
 max_evaluations: 500
+match_dot_size: false              # also set dot_radius_mm so the pins' dots at rest are as large as the reference's (images, not pin fields)
 install: true                      # also write the fitted values into conf/sensor/tactip_sim.yaml (the default)
 quiver_contacts: 8                 # contacts drawn in the quiver plot

@@ -173,7 +173,7 @@ def test_touchlab_calibrate_fits_logs_and_installs_the_values(tmp_path, outputs)
     shutil.copytree(REPO / "conf", conf)
     env = cli_env(outputs) | {"TOUCHLAB_CONF": str(conf)}
     proc = subprocess.run([TOUCHLAB, "calibrate", "taps.r_mm=[-3,0]", "taps.theta_deg=[0]", "taps.depth_mm=[2.5]", "taps.lift_mm=[1.0]",
-                           "slides.directions_deg=[90]", "tap_frames.r_mm=[0]", "tap_frames.theta_deg=[0]", "tap_frames.hysteresis=true", "max_evaluations=12", "fit=[membrane_sigma_mm,press_shear_length_mm]"],
+                           "slides.directions_deg=[90]", "tap_frames.r_mm=[0]", "tap_frames.theta_deg=[0]", "tap_frames.hysteresis=true", "match_dot_size=true", "max_evaluations=12", "fit=[membrane_sigma_mm,press_shear_length_mm]"],
                           capture_output=True, text=True, env=env, timeout=600)
     assert proc.returncode == 0, proc.stderr[-3000:]
     mlflow.set_tracking_uri(f"sqlite:///{outputs}/mlflow.db")
@@ -185,6 +185,8 @@ def test_touchlab_calibrate_fits_logs_and_installs_the_values(tmp_path, outputs)
     assert {"cosine_before_taps", "cosine_after_lifts", "cosine_after_slides", "cosine_after_frames",
             "cosine_after_hysteresis", "error_after_hysteresis"} <= set(m)
     sigma = m["fitted_membrane_sigma_mm"]
+    assert m["dot_size_ratio_after"] == pytest.approx(1.0, abs=1e-6) and m["dot_size_ratio_before"] > 1.0  # longer pins
+    assert f"dot_radius_mm: {round(m['fitted_dot_radius_mm'], 4):g}" in (conf / "sensor" / "tactip_sim.yaml").read_text()
     assert 0.5 <= sigma <= 8.0
     artifacts = {a.path for a in mlflow.MlflowClient().list_artifacts(run.info.run_id)}
     assert {"pin_fields.png", "contacts.csv", "tactip_sim_calibrated.yaml"} <= artifacts

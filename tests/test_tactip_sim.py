@@ -181,6 +181,14 @@ def test_pressing_shears_the_contact_outward_and_lifting_inward(world: World, di
     assert np.abs(seen[0.3, "down"][0] - seen[0.3, "up"][0]).max() > 1.0  # pixels
 
 
+def test_dots_look_larger_with_longer_pins_and_scale_with_the_dot_radius(world: World) -> None:
+    """The rest dots' size in pixels follows dot_radius_mm and the pins' height (their tips nearer the camera)."""
+    base = TactipSim(world, pin_length_mm=3.0).reference_dot_radii
+    assert TactipSim(world, pin_length_mm=3.0, dot_radius_mm=0.3).reference_dot_radii == pytest.approx(base / 2)
+    assert np.mean(TactipSim(world, pin_length_mm=4.0).reference_dot_radii) > 1.02 * np.mean(base)
+    assert base.shape == (127,) and base.min() > 1.0
+
+
 def test_the_contact_asymmetry_points_at_the_object_side_of_an_edge_and_vanishes_inside(world: World,
                                                                                        disk: Disk) -> None:
     """At an edge turned θ the indentation's centroid lies towards the object (sensor −n); well inside, none."""

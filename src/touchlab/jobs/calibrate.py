@@ -103,6 +103,10 @@ def run(cfg: DictConfig) -> dict[str, float]:
         contour = rig.object.contour
         index = contour.index_facing(math.radians(float(cfg.contour_angle_deg)))
         reference = build_kind("sensor", cfg.reference, world=rig.world)
+        reference_dots = float(np.mean(getattr(reference, "reference_dot_radii", np.nan)))
+        if cfg.match_dot_size and (not np.isfinite(reference_dots) or "dot_radius_mm" not in cfg.sensor):
+            raise TouchlabError(f"match_dot_size=true: reference={cfg.reference.name} draws no pin dots or "
+                                f"sensor={cfg.sensor.name} has no dot_radius_mm to set; use match_dot_size=false")
         how = {"tap": tap, "hold_frames": int(cfg.hold_frames), "frames_kept": int(cfg.tap_frames.frames_kept)}
         began = time.perf_counter()
         target = measure_fields(rig.robot, reference, contour, index,
@@ -119,6 +123,13 @@ def run(cfg: DictConfig) -> dict[str, float]:
             finally:
                 sensor.close()
 
+        def dot_size_ratio(values: dict[str, float]) -> float:
+            sensor = build_kind("sensor", OmegaConf.merge(cfg.sensor, values), world=rig.world)
+            try:  # NaN for a sensor that does not draw dots
+                return float(np.mean(getattr(sensor, "reference_dot_radii", np.nan))) / reference_dots
+            finally:
+                sensor.close()
+
         start = {k: float(cfg.sensor[k]) for k in fitted_keys}
         before = measure(start)
         bounds = {k: (float(cfg.bounds[k][0]), float(cfg.bounds[k][1])) for k in fitted_keys}
@@ -131,6 +142,11 @@ def run(cfg: DictConfig) -> dict[str, float]:
 
         fit = fit_constants(measure, target, start, bounds, int(cfg.max_evaluations), progress, weights)
         bar.close()
+        values = dict(fit.values)
+        dot_sizes = {"dot_size_ratio_before": dot_size_ratio(start), "dot_size_ratio_after": dot_size_ratio(values)}
+        if cfg.match_dot_size:  # the dots' size does not move a pin, so it is set after the fit, in closed form
+            values["dot_radius_mm"] = float(cfg.sensor.dot_radius_mm) / dot_sizes["dot_size_ratio_after"]
+            dot_sizes["dot_size_ratio_after"] = dot_size_ratio(values)
         cos_before, cos_after = similarities(target, before), similarities(target, fit.fields)
         size_before, size_after = size_ratios(target, before), size_ratios(target, fit.fields)
         metrics = _metrics(cos_before, cos_after, kinds, relative_error(target, before, weights), fit.error)
@@ -142,10 +158,11 @@ def run(cfg: DictConfig) -> dict[str, float]:
         fields = kinds != "hysteresis"
         metrics.update({"size_ratio_before": float(np.nanmean(size_before[fields])),
                         "size_ratio_after": float(np.nanmean(size_after[fields]))})
-        metrics.update({f"fitted_{k}": v for k, v in fit.values.items()})
+        metrics.update(dot_sizes)
+        metrics.update({f"fitted_{k}": v for k, v in values.items()})
         metrics.update({"evaluations": float(fit.evaluations), "reference_seconds": reference_seconds,
                         "reference_contacts_per_s": len(contacts) / reference_seconds})
-        yaml_path = write_calibrated_yaml(cfg, fit.values, metrics, out, mlrun)
+        yaml_path = write_calibrated_yaml(cfg, values, metrics, out, mlrun)
         _write_contacts_csv(out / "contacts.csv", contacts, cos_before, cos_after, size_before, size_after)
         from touchlab.plots import pin_field_quiver
 
@@ -156,7 +173,7 @@ def run(cfg: DictConfig) -> dict[str, float]:
         if panels:
             fig = pin_field_quiver(reference_pins, panels, rig.sensor.image_shape, scale=2.0)
             log_figure(fig, "pin_fields.png", local_dir=out)
-        installed = install(cfg, fit.values, metrics, mlrun) if cfg.install else None
+        installed = install(cfg, values, metrics, mlrun) if cfg.install else None
         if mlrun is not None:
             import mlflow
 
@@ -183,8 +200,9 @@ def run(cfg: DictConfig) -> dict[str, float]:
              if "cosine_after_hysteresis" in metrics else "") + "); "
           f"field error {metrics['error_before']:.3f} -> {metrics['error_after']:.3f}, field size "
           f"{cfg.sensor.name}/{cfg.reference.name} {metrics['size_ratio_before']:.2f} -> "
-          f"{metrics['size_ratio_after']:.2f} after {fit.evaluations} trials")
-    print("[touchlab calibrate] fitted: " + ", ".join(f"{k}={v:.4g}" for k, v in fit.values.items()))
+          f"{metrics['size_ratio_after']:.2f} after {fit.evaluations} trials; dot size at rest "
+          f"{metrics['dot_size_ratio_before']:.3f} -> {metrics['dot_size_ratio_after']:.3f} of the reference's")
+    print("[touchlab calibrate] fitted: " + ", ".join(f"{k}={v:.4g}" for k, v in values.items()))
     print(f"[touchlab calibrate] wrote {yaml_path}" + (f" and installed the values in {installed}" if installed else ""))
     return metrics
 

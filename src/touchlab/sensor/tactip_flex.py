@@ -259,6 +259,11 @@ class TactipFlex(SensorBackend):
         return self.camera.image_shape
 
     @property
+    def reference_dot_radii(self) -> np.ndarray:
+        """Each pin's dot radius in the image with no contact (pixels): how large the pins look."""
+        return np.asarray(self._reference_radius, dtype=float)
+
+    @property
     def pin_count(self) -> int:
         return self._pins
 
