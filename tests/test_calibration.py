@@ -76,7 +76,8 @@ def test_tap_frame_contacts_are_the_kept_frames_of_one_tap_per_pose(world, disk)
 def test_hysteresis_contacts_are_each_taps_way_up_minus_its_way_down(world, disk):
     contacts = contact_set([], [0], [1.5], [], 0.0, 1.5, 6.0, 10, tap_r_mm=[0], tap_theta_deg=[0], frames_kept=5,
                            hysteresis=True)
-    assert [c.kind for c in contacts] == ["frame"] * 5 + ["hysteresis"] * 2 and [c.frame for c in contacts[5:]] == [0, 1]
+    assert [c.kind for c in contacts] == ["frame"] * 5 + ["hysteresis"] * 2
+    assert [c.frame for c in contacts[5:]] == [0, 1]
     assert "way up − way down" in contacts[5].label
     robot, index = SimRobot(world), disk.contour.index_facing(math.pi / 2)
     for shear in (0.0, 0.3):
@@ -172,8 +173,10 @@ def test_touchlab_calibrate_fits_logs_and_installs_the_values(tmp_path, outputs)
     conf = tmp_path / "conf"
     shutil.copytree(REPO / "conf", conf)
     env = cli_env(outputs) | {"TOUCHLAB_CONF": str(conf)}
-    proc = subprocess.run([TOUCHLAB, "calibrate", "taps.r_mm=[-3,0]", "taps.theta_deg=[0]", "taps.depth_mm=[2.5]", "taps.lift_mm=[1.0]",
-                           "slides.directions_deg=[90]", "tap_frames.r_mm=[0]", "tap_frames.theta_deg=[0]", "tap_frames.hysteresis=true", "match_dot_size=true", "max_evaluations=12", "fit=[membrane_sigma_mm,press_shear_length_mm]"],
+    proc = subprocess.run([TOUCHLAB, "calibrate", "taps.r_mm=[-3,0]", "taps.theta_deg=[0]", "taps.depth_mm=[2.5]",
+                           "taps.lift_mm=[1.0]", "slides.directions_deg=[90]", "tap_frames.r_mm=[0]",
+                           "tap_frames.theta_deg=[0]", "tap_frames.hysteresis=true", "match_dot_size=true",
+                           "max_evaluations=12", "fit=[membrane_sigma_mm,press_shear_length_mm]"],
                           capture_output=True, text=True, env=env, timeout=600)
     assert proc.returncode == 0, proc.stderr[-3000:]
     mlflow.set_tracking_uri(f"sqlite:///{outputs}/mlflow.db")
@@ -186,7 +189,8 @@ def test_touchlab_calibrate_fits_logs_and_installs_the_values(tmp_path, outputs)
             "cosine_after_hysteresis", "error_after_hysteresis"} <= set(m)
     sigma = m["fitted_membrane_sigma_mm"]
     assert m["dot_size_ratio_after"] == pytest.approx(1.0, abs=1e-6) and m["dot_size_ratio_before"] > 1.0  # longer pins
-    assert f"dot_radius_mm: {round(m['fitted_dot_radius_mm'], 4):g}" in (conf / "sensor" / "tactip_sim.yaml").read_text()
+    dots = f"dot_radius_mm: {round(m['fitted_dot_radius_mm'], 4):g}"
+    assert dots in (conf / "sensor" / "tactip_sim.yaml").read_text()
     assert 0.5 <= sigma <= 8.0
     artifacts = {a.path for a in mlflow.MlflowClient().list_artifacts(run.info.run_id)}
     assert {"pin_fields.png", "contacts.csv", "tactip_sim_calibrated.yaml"} <= artifacts

@@ -3,8 +3,9 @@
 A *contact* is a press onto the edge (r, θ, depth), a press followed by a slide in one direction
 of the sensor frame, one kept frame of a whole dynamic tap (the motion the datasets are collected
 with: what a CNN sees, the way down and the way up), or a tap's *hysteresis*: a rising kept frame
-minus the descending one at the same depth (how the skin's unloading differs from its loading). Each sensor's *pin field* at a contact is the
-image displacement of every pin from its rest place ((pins, 2) pixels: ``last_pins − reference_pins``).
+minus the descending one at the same depth (how the skin's unloading differs from its loading).
+Each sensor's *pin field* at a contact is the image displacement of every pin from its rest place
+((pins, 2) pixels: ``last_pins − reference_pins``).
 The fit looks for the ``tactip_sim`` constants whose fields match ``tactip_flex``'s over the set,
 by least squares on the fields (direction and size), and reports the cosine similarity per contact.
 """

@@ -34,7 +34,7 @@ from touchlab.tracking import log_figure, run_dir, tracked_run
 from touchlab.validate import check_number, check_range
 
 CALIBRATION_NOTE = "# calibration:"
-KINDS = ("tap", "lift", "slide", "frame", "hysteresis")  # presses, lifts, slides, kept frames of taps, up − down (Contact.kind)
+KINDS = ("tap", "lift", "slide", "frame", "hysteresis")  # Contact.kind: presses, lifts, slides, tap frames, up − down
 CONTACT_RANGES = {"r_mm": (-15, 15), "theta_deg": (-90, 90), "depth_mm": (0.1, 5)}  # allowed per contact
 
 
