@@ -58,6 +58,18 @@ def _choice(key: str, value: str, options: Sequence[str]) -> str:
     return value
 
 
+def _vertical_lag(shear: np.ndarray, peak: float, direction: np.ndarray, rise: float, length: float,
+                  contact: np.ndarray) -> np.ndarray:
+    """A pressing/lifting shear after ``rise`` (m) of vertical travel: it lags over ``length`` towards
+    ``peak · contact · direction`` on the way down and the opposite on the way up; pins out of
+    contact carry none (the press and the edge shear share it)."""
+    if rise:
+        target = -np.sign(rise) * peak * contact[:, None] * direction
+        shear = target + (shear - target) * np.exp(-abs(rise) / length)
+    shear[contact <= 0] = 0.0
+    return shear
+
+
 class TactipSim(SensorBackend):
     """The fast phenomenological TacTip; constructor keys are those of ``conf/sensor/tactip_sim.yaml``.
 
@@ -292,15 +304,12 @@ class TactipSim(SensorBackend):
         self._prev_pose = pose
         rise = 0.0 if prev is None else pose.z - prev.z
         if self.press_shear_max > 0:  # 0 turns it off: no work per frame
-            if rise:
-                target = -np.sign(rise) * self.press_shear_max * contact[:, None] * self._outward
-                self.press_shear = target + (self.press_shear - target) * np.exp(-abs(rise) / self.press_shear_length)
-            self.press_shear[contact <= 0] = 0.0
+            self.press_shear = _vertical_lag(self.press_shear, self.press_shear_max, self._outward, rise,
+                                             self.press_shear_length, contact)
         if self.edge_shear_max > 0:
-            if rise:
-                target = -np.sign(rise) * self.edge_shear_max * contact[:, None] * self.contact_asymmetry(h)[None, :]
-                self.edge_shear = target + (self.edge_shear - target) * np.exp(-abs(rise) / self.edge_shear_length)
-            self.edge_shear[contact <= 0] = 0.0
+            direction = self.contact_asymmetry(h)[None, :] if rise else np.zeros((1, 2))
+            self.edge_shear = _vertical_lag(self.edge_shear, self.edge_shear_max, direction, rise,
+                                            self.edge_shear_length, contact)
         if prev is not None:
             dx, dy = pose.x - prev.x, pose.y - prev.y
             c, s = np.cos(pose.yaw), np.sin(pose.yaw)
