@@ -9,7 +9,7 @@ hydra:
     name: evaluate
 tracking:
   experiment: evaluate
-model_path: ???              # model.pt from `touchlab train` or runs:/RUN_ID/model/model.pt
+model_path: ???              # model.pt from `touchlab train` or runs:/RUN_ID/model/model.pt; a list [A.pt,B.pt] evaluates their mean
 dataset: test
 datasets_dir: ${paths.outputs}/datasets
 path: null                   # explicit test .h5 (overrides dataset/datasets_dir)

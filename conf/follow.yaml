@@ -18,7 +18,7 @@ hydra:
 tracking:
   experiment: follow
 perception: model             # model | oracle (ground-truth r, θ from the exact contour: no CNN)
-model_path: null              # explicit model.pt or runs:/RUN_ID/model/model.pt; wins over the two below
+model_path: null              # explicit model.pt or runs:/RUN_ID/model/model.pt (a list [A.pt,B.pt]: their mean); wins over the two below
 model_path_tap: null          # used when motion=tap and model_path is null (the paper's cnn_a)
 model_path_slide: null        # used when motion=slide and model_path is null (the paper's cnn_b)
 threads: null                 # torch threads for prediction (null = torch's default: all cores alone, cores/n_jobs in a joblib sweep)

@@ -4,7 +4,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from touchlab.jobs.evaluate import Errors
+from touchlab.jobs.evaluate import Errors, ensemble_metrics
 
 
 def test_errors_by_frame_are_the_central_taps_bias_and_mae_at_each_frame_position():
@@ -25,3 +25,16 @@ def test_no_central_tap_gives_nan_by_frame():
     true = np.repeat([[8.0, 0.0]], 2, axis=0)
     by_frame = Errors(true, true + 1.0, central_band_mm=3.0, frames_per_tap=2).by_frame()
     assert np.isnan(by_frame["bias_r_mm"]).all() and np.isnan(by_frame["mae_r_mm"]).all()
+
+
+def test_ensemble_metrics_are_each_members_central_error_and_their_spread():
+    true = np.array([[0.0, 0.0], [1.0, 10.0], [5.0, 0.0]])  # the last frame is outside the central band
+    members = np.stack([true + [[1.0, 2.0], [1.0, 2.0], [9.0, 9.0]],
+                        true + [[-1.0, 0.0], [-3.0, 0.0], [9.0, 9.0]]])
+    metrics = ensemble_metrics(true, members, central_band_mm=3.0)
+    assert metrics["ensemble_size"] == 2
+    assert metrics["member0_central_mae_r_mm"] == pytest.approx(1.0)
+    assert metrics["member1_central_mae_r_mm"] == pytest.approx(2.0)
+    assert metrics["member0_central_mae_theta_deg"] == pytest.approx(2.0)
+    assert metrics["central_member_spread_r_mm"] == pytest.approx((1.0 + 2.0) / 2)  # std of ±1 and of 1, -3
+    assert metrics["central_member_spread_theta_deg"] == pytest.approx(1.0)

@@ -154,6 +154,8 @@ def test_model_perception_without_a_model_says_how_to_fix_it():
     with pytest.raises(TouchlabError, match="model_path_slide=PATH"):
         follow_job.model_location(compose("follow", ["motion=slide"]))
     assert follow_job.model_location(compose("follow", ["model_path_tap=a.pt", "model_path_slide=b.pt"])) == "a.pt"
+    ensemble = compose("follow", ["motion=slide", "model_path_slide=[a.pt,b.pt]"])
+    assert follow_job.model_location(ensemble) == ["a.pt", "b.pt"]
 
 
 TABLE1_KEYS = ("r_init_mm", "policy.step_mm", "policy.setpoint_r_mm", "depth_offset_mm")

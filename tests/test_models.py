@@ -13,7 +13,9 @@ from touchlab.config import CONF_DIR
 from touchlab.errors import TouchlabError
 from touchlab.model.base import EdgePoseModel
 from touchlab.model.cnn import CnnA, CnnB, TorchEdgePoseModel
+from touchlab.model.ensemble import EnsembleModel
 from touchlab.model.pin_bayes import PinBayes
+from touchlab.model.store import load_model, save_model
 from touchlab.plugins import build_kind
 
 LATTICE = np.stack(np.meshgrid(np.arange(16, 120, 14.0), np.arange(16, 120, 14.0)), -1).reshape(-1, 2)
@@ -86,6 +88,35 @@ def test_predict_uses_stored_normalisation(tmp_path):
         fresh.predict(np.zeros((1, 64, 64), np.uint8))
     with pytest.raises(TouchlabError, match="positive"):
         fresh.set_target_normalisation([0, 0], [0, 1])
+
+
+def constant_cnn(r_mm: float, theta_deg: float) -> CnnA:
+    """A small CnnA that predicts (r_mm, theta_deg) for every image: zero last weights, the bias set."""
+    model = CnnA(conv_channels=[4, 4], dense=8, image_size=(32, 32))
+    model.set_target_normalisation([r_mm, theta_deg], [1.0, 1.0])
+    torch.nn.init.zeros_(model.head[-1].weight)
+    torch.nn.init.zeros_(model.head[-1].bias)
+    return model
+
+
+def test_a_list_of_model_paths_loads_as_the_mean_of_their_predictions(tmp_path):
+    cfg = {"_target_": "touchlab.model.cnn.CnnA", "name": "cnn_a", "conv_channels": [4, 4], "dense": 8,
+           "image_size": [32, 32]}
+    paths = [save_model(constant_cnn(r, t), cfg, tmp_path / f"m{k}.pt")
+             for k, (r, t) in enumerate([(1.0, 10.0), (2.0, -4.0), (-0.5, 3.0)])]
+    images = np.zeros((5, 32, 32), np.uint8)
+    ensemble = load_model([str(p) for p in paths])
+    assert isinstance(ensemble, EnsembleModel) and len(ensemble.members) == 3
+    np.testing.assert_allclose(ensemble.predict(images), [[2.5 / 3, 3.0]] * 5, rtol=1e-6)
+    np.testing.assert_allclose(ensemble.predict_members(images)[:, 0], [[1.0, 10.0], [2.0, -4.0], [-0.5, 3.0]],
+                               rtol=1e-6)
+    single = load_model(OmegaConf.create([str(paths[1])]))  # a one-item list from the command line
+    assert isinstance(single, CnnA)
+    np.testing.assert_allclose(single.predict(images), [[2.0, -4.0]] * 5, rtol=1e-6)
+    with pytest.raises(TouchlabError, match=r"model_path=\[\]"):
+        load_model([])
+    with pytest.raises(TouchlabError, match="missing.pt does not exist"):
+        load_model([str(paths[0]), str(tmp_path / "missing.pt")])
 
 
 def test_too_many_stages_is_a_clear_error():

@@ -71,6 +71,15 @@ def test_collect_train_evaluate_beats_constant_predictor(outputs):
     frames = int(metrics["frames"]) // 40
     assert all(f"central_bias_r_mm_frame{k}" in metrics for k in range(frames)) and frames == 7
 
+    # the same model twice as an ensemble (a Hydra list): the mean of two equal members is that model
+    out = touchlab(outputs, "evaluate", f"model_path=[{model_path},{model_path}]", "dataset=test", "label=ensemble")
+    assert "mean of 2 models" in out.stdout
+    (ensemble,) = [r for r in runs(outputs, "evaluate") if r.info.run_name == "ensemble"]
+    got = ensemble.data.metrics
+    assert got["ensemble_size"] == 2 and got["central_member_spread_r_mm"] == pytest.approx(0.0, abs=1e-6)
+    for key in ("central_mae_r_mm", "central_mae_theta_deg", "member0_central_mae_r_mm", "member1_central_mae_r_mm"):
+        assert got[key] == pytest.approx(metrics["central_mae_r_mm" if "member" in key else key], rel=1e-5), key
+
 
 def test_killed_collection_resumes_with_no_tap_lost_or_duplicated(outputs):
     taps = 150

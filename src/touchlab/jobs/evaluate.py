@@ -11,6 +11,7 @@ from omegaconf import DictConfig
 from touchlab.dataset import open_dataset
 from touchlab.files import atomic_open
 from touchlab.model.base import EdgePoseModel
+from touchlab.model.ensemble import EnsembleModel, member_predictions
 from touchlab.model.store import load_model
 from touchlab.tracking import log_figure, run_dir, tracked_run
 from touchlab.validate import check_number
@@ -57,15 +58,33 @@ class Errors:
 
 def predict_dataset(model: EdgePoseModel, path: Path,
                     batch_size: int = 512) -> tuple[np.ndarray, np.ndarray, int]:
-    """(true, predicted) (r_mm, theta_deg) for every frame of every tap in the dataset at ``path``, tap by tap,
+    """True (r_mm, theta_deg) for every frame of every tap in the dataset at ``path``, tap by tap, each
+    member's prediction of it (``[members, frames, 2]``; one member unless ``model`` is an ensemble),
     and the frames per tap."""
     with open_dataset(path) as data:
         images = data.load_images()
         targets = data.targets()
     n_taps, n_frames = images.shape[:2]
     flat = images.reshape(n_taps * n_frames, *images.shape[2:])
-    preds = np.concatenate([model.predict(flat[i:i + batch_size]) for i in range(0, len(flat), batch_size)])
+    preds = np.concatenate([member_predictions(model, flat[i:i + batch_size])
+                            for i in range(0, len(flat), batch_size)], axis=1)
     return np.repeat(targets, n_frames, axis=0), preds, n_frames
+
+
+def ensemble_metrics(true: np.ndarray, members: np.ndarray, central_band_mm: float) -> dict[str, float]:
+    """Each member's central-band MAE and how far the members disagree (std of r and θ over the members,
+    mean over the central band): the part of a single model's error that is its own."""
+    central = np.abs(true[:, 0]) <= central_band_mm
+    out = {"ensemble_size": float(len(members))}
+    if not central.any():
+        return out
+    for k, pred in enumerate(members):
+        abs_err = np.abs(pred - true)[central]
+        out[f"member{k}_central_mae_r_mm"] = float(abs_err[:, 0].mean())
+        out[f"member{k}_central_mae_theta_deg"] = float(abs_err[:, 1].mean())
+    spread = members[:, central].std(axis=0).mean(axis=0)
+    out["central_member_spread_r_mm"], out["central_member_spread_theta_deg"] = float(spread[0]), float(spread[1])
+    return out
 
 
 def validate(cfg: DictConfig) -> None:
@@ -85,9 +104,12 @@ def evaluate(model: EdgePoseModel, path: Path, cfg: DictConfig, out: Path) -> di
     """Errors, plots and a per-frame CSV in ``out``; everything logged to the active MLflow run."""
     from touchlab.plots import error_against_r, error_heatmaps
 
-    true, pred, frames = predict_dataset(model, path, int(cfg.batch_size))
+    true, members, frames = predict_dataset(model, path, int(cfg.batch_size))
+    pred = EnsembleModel.combine(members)
     errors = Errors(true, pred, float(cfg.central_band_mm), frames)
     metrics = errors.summary()
+    if len(members) > 1:
+        metrics.update(ensemble_metrics(true, members, float(cfg.central_band_mm)))
     for name, values in errors.by_frame().items():
         metrics.update({f"central_{name}_frame{k}": float(v) for k, v in enumerate(values)})
     err = errors.err
@@ -114,9 +136,10 @@ def evaluate(model: EdgePoseModel, path: Path, cfg: DictConfig, out: Path) -> di
 
 def run(cfg: DictConfig) -> dict[str, float]:
     validate(cfg)
-    model = load_model(str(cfg.model_path))
+    model = load_model(cfg.model_path)
     path = test_path(cfg)
-    label = cfg.get("label") or f"evaluate-{type(model).__name__}-{path.stem}"
+    kind = f"ensemble{len(model.members)}" if isinstance(model, EnsembleModel) else type(model).__name__
+    label = cfg.get("label") or f"evaluate-{kind}-{path.stem}"
     out = run_dir()
     out.mkdir(parents=True, exist_ok=True)
     with tracked_run(cfg, "evaluate", run_name=label):
@@ -124,6 +147,11 @@ def run(cfg: DictConfig) -> dict[str, float]:
     print(f"[touchlab evaluate] {path.name}: MAE r {metrics['mae_r_mm']:.3f} mm, θ {metrics['mae_theta_deg']:.2f}°; "
           f"central band (|r| ≤ {cfg.central_band_mm} mm): r {metrics['central_mae_r_mm']:.3f} mm, "
           f"θ {metrics['central_mae_theta_deg']:.2f}°")
+    if "ensemble_size" in metrics:
+        members = " ".join(f"{metrics[f'member{k}_central_mae_r_mm']:.3f}" for k in range(len(model.members))
+                           if f"member{k}_central_mae_r_mm" in metrics)
+        print(f"[touchlab evaluate] mean of {len(model.members)} models; each alone, central r: {members} mm; "
+              f"their spread: r {metrics.get('central_member_spread_r_mm', float('nan')):.3f} mm")
     if errors_by_frame := {k: v for k, v in metrics.items() if k.startswith("central_bias_r_mm_frame")}:
         print("[touchlab evaluate] central r bias by frame of the tap (first to last kept, mm): "
               + " ".join(f"{v:+.2f}" for v in errors_by_frame.values()))

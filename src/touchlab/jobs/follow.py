@@ -62,13 +62,13 @@ def validate(cfg: DictConfig) -> None:
         check_number("policy.step_mm", cfg.policy.step_mm, 0, open_lo=True)
 
 
-def model_location(cfg: DictConfig) -> str:
-    """``model_path`` if set, else ``model_path_<motion.name>`` (``model_path_tap``: cnn_a, ``model_path_slide``: cnn_b)."""
-    if cfg.get("model_path"):
-        return str(cfg.model_path)
+def model_location(cfg: DictConfig) -> str | list[str]:
+    """``model_path`` if set, else ``model_path_<motion.name>`` (``model_path_tap``: cnn_a, ``model_path_slide``: cnn_b);
+    a list of paths is an ensemble."""
     key = f"model_path_{cfg.motion.name}"
-    if cfg.get(key):
-        return str(cfg[key])
+    for value in (cfg.get("model_path"), cfg.get(key)):
+        if value:
+            return [str(v) for v in value] if OmegaConf.is_list(value) else str(value)
     raise TouchlabError(f"perception=model needs a trained model: pass model_path=PATH (or {key}=PATH; "
                         "the model.pt `touchlab train` printed, or runs:/RUN_ID/model/model.pt), "
                         "or use perception=oracle")

@@ -1,10 +1,12 @@
 """Saving and loading trained edge-pose models as one file (config + weights), written atomically.
 
 A torch model is rebuilt from its config and given its state dict; any other model (``pin_bayes``)
-is pickled whole. ``runs:/`` and ``models:/`` MLflow URIs are downloaded first.
+is pickled whole. ``runs:/`` and ``models:/`` MLflow URIs are downloaded first. A list of locations
+loads as one :class:`~touchlab.model.ensemble.EnsembleModel`.
 """
 from __future__ import annotations
 
+from collections.abc import Sequence
 from pathlib import Path
 
 import torch
@@ -33,11 +35,28 @@ def save_model(model: EdgePoseModel, model_cfg: DictConfig | dict, path: str | P
     return path
 
 
-def load_model(location: str | Path) -> EdgePoseModel:
-    """A model saved by :func:`save_model`, from a path or an MLflow artifact URI; ready to predict."""
+def load_model(location: str | Path | Sequence[str | Path]) -> EdgePoseModel:
+    """A model saved by :func:`save_model`, from a path or an MLflow artifact URI; ready to predict.
+
+    Several locations (a list, e.g. ``model_path=[A.pt,B.pt]`` on the command line) load as one
+    ensemble that predicts the mean of their predictions; a list of one is that model.
+    """
+    if not isinstance(location, (str, Path)):
+        locations = list(location)
+        if not locations:
+            raise TouchlabError("model_path=[] names no model; give one model.pt or a list of them")
+        if len(locations) == 1:
+            return load_model(locations[0])
+        from touchlab.model.ensemble import EnsembleModel
+
+        return EnsembleModel([load_model(loc) for loc in locations])
+    return _load_one(str(location))
+
+
+def _load_one(location: str) -> EdgePoseModel:
     from touchlab.plugins import build_kind
 
-    path = _local_path(str(location))
+    path = _local_path(location)
     try:
         payload = torch.load(path, map_location="cpu", weights_only=False)
     except Exception as exc:
