@@ -20,6 +20,7 @@ batch_size: 32
 lr: 1.0e-4                 # Adam
 decay: 1.0e-6              # Keras semantics: lr / (1 + decay · iterations)
 shift_augmentation: null   # fraction of the image (0.02 = the paper's 0–2 %); null = the model's default (on for cnn_b)
+ema_decay: null            # e.g. 0.999: keep an exponential moving average of the weights (validated, saved)
 accelerator: auto          # CPU here, GPU when present
 threads: null              # torch intra-op threads (null = all cores)
 log_mlflow_model: true     # also log the best model as an MLflow pytorch model

@@ -1,7 +1,8 @@
 """Training any edge-pose torch model with Lightning: loss, metrics, the paper's optimiser and callbacks.
 
 MSE on normalised (r, θ); Adam, lr 1e-4 with Keras-style decay 1e-6 stepped every batch; random
-integer shifts (0–2 % of the image) as augmentation; early stopping on ``val_loss``.
+integer shifts (0–2 % of the image) as augmentation; early stopping on ``val_loss``; optionally an
+exponential moving average of the weights (Lightning's ``EMAWeightAveraging``), validated and kept.
 """
 from __future__ import annotations
 
@@ -14,7 +15,7 @@ import numpy as np
 import pytorch_lightning as pl
 import torch
 import torch.nn.functional as F
-from pytorch_lightning.callbacks import EarlyStopping, ModelCheckpoint
+from pytorch_lightning.callbacks import EarlyStopping, EMAWeightAveraging, ModelCheckpoint
 from pytorch_lightning.plugins.io import TorchCheckpointIO
 from omegaconf import DictConfig, OmegaConf
 from torch.utils.data import DataLoader
@@ -130,13 +131,21 @@ def make_trainer(
     logger: Any = False,
     checkpoint_dir: str | Path | None = None,
     accelerator: str = "auto",
+    ema_decay: float | None = None,
     **kwargs: Any,
 ) -> pl.Trainer:
-    """A Trainer with early stopping and best/last checkpoints on ``val_loss``, written atomically."""
+    """A Trainer with early stopping and best/last checkpoints on ``val_loss``, written atomically.
+
+    With ``ema_decay`` the weights validated, checkpointed and kept are an exponential moving average
+    of the trained ones (updated every step), which is smoother than the last step's and varies less
+    between trainings from different seeds.
+    """
     callbacks = [
         EarlyStopping(monitor="val_loss", patience=patience, mode="min"),
         ModelCheckpoint(dirpath=checkpoint_dir, monitor="val_loss", mode="min", save_last=True, save_top_k=1),
     ]
+    if ema_decay is not None:
+        callbacks.insert(0, EMAWeightAveraging(decay=float(ema_decay)))
     options: dict[str, Any] = dict(
         max_epochs=max_epochs, accelerator=accelerator, devices=1, logger=logger, callbacks=callbacks,
         enable_progress_bar=False, enable_model_summary=False, log_every_n_steps=10,

@@ -130,8 +130,10 @@ def fit_torch(model: TorchEdgePoseModel, data: TactileDataset, train_taps: np.nd
     if mlrun is not None:
         logger = _RunLogger(experiment_name=str(cfg.tracking.experiment), tracking_uri=str(cfg.tracking.uri),
                             run_id=mlrun.info.run_id)
+    ema = cfg.get("ema_decay")
     trainer = make_trainer(int(cfg.max_epochs), patience=int(cfg.patience), logger=logger,
-                           checkpoint_dir=checkpoints, accelerator=str(cfg.accelerator))
+                           checkpoint_dir=checkpoints, accelerator=str(cfg.accelerator),
+                           ema_decay=None if ema is None else float(ema))
     trainer.callbacks.append(_EpochReport())
     seed = int(cfg.seed)
     pl.seed_everything(seed, workers=True, verbose=False)
@@ -161,6 +163,7 @@ def validate(cfg: DictConfig) -> None:
     check_number("lr", cfg.lr, 0, open_lo=True)
     check_number("decay", cfg.decay, 0)
     check_optional("shift_augmentation", cfg.shift_augmentation, 0, 0.5, open_hi=True)
+    check_optional("ema_decay", cfg.get("ema_decay"), 0, 1, open_lo=True, open_hi=True)
     check_optional("threads", cfg.threads, 1, integer=True)
     check_number("seed", cfg.seed, 0, integer=True)
 
