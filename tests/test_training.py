@@ -105,3 +105,27 @@ def test_empty_training_set_is_an_error():
         FrameDataset(np.zeros((0, 8, 8), np.uint8), np.zeros((0, 2)), np.zeros(0, np.int64))
     with pytest.raises(TouchlabError, match="torch models"):
         EdgePoseRegressor(object())
+
+
+def test_ema_decay_keeps_the_averaged_weights_not_the_last_steps(tmp_path):
+    # a decay this close to 1 keeps the average where the first step put it (each of Adam's steps moves a
+    # weight by about lr), while the same training without it moves on for all its steps
+    config = OmegaConf.create({"_target_": "touchlab.model.cnn.CnnA", "name": "tiny", "conv_channels": [4, 4],
+                               "dense": 8, "dropout": 0.0, "image_size": [32, 32]})
+    train, val = bar_frames(128, 0), bar_frames(64, 1)
+
+    def weights_moved(ema_decay: float | None, folder: str) -> float:
+        torch.manual_seed(0)
+        model = build_kind("model", config)
+        initial = {k: v.clone() for k, v in model.state_dict().items() if k.endswith("weight")}
+        regressor = EdgePoseRegressor(model, lr=3e-3, model_config=config)
+        regressor.fit_normalisation(train.targets)
+        trainer = make_trainer(max_epochs=3, patience=5, checkpoint_dir=tmp_path / folder, accelerator="cpu",
+                               ema_decay=ema_decay)
+        trainer.fit(regressor, make_loader(train, 16, shuffle=True, seed=0), make_loader(val, 64))
+        kept = load_checkpoint(trainer.checkpoint_callback.best_model_path).state_dict()
+        return sum(float((kept[k] - v).abs().mean()) for k, v in initial.items()) / len(initial)
+
+    one_step = weights_moved(1 - 1e-9, "ema")
+    assert one_step == pytest.approx(3e-3, rel=0.5)  # one Adam step of lr 3e-3
+    assert weights_moved(None, "plain") > 4 * one_step  # 24 steps

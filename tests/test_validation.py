@@ -56,6 +56,7 @@ NUMERIC = {
     ("calibrate", "weights.hysteresis"): (0, None, False, False, False),
 }
 OPTIONAL = {("train", "shift_augmentation"): (0, 0.5, False, False, True),
+            ("train", "ema_decay"): (0, 1, False, True, True),
             ("train", "threads"): (1, None, True, False, False),
             ("follow", "max_steps"): (1, None, True, False, False),
             ("follow", "threads"): (1, None, True, False, False)}
