@@ -147,11 +147,11 @@ def run(cfg: DictConfig) -> dict[str, float]:
     print(f"[touchlab evaluate] {path.name}: MAE r {metrics['mae_r_mm']:.3f} mm, θ {metrics['mae_theta_deg']:.2f}°; "
           f"central band (|r| ≤ {cfg.central_band_mm} mm): r {metrics['central_mae_r_mm']:.3f} mm, "
           f"θ {metrics['central_mae_theta_deg']:.2f}°")
-    if "ensemble_size" in metrics:
-        members = " ".join(f"{metrics[f'member{k}_central_mae_r_mm']:.3f}" for k in range(len(model.members))
-                           if f"member{k}_central_mae_r_mm" in metrics)
-        print(f"[touchlab evaluate] mean of {len(model.members)} models; each alone, central r: {members} mm; "
-              f"their spread: r {metrics.get('central_member_spread_r_mm', float('nan')):.3f} mm")
+    if isinstance(model, EnsembleModel):
+        nan = float("nan")
+        alone = " ".join(f"{metrics.get(f'member{k}_central_mae_r_mm', nan):.3f}" for k in range(len(model.members)))
+        print(f"[touchlab evaluate] mean of {len(model.members)} models; each alone, central r: {alone} mm; "
+              f"their spread: r {metrics.get('central_member_spread_r_mm', nan):.3f} mm")
     if errors_by_frame := {k: v for k, v in metrics.items() if k.startswith("central_bias_r_mm_frame")}:
         print("[touchlab evaluate] central r bias by frame of the tap (first to last kept, mm): "
               + " ".join(f"{v:+.2f}" for v in errors_by_frame.values()))
