@@ -137,8 +137,7 @@ def make_trainer(
     """A Trainer with early stopping and best/last checkpoints on ``val_loss``, written atomically.
 
     With ``ema_decay`` the weights validated, checkpointed and kept are an exponential moving average
-    of the trained ones (updated every step), which is smoother than the last step's and varies less
-    between trainings from different seeds.
+    of the trained ones, updated every step.
     """
     callbacks = [
         EarlyStopping(monitor="val_loss", patience=patience, mode="min"),

@@ -86,6 +86,11 @@ def contacts_from(cfg: DictConfig, tap: Tap) -> list[Contact]:
                        bool(cfg.tap_frames.hysteresis))
 
 
+def _mean_dot_radius(sensor: object) -> float:
+    """Mean radius (pixels) of a sensor's pin dots with no contact; NaN for one that draws no dots."""
+    return float(np.mean(getattr(sensor, "reference_dot_radii", np.nan)))
+
+
 def run(cfg: DictConfig) -> dict[str, float]:
     validate(cfg)
     out = run_dir()
@@ -103,7 +108,7 @@ def run(cfg: DictConfig) -> dict[str, float]:
         contour = rig.object.contour
         index = contour.index_facing(math.radians(float(cfg.contour_angle_deg)))
         reference = build_kind("sensor", cfg.reference, world=rig.world)
-        reference_dots = float(np.mean(getattr(reference, "reference_dot_radii", np.nan)))
+        reference_dots = _mean_dot_radius(reference)
         if cfg.match_dot_size and (not np.isfinite(reference_dots) or "dot_radius_mm" not in cfg.sensor):
             raise TouchlabError(f"match_dot_size=true: reference={cfg.reference.name} draws no pin dots or "
                                 f"sensor={cfg.sensor.name} has no dot_radius_mm to set; use match_dot_size=false")
@@ -125,8 +130,8 @@ def run(cfg: DictConfig) -> dict[str, float]:
 
         def dot_size_ratio(values: dict[str, float]) -> float:
             sensor = build_kind("sensor", OmegaConf.merge(cfg.sensor, values), world=rig.world)
-            try:  # NaN for a sensor that does not draw dots
-                return float(np.mean(getattr(sensor, "reference_dot_radii", np.nan))) / reference_dots
+            try:
+                return _mean_dot_radius(sensor) / reference_dots
             finally:
                 sensor.close()
 

@@ -130,10 +130,9 @@ def fit_torch(model: TorchEdgePoseModel, data: TactileDataset, train_taps: np.nd
     if mlrun is not None:
         logger = _RunLogger(experiment_name=str(cfg.tracking.experiment), tracking_uri=str(cfg.tracking.uri),
                             run_id=mlrun.info.run_id)
-    ema = cfg.get("ema_decay")
     trainer = make_trainer(int(cfg.max_epochs), patience=int(cfg.patience), logger=logger,
                            checkpoint_dir=checkpoints, accelerator=str(cfg.accelerator),
-                           ema_decay=None if ema is None else float(ema))
+                           ema_decay=cfg.get("ema_decay"))
     trainer.callbacks.append(_EpochReport())
     seed = int(cfg.seed)
     pl.seed_everything(seed, workers=True, verbose=False)

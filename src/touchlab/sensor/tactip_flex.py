@@ -157,7 +157,8 @@ class TactipFlex(SensorBackend):
 
         self.pad_radius = radius
         self.lattice: PinLattice = pin_lattice(radius, rings, max_polar, length)
-        self.camera, self.reference_pins, self._reference_radius = PinCamera.fitted(
+        # the pins' image places and dot radii (pixels) with no contact: how large the pins look
+        self.camera, self.reference_pins, self.reference_dot_radii = PinCamera.fitted(
             self.lattice.rest_tips, shape, camera_height, dot_radius, blur, noise)
         self._clean_reference: np.ndarray | None = None
 
@@ -259,11 +260,6 @@ class TactipFlex(SensorBackend):
         return self.camera.image_shape
 
     @property
-    def reference_dot_radii(self) -> np.ndarray:
-        """Each pin's dot radius in the image with no contact (pixels): how large the pins look."""
-        return np.asarray(self._reference_radius, dtype=float)
-
-    @property
     def pin_count(self) -> int:
         return self._pins
 
@@ -341,7 +337,7 @@ class TactipFlex(SensorBackend):
 
     def reference_image(self) -> np.ndarray:
         """The noise-free frame of the skin at rest (identical to ``tactip_sim``'s with the same camera keys)."""
-        return self.camera.draw(self.reference_pins, self._reference_radius, None)
+        return self.camera.draw(self.reference_pins, self.reference_dot_radii, None)
 
     def _vertices_in_pad_frame(self) -> np.ndarray:
         """Skin vertex positions in the sensor frame (the pad body's frame), metres."""

@@ -148,7 +148,8 @@ class TactipSim(SensorBackend):
             )
         self.pad_radius = radius
         self.lattice: PinLattice = pin_lattice(radius, rings, max_polar, length)
-        self.camera, self.reference_pins, self._reference_radius = PinCamera.fitted(
+        # the pins' image places and dot radii (pixels) with no contact: how large the pins look
+        self.camera, self.reference_pins, self.reference_dot_radii = PinCamera.fitted(
             self.lattice.rest_tips, shape, camera_height, dot_radius, blur, noise)
 
         # Sample grid: pixel centres of an n × n square over the pad (row 0 = sensor +y), the same
@@ -210,11 +211,6 @@ class TactipSim(SensorBackend):
     @property
     def image_shape(self) -> tuple[int, int]:
         return self.camera.image_shape
-
-    @property
-    def reference_dot_radii(self) -> np.ndarray:
-        """Each pin's dot radius in the image with no contact (pixels): how large the pins look."""
-        return np.asarray(self._reference_radius, dtype=float)
 
     @property
     def pin_count(self) -> int:
@@ -379,4 +375,4 @@ class TactipSim(SensorBackend):
         """The noise-free frame with no contact (what ``read`` gives off the object with noise_std=0)."""
         if self.output == "depth":
             return np.zeros(self.image_shape, dtype=np.uint8)
-        return self.camera.draw(self.reference_pins, self._reference_radius, None)
+        return self.camera.draw(self.reference_pins, self.reference_dot_radii, None)
