@@ -135,8 +135,8 @@ down 5 mm and back, whose frames stop 3 frames after the peak: 14 of its 21; a s
 frames), *think* is the model's prediction on the contact's frames (tap: the 7 peak frames in one
 batch; slide: the last 2 frames of the move), the servo policy (Eq. 1) and the next pose. Oracle
 rows (ground truth instead of the CNN) separate the simulation's share. Target: ≤ 10 ms per step.
-The models are the `cnn_a` / `cnn_b` of a `touchlab reproduce` (the timing does not depend
-on the weights), with the calibrated `tactip_sim` (the skin's drape included).
+Any trained `cnn_a` / `cnn_b` will do (the timing does not depend on the weights); the sensor is
+`tactip_sim` as configured in `conf/sensor/tactip_sim.yaml`.
 
 #### Measured
 
@@ -147,20 +147,6 @@ Setup: {setup}.
 ```
 
 {verdict}
-
-The drape costs about 50 µs a frame with contact (a labelled distance transform). A first version
-as a max-product dilation (13 chamfer steps, 78 OpenCV/numpy calls a frame) cost 129 µs and put
-the tap step at 10.5 ms; the smaller membrane σ of the new calibration (1.9 mm instead of 2.4 mm,
-so a sparser operator) pays for most of what the drape adds.
-
-What keeps a tap step under 10 ms: the tap stops rendering once the 3 frames after its peak are in
-(the kept frames are bit-identical to a full tap's, tested), a tap's frames sample the height
-raster once (x, y and yaw do not change during a tap), the raster lookup is OpenCV's `remap`,
-the CNNs max-pool before their ReLU (same values, a quarter of the ReLU work), one batched
-`predict` per contact, ground truth and every MLflow write outside the step. A lone
-`touchlab follow` predicts with torch's default threads (both cores); in a 2-worker sweep joblib
-gives each job one thread, and a tap step then takes ≈ 10.5 ms (the 1-thread rows). For scale:
-the paper's robot took about 1 s per tap.
 """
 
 

@@ -152,16 +152,9 @@ eval mode (as `touchlab.training.load_checkpoint` returns it).
 
 Setup: {setup}.
 
-What keeps cnn_a under 1 ms on one core: few filters (the paper's restriction; 16.5 k parameters,
-≈ 9 M multiply-adds per image), `torch.inference_mode`, the 1-channel first conv run in NCHW and
-everything after the first pool channels-last (PyTorch's CPU max-pool is ~6× faster there), and
-an exact strided-maximum 2×2 pool when autograd is off (NCHW `max_pool2d` cost 0.54 ms of the
-first stage alone). `torch.jit.trace` + `freeze` gained < 10 % and is not used; no `torch.compile`.
-
 #### Measured
 
-Machine: {machine}; other jobs were running on the machine at the time,
-and repeated runs of the training figures varied by up to ±30 % with that load (latency ±15 %).
+Machine: {machine}. Other load on the machine changes these figures; rerun the command to compare.
 
 ```
 {table}
