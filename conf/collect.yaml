@@ -27,4 +27,4 @@ resume: true                  # continue an incomplete dataset at the same path
 overwrite: false              # replace an existing dataset instead (its taps are lost)
 preview_taps: 8               # taps drawn in the preview figure
 sensor_randomization: null    # domain randomisation: {sensor key: [low, high]}, each tap's constants drawn uniformly,
-                              # e.g. {membrane_sigma_mm: [1.3, 2.4], drape_length_mm: [0.5, 2.5]} (README: sensor fidelity)
+                              # e.g. {membrane_sigma_mm: [1.3, 2.4], drape_length_mm: [0.5, 2.5]} (docs/findings/sensor_fidelity.md)
