@@ -227,7 +227,7 @@ def test_replay_sensor_plays_frames_in_order(tmp_path):
     path = write(tmp_path / "d.h5", 2)
     cfg = OmegaConf.load(CONF_DIR / "sensor" / "replay.yaml")
     cfg.path = str(path)
-    with build_kind("sensor", cfg, world=None) as sensor:
+    with build_kind("sensor", cfg) as sensor:
         assert sensor.image_shape == SHAPE and len(sensor) == 2 * FRAMES
         for k in range(2):
             for f in range(FRAMES):

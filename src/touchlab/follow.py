@@ -153,9 +153,9 @@ class SlideSensing:
             sensor.reset(seed=self.seed)
             frame = self.slide.start(robot, sensor, pose)
             self.in_contact = True
-            return frame[None], robot.pose
+            return frame[None], robot.frame_pose(sensor)
         frames = self.slide.move(robot, sensor, pose)
-        return frames[-self.use_frames:], robot.pose
+        return frames[-self.use_frames:], robot.frame_pose(sensor)
 
     def finish(self, robot: RobotBackend, sensor: SensorBackend) -> None:
         """Lift out of contact."""

@@ -27,7 +27,7 @@ def _positive(kind: str, key: str, value: float, allow_zero: bool = False) -> fl
 
 @dataclass(frozen=True)
 class TapResult:
-    """The frames of one tap (``[n, H, W]`` uint8) and the sensor pose at each frame."""
+    """The frames of one tap (``[n, H, W]`` uint8) and the pose each was taken at (``robot.frame_pose``)."""
 
     frames: np.ndarray
     poses: list[Pose]
@@ -57,12 +57,13 @@ class Tap:
         bottom = top.moved(z=top.z - self.depth)
         robot.check(bottom)
         robot.move_to(top)
-        frames, poses = [sensor.read()], [top]
+        frames = [sensor.read()]
+        poses = [robot.frame_pose(sensor)]
         changes, peak = [0.0], 0
         for target in (bottom, top):
-            for pose in robot.move_linear(target, self.duration / 2):
+            for _ in robot.move_linear(target, self.duration / 2):
                 frames.append(sensor.read())
-                poses.append(pose)
+                poses.append(robot.frame_pose(sensor))
                 if stop_after_peak is None:
                     continue
                 changes.append(rms_change(frames[-1], frames[0]))

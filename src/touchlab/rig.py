@@ -1,8 +1,15 @@
-"""The simulated rig every job uses: object, MuJoCo world, robot and sensor built from one config."""
+"""The rig every job uses: object, robot and sensor (and a MuJoCo world when simulated) from one config.
+
+A MuJoCo :class:`World` is built only when the robot declares ``needs_world`` (the simulated
+robots move the sensor through it); a sensor that declares ``needs_world`` renders that same world,
+so the frames show the object from where the robot has put the sensor. A real arm and a real
+sensor are built from their own keys alone.
+"""
 from __future__ import annotations
 
 from dataclasses import dataclass
 
+from hydra.utils import get_class
 from omegaconf import DictConfig
 
 from touchlab.errors import TouchlabError
@@ -15,19 +22,33 @@ from touchlab.world import World
 MM = 1e-3
 
 
+def needs_world(cfg: DictConfig) -> bool:
+    """Whether the plugin ``cfg._target_`` names declares ``needs_world`` (False if it cannot be imported:
+    building it then gives the message naming the option)."""
+    try:
+        return bool(getattr(get_class(str(cfg["_target_"])), "needs_world", False))
+    except Exception:  # noqa: BLE001 - an unimportable target is reported by build_kind
+        return False
+
+
 @dataclass
 class Rig:
     """The parts of one experiment; use as a context manager so the sensor, robot and world are closed."""
 
     object: TactileObject
-    world: World
+    world: World | None
     robot: RobotBackend
     sensor: SensorBackend
+
+    def build_sensor(self, cfg: DictConfig) -> SensorBackend:
+        """Another sensor on this rig (e.g. with randomised constants), given the world if it renders one."""
+        return build_sensor(cfg, self.world, self.robot)
 
     def close(self) -> None:
         self.sensor.close()
         self.robot.close()
-        self.world.close()
+        if self.world is not None:
+            self.world.close()
 
     def __enter__(self) -> "Rig":
         return self
@@ -36,18 +57,37 @@ class Rig:
         self.close()
 
 
+def build_sensor(cfg: DictConfig, world: World | None, robot: RobotBackend) -> SensorBackend:
+    """``cfg`` built as a sensor, with ``world=`` when it declares ``needs_world`` (an error if there is none)."""
+    if not needs_world(cfg):
+        return build_kind("sensor", cfg)
+    if world is None:
+        raise TouchlabError(
+            f"sensor={cfg.get('name', '?')} renders a simulated scene, but robot={getattr(robot, 'name', '?')} "
+            "moves no simulated sensor; use a simulated robot (robot=sim or robot=arm) or a real sensor (sensor=camera)"
+        )
+    return build_kind("sensor", cfg, world=world)
+
+
 def build_rig(cfg: DictConfig) -> Rig:
-    """Build ``cfg.object``, a world around it (pad radius from ``cfg.sensor``), ``cfg.robot`` and ``cfg.sensor``."""
+    """Build ``cfg.object``, ``cfg.robot`` (around a world with the pad radius of ``cfg.sensor`` if it
+    needs one) and ``cfg.sensor``."""
     obj = build_kind("object", cfg.object)
-    pad_radius_mm = cfg.sensor.get("pad_radius_mm", 20.0)
+    world = None
+    if needs_world(cfg.robot):
+        pad_radius_mm = cfg.sensor.get("pad_radius_mm", 20.0)
+        try:
+            world = World(obj, pad_radius=float(pad_radius_mm) * MM)
+        except TouchlabError as exc:
+            raise TouchlabError(f"sensor key pad_radius_mm={pad_radius_mm!r}: {exc}") from None
+    robot = None
     try:
-        world = World(obj, pad_radius=float(pad_radius_mm) * MM)
-    except TouchlabError as exc:
-        raise TouchlabError(f"sensor key pad_radius_mm={pad_radius_mm!r}: {exc}") from None
-    try:
-        robot = build_kind("robot", cfg.robot, world=world)
-        sensor = build_kind("sensor", cfg.sensor, world=world)
+        robot = build_kind("robot", cfg.robot, world=world) if world is not None else build_kind("robot", cfg.robot)
+        sensor = build_sensor(cfg.sensor, world, robot)
     except BaseException:
-        world.close()
+        if robot is not None:
+            robot.close()
+        if world is not None:
+            world.close()
         raise
     return Rig(obj, world, robot, sensor)

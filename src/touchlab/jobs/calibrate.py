@@ -28,7 +28,7 @@ from touchlab.config import CONF_DIR
 from touchlab.errors import TouchlabError
 from touchlab.files import atomic_open, atomic_write_text
 from touchlab.motion import Tap
-from touchlab.plugins import build, build_kind
+from touchlab.plugins import build
 from touchlab.rig import build_rig
 from touchlab.tracking import log_figure, run_dir, tracked_run
 from touchlab.validate import check_number, check_range
@@ -107,7 +107,7 @@ def run(cfg: DictConfig) -> dict[str, float]:
             build_rig(cfg) as rig:
         contour = rig.object.contour
         index = contour.index_facing(math.radians(float(cfg.contour_angle_deg)))
-        reference = build_kind("sensor", cfg.reference, world=rig.world)
+        reference = rig.build_sensor(cfg.reference)
         reference_dots = _mean_dot_radius(reference)
         if cfg.match_dot_size and (not np.isfinite(reference_dots) or "dot_radius_mm" not in cfg.sensor):
             raise TouchlabError(f"match_dot_size=true: reference={cfg.reference.name} draws no pin dots or "
@@ -122,14 +122,14 @@ def run(cfg: DictConfig) -> dict[str, float]:
 
         def measure(values: dict[str, float]) -> list[np.ndarray]:
             sensor_cfg = OmegaConf.merge(cfg.sensor, values)
-            sensor = build_kind("sensor", sensor_cfg, world=rig.world)
+            sensor = rig.build_sensor(sensor_cfg)
             try:
                 return measure_fields(rig.robot, sensor, contour, index, contacts, **how)
             finally:
                 sensor.close()
 
         def dot_size_ratio(values: dict[str, float]) -> float:
-            sensor = build_kind("sensor", OmegaConf.merge(cfg.sensor, values), world=rig.world)
+            sensor = rig.build_sensor(OmegaConf.merge(cfg.sensor, values))
             try:
                 return _mean_dot_radius(sensor) / reference_dots
             finally:

@@ -20,7 +20,7 @@ from touchlab.dataset import DatasetWriter
 from touchlab.errors import TouchlabError
 from touchlab.files import save_figure
 from touchlab.motion import Tap, peak_frames
-from touchlab.plugins import build, build_kind
+from touchlab.plugins import build
 from touchlab.rig import build_rig
 from touchlab.tracking import run_dir, tracked_run
 from touchlab.validate import check_number, check_range
@@ -117,7 +117,7 @@ def run(cfg: DictConfig) -> Path:
         ranges = randomization_ranges(cfg)
         contour = rig.object.contour
         index = contour.index_facing(math.radians(float(cfg.contour_angle_deg)))
-        lifted = contour.edge_pose(index, 0.0, 0.0, rig.object.surface_z() + 0.01)
+        lifted = contour.edge_pose(index, 0.0, 0.0, rig.robot.surface_z + 0.01)
         rig.robot.move_to(lifted)
         rig.sensor.reset(seed=int(cfg.seed))
         attrs = {
@@ -139,15 +139,14 @@ def run(cfg: DictConfig) -> Path:
                 target = draw_target(cfg, k)
                 sensor = rig.sensor
                 if ranges:  # domain randomisation: this tap's own sensor constants
-                    sensor = build_kind("sensor", OmegaConf.merge(cfg.sensor, draw_sensor(cfg, ranges, k)),
-                                        world=rig.world)
+                    sensor = rig.build_sensor(OmegaConf.merge(cfg.sensor, draw_sensor(cfg, ranges, k)))
                 sensor.reset(seed=int(cfg.seed) * 1_000_003 + k)
                 contact = contour.edge_pose(index, target.r, target.theta, 0.0, target.roll, target.pitch)
                 result = tap.run(rig.robot, sensor, contact)
                 if sensor is not rig.sensor:
                     sensor.close()
                 kept, peak = peak_frames(result.frames, int(cfg.frames_kept), return_peak=True)
-                depth = rig.object.surface_z() - result.poses[peak].z
+                depth = rig.robot.surface_z - result.poses[peak].z
                 writer.write_tap(kept, {
                     "r_mm": target.r * 1e3, "theta_deg": math.degrees(target.theta),
                     "roll_deg": math.degrees(target.roll), "pitch_deg": math.degrees(target.pitch),

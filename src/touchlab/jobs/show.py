@@ -62,7 +62,7 @@ def _show_tap(cfg: DictConfig) -> Path:
         result = tap.run(rig.robot, rig.sensor, contact)
         reference = rig.sensor.reference_image() if hasattr(rig.sensor, "reference_image") else result.frames[0]
     _, peak = peak_frames(result.frames, min(7, len(result.frames)), return_peak=True)
-    surface = rig.object.surface_z()
+    surface = rig.robot.surface_z
     panels = [("reference", reference)] + [
         (f"{k}: {(surface - p.z) * 1e3:+.1f} mm" + (" (peak)" if k == peak else ""), frame)
         for k, (frame, p) in enumerate(zip(result.frames, result.poses))

@@ -14,6 +14,8 @@ MM = 1e-3
 class SimRobot(RobotBackend):
     """Moves the sensor body of ``world`` within a workspace box and a depth limit below the object top."""
 
+    needs_world = True
+
     def __init__(self, world: World, frame_rate_hz: float = 30.0, max_depth_mm: float = 6.0,
                  workspace_mm: Sequence[float] = (-300, 300, -300, 300, -20, 300), name: str = "sim") -> None:
         if not float(frame_rate_hz) > 0:

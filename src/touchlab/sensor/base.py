@@ -2,12 +2,19 @@
 from __future__ import annotations
 
 from abc import ABC, abstractmethod
+from typing import ClassVar
 
 import numpy as np
 
 
 class SensorBackend(ABC):
     """A tactile sensor. ``read`` returns the frame at the current pose; use as a context manager."""
+
+    #: True for sensors that render a simulated scene: ``build_rig`` passes them the robot's ``world=``.
+    needs_world: ClassVar[bool] = False
+    #: Time (s) the last frame was taken, on the clock the robot's ``pose_at`` reads; NaN when the
+    #: frame is taken at the robot's current pose (simulation), so it is paired with ``robot.pose``.
+    last_timestamp: float = float("nan")
 
     @property
     @abstractmethod

@@ -21,7 +21,7 @@ class CameraSensor(SensorBackend):
 
     def __init__(self, source: int | str = 0, image_size: Sequence[int] = (128, 128),
                  crop: Sequence[int] | None = None, threshold_block: int = 0, threshold_offset: float = -5.0,
-                 frame_size: Sequence[int] | None = None, name: str = "camera", world: object = None) -> None:
+                 frame_size: Sequence[int] | None = None, name: str = "camera") -> None:
         self.name = name
         self.preprocess = Preprocess.from_config(image_size, crop, threshold_block, threshold_offset)
         self.source = int(source) if isinstance(source, int) or str(source).isdigit() else str(source)

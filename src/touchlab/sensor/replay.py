@@ -19,7 +19,6 @@ class ReplaySensor(SensorBackend):
         frame_index: int | None = None,
         loop: bool = False,
         name: str = "replay",
-        world: object | None = None,
     ) -> None:
         self.name = name
         self.loop = bool(loop)

@@ -99,6 +99,8 @@ class TactipFlex(SensorBackend):
     ``penetration`` how far the skin's surface went into the object (m).
     """
 
+    needs_world = True
+
     def __init__(
         self,
         world: World,

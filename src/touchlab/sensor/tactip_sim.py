@@ -80,6 +80,8 @@ class TactipSim(SensorBackend):
     ((roll, pitch) jitter drawn at the last reset, rad).
     """
 
+    needs_world = True
+
     def __init__(
         self,
         world: World,

@@ -1,0 +1,204 @@
+"""``robot=arm``: a 6-DoF arm in MuJoCo carrying the sensor, driven to each pose by inverse kinematics.
+
+The joint targets come from ``mink`` (differential IK on the arm's MuJoCo model, joint limits as
+constraints of its QP), iterated to convergence from the current setpoint. A target the IK cannot
+reach within ``ik_tolerance_mm``/``ik_tolerance_deg`` (outside the reach, past a joint limit) is
+refused with :class:`SafetyLimitError` before the arm moves, like the workspace box and depth limit
+it shares with the mocap robot. The joints then follow their targets as a real controller makes
+them: a trajectory interpolated at the physics rate, clipped to each joint's speed limit, tracked by
+position servos (``kp``, ``dampratio`` < 1) stepped at the physics rate, so the sensor arrives late
+and overshoots a little. After every frame interval the world's sensor body is put at the arm's
+actual pad tip, so a sensor sharing the world renders where the arm really is, and the frames are
+paired with that pose (``frame_pose``).
+"""
+from __future__ import annotations
+
+import math
+from collections.abc import Iterator, Sequence
+
+import mink
+import mujoco
+import numpy as np
+
+from touchlab.errors import SafetyLimitError, TouchlabError
+from touchlab.pose import Pose, wrap_angle
+from touchlab.robot.arm_model import JOINTS, arm_mjcf
+from touchlab.robot.sim import SimRobot
+from touchlab.validate import check_number
+from touchlab.world import World
+
+MM = 1e-3
+TIP = "tip"
+#: Joint angles (rad) from which the first IK starts: elbow up, the sensor pointing down.
+ELBOW_UP = np.array([0.0, -0.6, 1.6, 0.0, 0.6, 0.0])
+
+
+def pose_of(position: np.ndarray, rotation: np.ndarray, yaw_near: float) -> Pose:
+    """The pose of a frame at ``position`` with rotation matrix ``rotation`` = Rz(yaw)·Ry(pitch)·Rx(roll),
+    its yaw taken the nearest way round to ``yaw_near`` (so yaw can wind past ±π as a contour does)."""
+    pitch = -math.asin(float(np.clip(rotation[2, 0], -1.0, 1.0)))
+    roll = math.atan2(rotation[2, 1], rotation[2, 2])
+    yaw = math.atan2(rotation[1, 0], rotation[0, 0])
+    yaw = yaw_near + float(wrap_angle(yaw - yaw_near))
+    return Pose(float(position[0]), float(position[1]), float(position[2]), roll, pitch, yaw)
+
+
+class ArmRobot(SimRobot):
+    """Moves the sensor of ``world`` with a simulated 6-DoF arm; keys are those of ``conf/robot/arm.yaml``."""
+
+    def __init__(self, world: World, frame_rate_hz: float = 30.0, max_depth_mm: float = 6.0,
+                 workspace_mm: Sequence[float] = (-200, 200, -200, 200, -20, 200),
+                 base_mm: Sequence[float] = (-450.0, 0.0, 0.0), tool_length_mm: float = 150.0,
+                 dampratio: float = 0.6, physics_rate_hz: float = 1000.0, ik_tolerance_mm: float = 0.01,
+                 ik_tolerance_deg: float = 0.01, ik_iterations: int = 200, settle_tolerance_mm: float = 0.01,
+                 settle_timeout_s: float = 3.0, name: str = "arm") -> None:
+        super().__init__(world, frame_rate_hz, max_depth_mm, workspace_mm, name)
+        if len(base_mm) != 3:
+            raise TouchlabError(f"robot key base_mm={list(base_mm)!r} must be [x, y, z]")
+        tool = check_number("robot key tool_length_mm", tool_length_mm, 40, 400) * MM
+        ratio = check_number("robot key dampratio", dampratio, 0, 2, open_lo=True)
+        rate = check_number("robot key physics_rate_hz", physics_rate_hz, 4 * self.frame_rate, 20000)
+        self.ik_tolerance = check_number("robot key ik_tolerance_mm", ik_tolerance_mm, 0, 5, open_lo=True) * MM
+        self.ik_tolerance_angle = math.radians(
+            check_number("robot key ik_tolerance_deg", ik_tolerance_deg, 0, 5, open_lo=True))
+        self.ik_iterations = int(check_number("robot key ik_iterations", ik_iterations, 1, 10000, integer=True))
+        self.settle_tolerance = check_number("robot key settle_tolerance_mm", settle_tolerance_mm, 0, 5,
+                                             open_lo=True) * MM
+        self.settle_timeout = check_number("robot key settle_timeout_s", settle_timeout_s, 0, 60, open_lo=True)
+        self.model = mujoco.MjModel.from_xml_string(
+            arm_mjcf([float(v) * MM for v in base_mm], tool, ratio, 1.0 / rate))
+        self.data = mujoco.MjData(self.model)
+        self._tip = self.model.site(TIP).id
+        self.joint_names = [joint[0] for joint in JOINTS]
+        self.joint_range = self.model.jnt_range.copy()
+        self.max_speed = np.radians([joint[4] for joint in JOINTS])
+        self.steps_per_frame = max(1, int(round(rate / self.frame_rate)))
+        self._ik = mink.Configuration(self.model)
+        self._task = mink.FrameTask(TIP, "site", position_cost=1.0, orientation_cost=1.0)
+        self._limits = [mink.ConfigurationLimit(self.model)]
+        self._commanded = world.sensor_pose
+        self._setpoint = self._solve(ELBOW_UP, self._commanded)
+        self.data.qpos[:] = self._setpoint
+        self.data.ctrl[:] = self._setpoint
+        mujoco.mj_forward(self.model, self.data)
+        self._show()
+
+    @property
+    def joints(self) -> np.ndarray:
+        """The arm's joint angles now (rad), base to flange."""
+        return self.data.qpos.copy()
+
+    @property
+    def commanded_pose(self) -> Pose:
+        """The last pose sent to the controller (where the arm is going, not where it is)."""
+        return self._commanded
+
+    @property
+    def time(self) -> float:
+        """Simulated time (s) since the arm was built."""
+        return float(self.data.time)
+
+    @property
+    def pose(self) -> Pose:
+        """The pad tip's actual pose: where the joints are now, not where they were sent."""
+        return pose_of(self.data.site_xpos[self._tip], self.data.site_xmat[self._tip].reshape(3, 3),
+                       self._commanded.yaw)
+
+    def _solve(self, start: np.ndarray, pose: Pose) -> np.ndarray:
+        """Joint angles putting the tip at ``pose``, by IK from ``start``; SafetyLimitError if none within tolerance."""
+        self._ik.update(np.asarray(start, dtype=float))
+        target = mink.SE3.from_rotation_and_translation(mink.SO3(wxyz=pose.quaternion()),
+                                                        np.array([pose.x, pose.y, pose.z]))
+        self._task.set_target(target)
+        for _ in range(self.ik_iterations):
+            position_error, angle_error = self._ik_error(target)
+            if position_error <= self.ik_tolerance and angle_error <= self.ik_tolerance_angle:
+                return self._ik.q.copy()
+            velocity = mink.solve_ik(self._ik, [self._task], 1.0, "daqp", damping=1e-9, limits=self._limits)
+            self._ik.integrate_inplace(velocity, 1.0)
+        q = self._ik.q
+        at_limit = [name for name, value, (lo, hi) in zip(self.joint_names, q, self.joint_range)
+                    if min(value - lo, hi - value) < math.radians(1.0)]
+        why = f"joint{'s' if len(at_limit) > 1 else ''} {', '.join(at_limit)} at {'their' if len(at_limit) > 1 else 'its'} limit" \
+            if at_limit else "outside the arm's reach"
+        raise SafetyLimitError(
+            f"robot={self.name} cannot reach {_describe(pose)}: inverse kinematics ended "
+            f"{position_error / MM:.2f} mm and {math.degrees(angle_error):.2f} deg away ({why}); "
+            "move the object or the arm's base (robot key base_mm), or keep the poses inside the workspace"
+        )
+
+    def _ik_error(self, target: mink.SE3) -> tuple[float, float]:
+        """Position (m) and rotation (rad) error of the IK configuration's tip from ``target``."""
+        tip = self._ik.get_transform_frame_to_world(TIP, "site")
+        error = target.inverse() @ tip
+        return float(np.linalg.norm(tip.translation() - target.translation())), \
+            float(np.linalg.norm(error.rotation().log()))
+
+    def check(self, pose: Pose) -> None:
+        """Refuse a pose outside the workspace box, deeper than ``max_depth_mm`` or that the IK cannot reach."""
+        self._joints_for(pose, self._setpoint)
+
+    def _joints_for(self, pose: Pose, start: np.ndarray) -> np.ndarray:
+        SimRobot.check(self, pose)
+        return self._solve(start, pose)
+
+    def move_to(self, pose: Pose) -> None:
+        """Go to ``pose`` and wait there until the tip has settled within ``settle_tolerance_mm``."""
+        goal = self._joints_for(pose, self._setpoint)
+        self._commanded = pose
+        self._track(goal, self.steps_per_frame)
+        for _ in range(int(math.ceil(self.settle_timeout * self.frame_rate))):
+            if self._settled(goal):
+                break
+            self._track(goal, self.steps_per_frame)
+        self._show()
+
+    def _settled(self, goal: np.ndarray) -> bool:
+        """The tip within ``settle_tolerance_mm`` of the commanded pose and moving less than that per frame."""
+        commanded = self._commanded
+        error = np.linalg.norm(self.data.site_xpos[self._tip] - [commanded.x, commanded.y, commanded.z])
+        return bool(error <= self.settle_tolerance and np.allclose(self._setpoint, goal)
+                    and np.abs(self.data.qvel).max() <= self.settle_tolerance * self.frame_rate)
+
+    def move_linear(self, target: Pose, duration: float) -> Iterator[Pose]:
+        """Stream the straight line to ``target`` to the controller, one waypoint per frame interval.
+
+        Every waypoint's joint targets are solved (and every waypoint checked) before the arm moves;
+        each frame then comes one frame interval after its waypoint was sent, wherever the arm has got to.
+        """
+        start = self._commanded
+        steps = max(1, int(round(duration * self.frame_rate)))
+        waypoints, joints, q = [], [], self._setpoint
+        for k in range(1, steps + 1):
+            pose = start.interpolate(target, k / steps)
+            q = self._joints_for(pose, q)
+            waypoints.append(pose)
+            joints.append(q)
+        return self._stream(waypoints, joints)
+
+    def _stream(self, waypoints: list[Pose], joints: list[np.ndarray]) -> Iterator[Pose]:
+        for pose, goal in zip(waypoints, joints):
+            self._commanded = pose
+            self._track(goal, self.steps_per_frame)
+            self._show()
+            yield pose
+
+    def _track(self, goal: np.ndarray, steps: int) -> None:
+        """``steps`` physics steps towards ``goal``: the setpoint ramps there over them, no faster than each joint's speed limit."""
+        dt = self.model.opt.timestep
+        begin = self._setpoint.copy()
+        for k in range(1, steps + 1):
+            wanted = begin + (goal - begin) * (k / steps)
+            self._setpoint = self._setpoint + np.clip(wanted - self._setpoint, -self.max_speed * dt,
+                                                      self.max_speed * dt)
+            self.data.ctrl[:] = self._setpoint
+            mujoco.mj_step(self.model, self.data)
+
+    def _show(self) -> None:
+        """Put the world's sensor body where the arm's tip is, for the sensor to render."""
+        self.world.set_sensor_pose(self.pose)
+
+
+def _describe(pose: Pose) -> str:
+    return (f"x={pose.x / MM:.1f} y={pose.y / MM:.1f} z={pose.z / MM:.1f} mm, roll={math.degrees(pose.roll):.1f} "
+            f"pitch={math.degrees(pose.pitch):.1f} yaw={math.degrees(pose.yaw):.1f} deg")

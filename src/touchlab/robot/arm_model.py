@@ -1,0 +1,84 @@
+"""The MJCF of ``robot=arm``: a 6-revolute-joint arm (shoulder, elbow, spherical wrist) carrying the sensor.
+
+Written for touchlab (MIT, like the rest of the package). The proportions are those of a
+mid-size industrial arm: a 0.25 m column, a 0.35 m upper arm, a 0.30 m forearm to the wrist
+centre and 0.06 m between the wrist axes, then the sensor (``tool_length`` from the last wrist axis
+to the pad tip). In the zero configuration every link points along the base's +x. Each joint has
+a position servo (``<position>`` actuator, ``kp`` and ``dampratio`` per joint) stepped at the
+physics rate; gravity is compensated (``gravcomp``), as an industrial controller does. The site
+``tip`` is the pad tip with the sensor frame's axes (z back along the sensor, towards the flange).
+The geoms are visual only (no contacts): the tactile contact is the sensor's model of it.
+"""
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+
+#: (name, axis, range in degrees, kp N·m/rad, max speed deg/s) of the six joints, base to flange.
+JOINTS: tuple[tuple[str, str, tuple[float, float], float, float], ...] = (
+    ("base_yaw", "0 0 1", (-170.0, 170.0), 2000.0, 150.0),
+    ("shoulder", "0 1 0", (-120.0, 60.0), 2000.0, 150.0),
+    ("elbow", "0 1 0", (-10.0, 160.0), 1000.0, 180.0),
+    ("wrist_roll", "1 0 0", (-180.0, 180.0), 60.0, 300.0),
+    ("wrist_pitch", "0 1 0", (-125.0, 125.0), 60.0, 300.0),
+    ("flange_roll", "1 0 0", (-360.0, 360.0), 20.0, 300.0),
+)
+
+
+def arm_mjcf(base: Sequence[float], tool_length: float, dampratio: float, timestep: float) -> str:
+    """The arm's MJCF with its base at ``base`` (m, work frame) and the pad tip ``tool_length`` (m) past the wrist."""
+    joints = {name: (axis, rng) for name, axis, rng, _, _ in JOINTS}
+
+    def joint(name: str) -> str:
+        axis, (lo, hi) = joints[name]
+        return f'<joint name="{name}" axis="{axis}" range="{math.radians(lo):.6f} {math.radians(hi):.6f}"/>'
+
+    actuators = "\n    ".join(
+        f'<position name="{name}" joint="{name}" kp="{kp}" dampratio="{dampratio}" '
+        f'ctrlrange="{math.radians(rng[0]):.6f} {math.radians(rng[1]):.6f}"/>'
+        for name, _, rng, kp, _ in JOINTS
+    )
+    x, y, z = (float(v) for v in base)
+    sensor = tool_length - 0.03
+    return f"""<mujoco model="touchlab_arm6">
+  <compiler angle="radian" autolimits="true"/>
+  <option timestep="{timestep}" integrator="implicitfast"/>
+  <default>
+    <joint damping="1" armature="0.05"/>
+    <geom contype="0" conaffinity="0" density="1500" rgba="0.75 0.75 0.78 1"/>
+  </default>
+  <worldbody>
+    <body name="base" pos="{x} {y} {z}">
+      <geom type="cylinder" size="0.07 0.04" pos="0 0 0.04" rgba="0.3 0.3 0.32 1"/>
+      <body name="column" pos="0 0 0.08" gravcomp="1">
+        {joint("base_yaw")}
+        <geom type="capsule" fromto="0 0 0 0 0 0.17" size="0.05"/>
+        <body name="upper_arm" pos="0 0 0.17" gravcomp="1">
+          {joint("shoulder")}
+          <geom type="capsule" fromto="0 0 0 0.35 0 0" size="0.045"/>
+          <body name="forearm" pos="0.35 0 0" gravcomp="1">
+            {joint("elbow")}
+            <geom type="capsule" fromto="0 0 0 0.30 0 0" size="0.035"/>
+            <body name="wrist_1" pos="0.30 0 0" gravcomp="1">
+              {joint("wrist_roll")}
+              <geom type="cylinder" fromto="0 0 0 0.03 0 0" size="0.035"/>
+              <body name="wrist_2" pos="0.03 0 0" gravcomp="1">
+                {joint("wrist_pitch")}
+                <geom type="sphere" size="0.035"/>
+                <body name="flange" pos="0.03 0 0" gravcomp="1">
+                  {joint("flange_roll")}
+                  <geom type="cylinder" fromto="0 0 0 {sensor:.4f} 0 0" size="0.02" rgba="0.1 0.1 0.1 1"/>
+                  <site name="tip" pos="{tool_length - 0.03:.4f} 0 0" euler="0 {-math.pi / 2:.9f} 0" size="0.005"/>
+                </body>
+              </body>
+            </body>
+          </body>
+        </body>
+      </body>
+    </body>
+  </worldbody>
+  <actuator>
+    {actuators}
+  </actuator>
+</mujoco>
+"""
