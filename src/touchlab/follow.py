@@ -322,7 +322,8 @@ def follow(robot: RobotBackend, sensor: SensorBackend, contour: Contour, sensing
             sensed_at = time.perf_counter()
             estimate = perception(frames, sensed)
             action = policy.act(estimate.r, estimate.theta)
-            pose = plan(sensed, estimate, action)
+            # the step is taken from where the sensor was; the tilt is the commanded one (no drift)
+            pose = plan(sensed, estimate, action).moved(roll=pose.roll, pitch=pose.pitch)
             think_s = time.perf_counter() - sensed_at
 
             index, truth = tracker.update(sensed)

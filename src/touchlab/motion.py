@@ -97,13 +97,13 @@ class Slide:
 
     def move(self, robot: RobotBackend, sensor: SensorBackend, target: Pose) -> np.ndarray:
         """Slide to ``target`` at the current depth (its z is ignored): ``frames_per_move`` frames."""
-        goal = target.moved(z=robot.pose.z)
+        goal = target.moved(z=robot.commanded_pose.z)
         frames = [sensor.read() for _ in robot.move_linear(goal, self.frames_per_move / robot.frame_rate)]
         return np.stack(frames)
 
     def lift(self, robot: RobotBackend, sensor: SensorBackend) -> None:
         """Rise back to ``start_above_mm`` above the surface (out of contact)."""
-        robot.move_to(robot.pose.moved(z=robot.surface_z + self.start_above))
+        robot.move_to(robot.commanded_pose.moved(z=robot.surface_z + self.start_above))
         sensor.read()
 
 

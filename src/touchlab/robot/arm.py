@@ -143,8 +143,15 @@ class ArmRobot(SimRobot):
         return self._solve(start, pose)
 
     def move_to(self, pose: Pose) -> None:
-        """Go to ``pose`` and wait there until the tip has settled within ``settle_tolerance_mm``."""
+        """Go to ``pose`` and wait there until the tip has settled within ``settle_tolerance_mm``.
+
+        A point-to-point move also unwinds the flange: of the flange roll angles that give the same
+        pose (2π apart) it takes the one in [−π, π), so streamed moves (a slide turning round a
+        contour) have at least 220° of the flange's ±400° left either way; a slide that turns
+        further without a point-to-point move is refused when it reaches the limit.
+        """
         goal = self._joints_for(pose, self._setpoint)
+        goal[-1] = float(wrap_angle(goal[-1]))
         self._commanded = pose
         self._track(goal, self.steps_per_frame)
         for _ in range(int(math.ceil(self.settle_timeout * self.frame_rate))):

@@ -21,7 +21,7 @@ JOINTS: tuple[tuple[str, str, tuple[float, float], float, float], ...] = (
     ("elbow", "0 1 0", (-10.0, 160.0), 1000.0, 180.0),
     ("wrist_roll", "1 0 0", (-180.0, 180.0), 60.0, 300.0),
     ("wrist_pitch", "0 1 0", (-125.0, 125.0), 60.0, 300.0),
-    ("flange_roll", "1 0 0", (-360.0, 360.0), 20.0, 300.0),
+    ("flange_roll", "1 0 0", (-400.0, 400.0), 20.0, 300.0),   # ±400°: axis 6 of the paper's ABB IRB 120
 )
 
 

@@ -37,6 +37,11 @@ class RobotBackend(ABC):
     def pose(self) -> Pose:
         """Current (measured) sensor pose in the work frame."""
 
+    @property
+    def commanded_pose(self) -> Pose:
+        """The last pose sent (where the sensor is going); the base assumes it is where it was sent."""
+        return self.pose
+
     @abstractmethod
     def move_to(self, pose: Pose) -> None:
         """Go to ``pose`` and arrive there (checked against the workspace and depth limits first)."""
