@@ -6,4 +6,4 @@ class TouchlabError(ValueError):
 
 
 class SafetyLimitError(TouchlabError):
-    """A motion command would press the sensor deeper than its configured safety depth."""
+    """A motion command would press the sensor deeper than its safety depth, or go where the robot cannot reach."""
