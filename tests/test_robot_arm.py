@@ -60,6 +60,20 @@ def test_an_unreachable_pose_is_refused_before_moving(arm: ArmRobot, disk: Disk)
     assert arm.time == time_before
 
 
+def test_a_turn_past_the_flange_limit_is_refused_before_moving(arm: ArmRobot, disk: Disk) -> None:
+    pose = Pose(0.0, 0.05, disk.surface_z() + 0.005)
+    arm.move_to(pose)
+    for _ in range(4):  # streamed quarter turns wind the flange up to 360°: inside its ±400°
+        pose = pose.moved(yaw=pose.yaw + math.pi / 2)
+        for _ in arm.move_linear(pose, 0.5):
+            pass
+    assert abs(arm.joints[-1]) > math.radians(300)  # (still catching up with the last waypoint)
+    before = arm.joints
+    with pytest.raises(SafetyLimitError, match="flange_roll at its limit"):
+        arm.move_linear(pose.moved(yaw=pose.yaw + math.pi / 2), 0.5)
+    np.testing.assert_array_equal(arm.joints, before)
+
+
 def test_move_to_settles_on_the_pose(arm: ArmRobot, disk: Disk) -> None:
     target = Pose(0.03, -0.04, disk.surface_z() + 0.005, roll=math.radians(3), yaw=2.5)
     arm.move_to(target)
