@@ -129,6 +129,11 @@ class _PinRecorder:
     def __init__(self, sensor: SensorBackend) -> None:
         self.sensor, self.fields = sensor, []
 
+    @property
+    def last_timestamp(self) -> float:
+        """The wrapped sensor's frame time, so the robot pairs the frame with its pose as usual."""
+        return self.sensor.last_timestamp
+
     def read(self) -> np.ndarray:
         image = self.sensor.read()
         self.fields.append(np.asarray(self.sensor.last_pins, float) - np.asarray(self.sensor.reference_pins, float))
