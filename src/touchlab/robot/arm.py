@@ -159,6 +159,10 @@ class ArmRobot(SimRobot):
                 break
             self._track(goal, self.steps_per_frame)
         self._show()
+        if not self._settled(goal):
+            raise TouchlabError(f"robot={self.name} did not settle at {_describe(pose)} within "
+                                f"settle_timeout_s={self.settle_timeout:g} (settle_tolerance_mm="
+                                f"{self.settle_tolerance / MM:g}); raise the timeout or the tolerance")
 
     def _settled(self, goal: np.ndarray) -> bool:
         """The tip within ``settle_tolerance_mm`` of the commanded pose and moving less than that per frame."""
