@@ -153,9 +153,9 @@ class SlideSensing:
             sensor.reset(seed=self.seed)
             frame = self.slide.start(robot, sensor, pose)
             self.in_contact = True
-            return frame[None], robot.pose
+            return frame[None], robot.frame_pose(sensor)
         frames = self.slide.move(robot, sensor, pose)
-        return frames[-self.use_frames:], robot.pose
+        return frames[-self.use_frames:], robot.frame_pose(sensor)
 
     def finish(self, robot: RobotBackend, sensor: SensorBackend) -> None:
         """Lift out of contact."""
@@ -322,7 +322,8 @@ def follow(robot: RobotBackend, sensor: SensorBackend, contour: Contour, sensing
             sensed_at = time.perf_counter()
             estimate = perception(frames, sensed)
             action = policy.act(estimate.r, estimate.theta)
-            pose = plan(sensed, estimate, action)
+            # the step is taken from where the sensor was; the tilt is the commanded one (no drift)
+            pose = plan(sensed, estimate, action).moved(roll=pose.roll, pitch=pose.pitch)
             think_s = time.perf_counter() - sensed_at
 
             index, truth = tracker.update(sensed)

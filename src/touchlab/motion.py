@@ -27,7 +27,7 @@ def _positive(kind: str, key: str, value: float, allow_zero: bool = False) -> fl
 
 @dataclass(frozen=True)
 class TapResult:
-    """The frames of one tap (``[n, H, W]`` uint8) and the sensor pose at each frame."""
+    """The frames of one tap (``[n, H, W]`` uint8) and the pose each was taken at (``robot.frame_pose``)."""
 
     frames: np.ndarray
     poses: list[Pose]
@@ -57,12 +57,13 @@ class Tap:
         bottom = top.moved(z=top.z - self.depth)
         robot.check(bottom)
         robot.move_to(top)
-        frames, poses = [sensor.read()], [top]
+        frames = [sensor.read()]
+        poses = [robot.frame_pose(sensor)]
         changes, peak = [0.0], 0
         for target in (bottom, top):
-            for pose in robot.move_linear(target, self.duration / 2):
+            for _ in robot.move_linear(target, self.duration / 2):
                 frames.append(sensor.read())
-                poses.append(pose)
+                poses.append(robot.frame_pose(sensor))
                 if stop_after_peak is None:
                     continue
                 changes.append(rms_change(frames[-1], frames[0]))
@@ -96,13 +97,13 @@ class Slide:
 
     def move(self, robot: RobotBackend, sensor: SensorBackend, target: Pose) -> np.ndarray:
         """Slide to ``target`` at the current depth (its z is ignored): ``frames_per_move`` frames."""
-        goal = target.moved(z=robot.pose.z)
+        goal = target.moved(z=robot.commanded_pose.z)
         frames = [sensor.read() for _ in robot.move_linear(goal, self.frames_per_move / robot.frame_rate)]
         return np.stack(frames)
 
     def lift(self, robot: RobotBackend, sensor: SensorBackend) -> None:
         """Rise back to ``start_above_mm`` above the surface (out of contact)."""
-        robot.move_to(robot.pose.moved(z=robot.surface_z + self.start_above))
+        robot.move_to(robot.commanded_pose.moved(z=robot.surface_z + self.start_above))
         sensor.read()
 
 
