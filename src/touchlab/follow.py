@@ -295,20 +295,35 @@ def start_pose(contour: Contour, r_init: float) -> Pose:
     return contour.edge_pose(0, r_init, 0.0)
 
 
+def stop_reason(contour: Contour, index: int, truth: EdgeEstimate, progress: float, settings: FollowSettings,
+                step: int) -> tuple[bool, str] | None:
+    """How a follow ends at the contact of ``step``: ``(completed, reason)``, or None to go on.
+
+    Closed contours complete when the progress (arc length of the followed point, unwrapped; see
+    :class:`ContourTracker`) reaches one full length; open ones when the followed point (``index``)
+    is within ``end_tolerance`` of the end. The edge counts as lost when the true offset exceeds
+    ``max_offset``.
+    """
+    if abs(truth.r) > settings.max_offset:
+        return False, (f"lost the edge at step {step}: true offset {truth.r / MM:+.1f} mm from the contour "
+                       f"exceeds max_offset_mm={settings.max_offset / MM:g} "
+                       f"after {progress / MM:.0f} of {contour.length / MM:.0f} mm")
+    if contour.closed and progress >= contour.length:
+        return True, f"completed: closed contour traversed once in {step + 1} steps"
+    if not contour.closed and contour.arc_length[index] >= contour.length - settings.end_tolerance and progress > 0:
+        return True, f"completed: reached the end of the open contour in {step + 1} steps"
+    return None
+
+
 def follow(robot: RobotBackend, sensor: SensorBackend, contour: Contour, sensing: Sensing,
            perception: Perception, policy: Policy, settings: FollowSettings,
            on_step: Callable[[StepRecord], None] | None = None) -> FollowResult:
-    """Follow ``contour`` from its start until it is traversed, the edge is lost or the step limit is hit.
-
-    Closed contours complete when the progress (arc length of the followed point, unwrapped; see
-    :class:`ContourTracker`) reaches one full length; open ones when the followed point is within
-    ``end_tolerance`` of the end. The edge counts as lost when the true offset exceeds ``max_offset``.
-    """
+    """Follow ``contour`` from its start until it is traversed, the edge is lost (:func:`stop_reason`)
+    or the step limit is hit."""
     policy.reset()
     pose = start_pose(contour, settings.r_init)
     records: list[StepRecord] = []
     frames_kept: list[np.ndarray] = []
-    arc = contour.arc_length
     tracker = ContourTracker(contour, settings.step)
     completed, reason = False, ""
     try:
@@ -334,16 +349,9 @@ def follow(robot: RobotBackend, sensor: SensorBackend, contour: Contour, sensing
             if on_step is not None:
                 on_step(record)
 
-            if abs(truth.r) > settings.max_offset:
-                reason = (f"lost the edge at step {step}: true offset {truth.r / MM:+.1f} mm from the contour "
-                          f"exceeds max_offset_mm={settings.max_offset / MM:g} "
-                          f"after {progress / MM:.0f} of {contour.length / MM:.0f} mm")
-                break
-            if contour.closed and progress >= contour.length:
-                completed, reason = True, f"completed: closed contour traversed once in {step + 1} steps"
-                break
-            if not contour.closed and arc[index] >= contour.length - settings.end_tolerance and progress > 0:
-                completed, reason = True, f"completed: reached the end of the open contour in {step + 1} steps"
+            outcome = stop_reason(contour, index, truth, progress, settings, step)
+            if outcome is not None:
+                completed, reason = outcome
                 break
         else:
             reason = (f"step limit: max_steps={settings.max_steps} reached after {tracker.progress / MM:.0f} "

@@ -1,0 +1,21 @@
+"""Gymnasium environments of touchlab's tasks; importing this package registers their ids.
+
+* ``touchlab/EdgeFollow-v0``: follow an object's edge by tapping (``conf/env.yaml``, motion=tap)
+* ``touchlab/EdgeFollowSlide-v0``: the same by sliding (motion=slide)
+
+    import gymnasium, touchlab.envs
+    env = gymnasium.make("touchlab/EdgeFollow-v0", overrides=["object=brick"], observe_pose=True)
+"""
+from __future__ import annotations
+
+from gymnasium.envs.registration import register, registry
+
+from touchlab.envs.edge_follow import EdgeFollowEnv, env_config, plan_in_sensor_frame
+
+ENV_IDS = {"touchlab/EdgeFollow-v0": {}, "touchlab/EdgeFollowSlide-v0": {"motion": "slide"}}
+
+for _env_id, _kwargs in ENV_IDS.items():
+    if _env_id not in registry:
+        register(id=_env_id, entry_point="touchlab.envs.edge_follow:EdgeFollowEnv", kwargs=_kwargs)
+
+__all__ = ["ENV_IDS", "EdgeFollowEnv", "env_config", "plan_in_sensor_frame"]
