@@ -160,7 +160,7 @@ class EdgeFollowEnv(gym.Env):
     def step(self, action: np.ndarray) -> tuple[Any, float, bool, bool, dict[str, Any]]:
         if self.sensing is None or self.tracker is None or self.pose is None:
             raise TouchlabError("EdgeFollowEnv.step before reset: call env.reset() first")
-        a = np.clip(np.asarray(action, dtype=float).reshape(2), -1.0, 1.0)
+        a = np.clip(np.asarray(action, dtype=np.float32).reshape(2), -1.0, 1.0).astype(float)  # as the space holds it
         move = Action(dr=a[0] * self.max_dr, dtheta=a[1] * self.max_dtheta, de=self.step_length)
         self.steps += 1
         before = self.tracker.progress
