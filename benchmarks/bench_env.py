@@ -3,7 +3,9 @@
 Each repeat resets the env (untimed) and times ``env.step`` over ``--steps`` steps of the servo on
 the true edge pose (:class:`touchlab.envs.agents.OracleServoAgent`: the sensor stays on the edge,
 as a trained agent's would); an episode that ends (the disk completes in 111 steps) is reset
-untimed and the count goes on. Prints the median steps/s over the repeats with min and max.
+untimed and the count goes on. Prints the median steps/s over the repeats with min and max, and,
+measured in the same process for scale, the follow loop's own step with the same oracle servo
+(``bench_follow.time_steps``: sense + perceive + plan, the tracker and stop checks outside its timing).
 
     .venv/bin/python benchmarks/bench_env.py                      # 5 repeats x 200 steps, disk
     .venv/bin/python benchmarks/bench_env.py --repeats 3 --steps 100 --override object=brick
@@ -20,6 +22,7 @@ import numpy as np
 import torch
 
 import touchlab.envs  # noqa: F401 - registers the ids
+from bench_follow import time_steps
 from touchlab.envs.agents import OracleServoAgent
 
 
@@ -52,11 +55,12 @@ def main() -> None:
     torch.set_num_threads(1)
     print(f"{platform.machine()}, {os.cpu_count()} cores, gymnasium {gym.__version__}; one env, one process; "
           f"{args.repeats} repeats x {args.steps} steps of the oracle servo; overrides {args.override or 'none'}")
-    print(f"{'motion':<7}{'steps/s (median)':>17}{'min':>8}{'max':>8}{'ms/step':>9}")
+    print(f"{'motion':<7}{'steps/s (median)':>17}{'min':>8}{'max':>8}{'ms/step':>9}{'follow loop ms/step':>21}")
     for motion in ("tap", "slide"):
         rates = steps_per_second(motion, args.override, args.steps, args.repeats)
         median = float(np.median(rates))
-        print(f"{motion:<7}{median:>17.0f}{min(rates):>8.0f}{max(rates):>8.0f}{1e3 / median:>9.2f}")
+        loop = time_steps(motion, None, max(30, args.steps // 2))["total"] if not args.override else float("nan")
+        print(f"{motion:<7}{median:>17.0f}{min(rates):>8.0f}{max(rates):>8.0f}{1e3 / median:>9.2f}{loop:>21.2f}")
 
 
 if __name__ == "__main__":

@@ -139,6 +139,8 @@ def test_options_configs_and_bad_values():
         make("r_init_mm=16")
     with pytest.raises(TouchlabError, match="reward.lost=-1"):
         make("reward.lost=-1")
+    with pytest.raises(TouchlabError, match="did you mean step_mm"):
+        make("step_m=2")
 
 
 def test_vector_envs_step_and_autoreset():

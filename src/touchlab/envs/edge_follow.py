@@ -19,7 +19,7 @@ import numpy as np
 from gymnasium import spaces
 from omegaconf import DictConfig, OmegaConf, open_dict
 
-from touchlab.config import compose
+from touchlab.config import check_overrides, compose
 from touchlab.errors import SafetyLimitError, TouchlabError
 from touchlab.follow import (
     ContourTracker,
@@ -40,7 +40,9 @@ RESET_OPTIONS = ("r_init_mm",)
 
 
 def env_config(overrides: Sequence[str] = ()) -> DictConfig:
-    """``conf/env.yaml`` composed with Hydra-style ``overrides`` (``object=brick``, ``motion=slide``, ``step_mm=2``)."""
+    """``conf/env.yaml`` composed with Hydra-style ``overrides`` (``object=brick``, ``motion=slide``, ``step_mm=2``),
+    checked as the ``touchlab`` command checks a job's (unknown keys and options, wrong types: one clear error)."""
+    check_overrides("env", list(overrides))
     cfg = compose("env", list(overrides))
     with open_dict(cfg):
         del cfg["hydra"]
