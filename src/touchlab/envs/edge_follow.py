@@ -88,6 +88,10 @@ class EdgeFollowEnv(gym.Env):
 
     ``info`` has the truth at every contact (``true_r_mm``, ``true_theta_deg``, ``progress_mm``,
     the pose), ``is_success`` and the stop ``reason``.
+
+    Gymnasium's ``SyncVectorEnv`` and ``AsyncVectorEnv`` both work. With a sensor that renders
+    through MuJoCo's EGL (``sensor.height_source=depth_camera``) a forked worker hangs if its parent
+    has rendered before forking; ``AsyncVectorEnv(..., context="spawn")`` works either way.
     """
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 10}
