@@ -98,6 +98,9 @@ class EdgeFollowEnv(gym.Env):
 
     def __init__(self, overrides: Sequence[str] = (), motion: str | None = None, observe_pose: bool = False,
                  render_mode: str | None = None) -> None:
+        """``overrides``: of ``conf/env.yaml`` (``object=brick``, ``sensor=tactip_flex``, ``reward.lost=5``);
+        ``motion``: ``tap`` or ``slide`` unless ``overrides`` names one; ``observe_pose``: the Dict
+        observation; ``render_mode``: None or ``rgb_array``."""
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise TouchlabError(f"render_mode={render_mode!r}: must be one of {self.metadata['render_modes']} or None")
         overrides = list(overrides)
