@@ -87,7 +87,8 @@ class EdgeFollowEnv(gym.Env):
     * Terminated on completing the contour or losing it; truncated after ``max_steps`` actions.
 
     ``info`` has the truth at every contact (``true_r_mm``, ``true_theta_deg``, ``progress_mm``,
-    the pose), ``is_success`` and the stop ``reason``.
+    the pose), ``is_success`` and the stop ``reason`` (worded as ``touchlab follow``'s: its steps count
+    contacts, the first one made by ``reset``).
 
     Gymnasium's ``SyncVectorEnv`` and ``AsyncVectorEnv`` both work. With a sensor that renders
     through MuJoCo's EGL (``sensor.height_source=depth_camera``) a forked worker hangs if its parent
