@@ -1,4 +1,4 @@
-# touchlab calibrate: fit tactip_sim's constants to the soft-pad reference tactip_flex (DESIGN.md §3).
+# touchlab calibrate: fit tactip_sim's constants to the soft-pad reference tactip_flex (docs/design.md).
 # The same presses, slides and whole taps on the disk edge go through both sensors; their
 # pin-displacement fields are compared and the constants in `fit` searched (bounded Powell) to match them.
 #   touchlab calibrate                      # fits, logs to MLflow, writes the values into conf/sensor/tactip_sim.yaml

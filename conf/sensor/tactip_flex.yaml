@@ -1,4 +1,4 @@
-# Reference TacTip (DESIGN.md §3): the skin as a MuJoCo flex shell (127 pin vertices inside a pinned
+# Reference TacTip (docs/design.md): the skin as a MuJoCo flex shell (127 pin vertices inside a pinned
 # ring) over a gel of vertex springs, pressed onto the object's collision geometry. Slow (about a
 # second per tap); `touchlab calibrate` fits tactip_sim to it. Same image type and camera keys.
 _target_: touchlab.sensor.tactip_flex.TactipFlex

@@ -1,4 +1,4 @@
-# Fast phenomenological TacTip (DESIGN.md §3): rigid hemispherical pad, 127 pins, membrane
+# Fast phenomenological TacTip (docs/design.md): rigid hemispherical pad, 127 pins, membrane
 # smoothing, friction-limited shear, pinhole camera. A sensor variant is a copy of this file.
 # calibration: calibrated to tactip_flex by touchlab calibrate on 2026-12-13 (MLflow run 0b05d15afa164cf8909d6afa2ee4e6de): mean pin-field cosine 0.957 -> 0.957; fitted shear_max_mm, shear_length_mm (bounds and contacts: conf/calibrate.yaml)
 _target_: touchlab.sensor.tactip_sim.TactipSim

@@ -1,8 +1,7 @@
 """touchlab: tactile-robotics experiments with a simulated TacTip, edge-pose CNNs and contour following."""
-import os
+from touchlab.render_backend import choose_mujoco_gl
 
-# MuJoCo reads MUJOCO_GL at import time; default to headless EGL before anything imports mujoco.
-os.environ.setdefault("MUJOCO_GL", "egl")
-os.environ.setdefault("PYOPENGL_PLATFORM", os.environ["MUJOCO_GL"])
+# MuJoCo reads MUJOCO_GL at import time: choose the backend before anything imports mujoco.
+choose_mujoco_gl()
 
 __version__ = "0.1.0"

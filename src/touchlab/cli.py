@@ -5,7 +5,7 @@ import gc
 import importlib
 import sys
 
-from touchlab.config import CONF_DIR, JOB_MODULES, JOBS, check_overrides
+from touchlab.config import CONF_DIR, JOB_MODULES, JOBS, USER_CONF_DEFAULT, USER_CONF_ENV, check_overrides, user_searchpath_override
 from touchlab import interrupts
 from touchlab.errors import TouchlabError
 
@@ -14,6 +14,7 @@ USAGE = f"""usage: touchlab JOB [key=value ...] [-m]   (Hydra overrides; -m runs
 
 jobs: {', '.join(JOBS)}
 configs: {CONF_DIR}
+your own options (new <group>/<name>.yaml files): --config-dir DIR, ${USER_CONF_ENV}=DIR or ./{USER_CONF_DEFAULT}
 """
 
 
@@ -56,7 +57,7 @@ def run_job(job: str, argv: list[str]) -> int:
             _freeze_for_exit()  # in a sweep's worker, this job may be its last
 
     saved = sys.argv
-    sys.argv = [f"touchlab-{job}", *argv]
+    sys.argv = [f"touchlab-{job}", *argv, *user_searchpath_override(argv)]
     try:
         _app()
     finally:
@@ -99,8 +100,27 @@ def check_sweep_servers(job: str, argv: list[str]) -> None:
             check_store(uri)
 
 
+def take_config_dir(argv: list[str]) -> list[str]:
+    """Hydra's ``--config-dir DIR`` (``-cd DIR``) becomes ``$TOUCHLAB_CONF``: the user's config folder for
+    the override checks, this job and any process it starts; the rest of ``argv`` is returned."""
+    import os
+
+    rest, i = [], 0
+    while i < len(argv):
+        arg = argv[i]
+        if arg in ("--config-dir", "-cd") and i + 1 < len(argv):
+            os.environ[USER_CONF_ENV], i = argv[i + 1], i + 2
+            continue
+        if arg.startswith("--config-dir="):
+            os.environ[USER_CONF_ENV] = arg.split("=", 1)[1]
+        else:
+            rest.append(arg)
+        i += 1
+    return rest
+
+
 def main(argv: list[str] | None = None) -> int:
-    argv = list(sys.argv[1:] if argv is None else argv)
+    argv = take_config_dir(list(sys.argv[1:] if argv is None else argv))
     if not argv or argv[0] in {"-h", "--help", "help"}:
         print(USAGE)
         return 0

@@ -6,6 +6,7 @@ import json
 from fnmatch import fnmatch
 import os
 from functools import lru_cache
+from importlib import resources
 from pathlib import Path
 from typing import Any
 
@@ -19,15 +20,54 @@ if not OmegaConf.has_resolver("tl.abspath"):
     OmegaConf.register_new_resolver("tl.abspath", lambda p: str(Path(p).expanduser().resolve()))
 
 
-def _find_conf_dir() -> Path:
-    env = os.environ.get("TOUCHLAB_CONF")
-    if env:
-        return Path(env).resolve()
-    # src/touchlab/config.py -> repository root /conf (editable install or source checkout).
+def _packaged_conf_dir() -> Path:
+    """The configs shipped with touchlab: ``touchlab/conf`` in an installed wheel, else the checkout's ``conf/``.
+
+    pyproject.toml ships the repository's top-level ``conf/`` as the package data ``touchlab.conf``;
+    an editable install or ``PYTHONPATH=src`` runs from the checkout, where it is ``<repo>/conf``.
+    """
+    installed = Path(str(resources.files("touchlab") / "conf"))
+    if installed.is_dir():
+        return installed.resolve()
     return (Path(__file__).resolve().parents[2] / "conf").resolve()
 
 
-CONF_DIR: Path = _find_conf_dir()
+CONF_DIR: Path = _packaged_conf_dir()
+
+USER_CONF_ENV = "TOUCHLAB_CONF"
+USER_CONF_DEFAULT = "touchlab_conf"  # a folder of this name where a job runs is the user's config folder
+
+
+def user_conf_dir() -> Path | None:
+    """The user's own config folder, layered over the packaged one; None when there is none.
+
+    ``$TOUCHLAB_CONF`` when set (``touchlab JOB --config-dir DIR`` sets it for the job), else
+    ``./touchlab_conf`` when that folder exists. Its ``<group>/<option>.yaml`` files add options
+    (``sensor=tactip_sim_calibrated``, ``+experiment=mine``); a packaged file of the same name wins,
+    as with Hydra's ``--config-dir``.
+    """
+    env = os.environ.get(USER_CONF_ENV)
+    if env:
+        return Path(env).expanduser().resolve()
+    local = Path(USER_CONF_DEFAULT).resolve()
+    return local if local.is_dir() else None
+
+
+def conf_dirs() -> list[Path]:
+    """Every folder options are read from: the packaged configs, then the user's folder if any."""
+    user = user_conf_dir()
+    return [CONF_DIR] + ([user] if user is not None and user != CONF_DIR and user.is_dir() else [])
+
+
+def user_searchpath_override(overrides: list[str]) -> list[str]:
+    """``hydra.searchpath=[file://USER]`` for the user's folder, unless the overrides set a search path."""
+    user = user_conf_dir()
+    if user is None or user == CONF_DIR or any(o.startswith("hydra.searchpath") for o in overrides):
+        return []
+    if not user.is_dir():
+        raise TouchlabError(f"{USER_CONF_ENV}={user}: no such folder; create it or unset {USER_CONF_ENV}")
+    return [f"hydra.searchpath=[file://{user.as_posix()}]"]
+
 
 JOBS = ("show", "collect", "import", "train", "evaluate", "follow", "reproduce", "report", "calibrate")
 JOB_MODULES = {"import": "import_data"}  # job names that are Python keywords
@@ -53,7 +93,8 @@ def compose(job: str, overrides: list[str] | None = None) -> DictConfig:
     overrides = list(overrides or [])
     check_group_choices(overrides)
     with initialize_config_dir(config_dir=str(CONF_DIR), version_base="1.3", job_name=job):
-        return hydra_compose(config_name=job, overrides=overrides, return_hydra_config=True)
+        return hydra_compose(config_name=job, overrides=overrides + user_searchpath_override(overrides),
+                             return_hydra_config=True)
 
 
 def check_overrides(job: str, overrides: list[str]) -> None:
@@ -76,7 +117,7 @@ def check_overrides(job: str, overrides: list[str]) -> None:
     except HydraException as exc:
         raise TouchlabError(f"could not parse the overrides {items}: {exc}") from None
     groups = set(config_groups())
-    reference = _reference(job, _first_choices(parsed))  # checks every group option, sweeps included
+    reference = _reference(job, _first_choices(parsed), str(user_conf_dir()))  # checks every group option, sweeps included
     for override in parsed:
         key = override.key_or_group
         if key.startswith("hydra") or key in groups or override.package or override.is_delete():
@@ -122,7 +163,7 @@ def tracking_uris(job: str, overrides: list[str]) -> list[str]:
         return []
     if "tracking.uri" in given:
         return [str(uri) for uri in given["tracking.uri"]]
-    cfg = OmegaConf.create(_reference(job, _first_choices(parsed)))  # the composition check_overrides made
+    cfg = OmegaConf.create(_reference(job, _first_choices(parsed), str(user_conf_dir())))  # the composition check_overrides made
     uri = OmegaConf.select(cfg, "tracking.uri")
     return [str(uri)] if uri is not None and cfg.tracking.get("enabled", True) else []
 
@@ -164,8 +205,10 @@ def _option_name(override: Any, value: Any) -> str:
 
 
 @lru_cache(maxsize=32)
-def _reference(job: str, choices: tuple[str, ...]) -> dict[str, Any]:
-    """The job's config with only the group choices applied, as plain containers (hydra section dropped)."""
+def _reference(job: str, choices: tuple[str, ...], user_conf: str) -> dict[str, Any]:
+    """The job's config with only the group choices applied, as plain containers (hydra section dropped).
+
+    ``user_conf`` (the user's config folder) is part of the cache key only."""
     from hydra.errors import HydraException
 
     try:

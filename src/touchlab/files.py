@@ -49,34 +49,34 @@ def save_figure(fig: Any, path: str | Path, **kwargs: Any) -> Path:
 
 
 class ExclusiveLock:
-    """An advisory ``flock`` on ``path`` (created if missing) held by one process at a time.
+    """An exclusive lock on ``path`` (created if missing) held by one process at a time (``filelock``).
 
-    The kernel drops it when the holder exits, however it dies, so a killed job never leaves a
-    stale lock. A second taker gets ``busy`` as a TouchlabError at once instead of waiting.
+    The operating system drops it when the holder exits, however it dies (``flock`` on Linux and
+    macOS, ``msvcrt`` locking on Windows), so a killed job never leaves a stale lock. A second taker
+    gets ``busy`` as a TouchlabError at once instead of waiting.
     """
 
     def __init__(self, path: str | Path, busy: str) -> None:
         self.path, self.busy = Path(path), busy
-        self._fd: int | None = None
+        self._lock: Any = None
 
     def acquire(self) -> "ExclusiveLock":
-        import fcntl
+        from filelock import FileLock, Timeout
 
         from touchlab.errors import TouchlabError
 
-        fd = os.open(self.path, os.O_RDWR | os.O_CREAT, 0o644)
+        lock = FileLock(self.path, timeout=0)
         try:
-            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
-        except BlockingIOError:
-            os.close(fd)
+            lock.acquire()
+        except Timeout:
             raise TouchlabError(self.busy) from None
-        self._fd = fd
+        self._lock = lock
         return self
 
     def release(self) -> None:
-        if self._fd is not None:
-            os.close(self._fd)
-            self._fd = None
+        if self._lock is not None:
+            self._lock.release()
+            self._lock = None
 
     def __enter__(self) -> "ExclusiveLock":
         return self.acquire()

@@ -20,7 +20,7 @@ from hydra.errors import InstantiationException
 from hydra.utils import instantiate
 from omegaconf import DictConfig, OmegaConf
 
-from touchlab.config import CONF_DIR
+from touchlab.config import conf_dirs
 from touchlab.errors import TouchlabError
 
 log = logging.getLogger(__name__)
@@ -138,18 +138,59 @@ def load_plugins(reload: bool = False) -> list[PluginStatus]:
 
 
 def available_options(group: str) -> list[str]:
-    """Every option of a config group: the built-in YAMLs plus those plugins stored."""
-    options = {p.stem for p in (CONF_DIR / group).glob("*.yaml")}
-    repo = ConfigStore.instance().repo
-    for part in group.split("/"):
-        repo = repo.get(part, {}) if isinstance(repo, dict) else {}
-    options |= {name.removesuffix(".yaml") for name, node in repo.items() if not isinstance(node, dict)}
+    """Every option of a config group: the packaged YAMLs, the user's config folder's and those plugins stored."""
+    options = {p.stem for root in conf_dirs() for p in (root / group).glob("*.yaml")}
+    options |= set(_stored_options(group))
     return sorted(options)
 
 
+def _stored_options(group: str) -> dict[str, Any]:
+    """The options plugins stored in Hydra's ConfigStore for ``group``: name -> its config node."""
+    repo = ConfigStore.instance().repo
+    for part in group.split("/"):
+        repo = repo.get(part, {}) if isinstance(repo, dict) else {}
+    return {name.removesuffix(".yaml"): node.node for name, node in repo.items() if not isinstance(node, dict)}
+
+
 def config_groups() -> list[str]:
-    """The plugin config groups (one per kind) plus the other top-level groups in ``conf/``."""
-    groups = {p.name for p in CONF_DIR.iterdir() if p.is_dir() and p.name not in {"hydra"}}
+    """The plugin config groups (one per kind) plus the other top-level groups of the config folders."""
+    groups = {p.name for root in conf_dirs() for p in root.iterdir()
+              if p.is_dir() and not p.name.startswith(("_", "."))}
     groups |= {g for g in ConfigStore.instance().repo if isinstance(ConfigStore.instance().repo[g], dict)}
     groups.discard("hydra")
     return sorted(groups)
+
+
+def option_problem(group: str, option: str) -> str | None:
+    """Why ``group=option`` cannot be built, or None: every ``_target_`` in it must import (nothing is built)."""
+    from hydra.utils import get_object
+
+    node = _option_node(group, option)
+    if node is None:
+        return None
+    for target in _targets(OmegaConf.to_container(node, resolve=False)):
+        try:
+            get_object(target)
+        except Exception as exc:  # noqa: BLE001 - whatever stops the import is the reason shown
+            cause = exc.__cause__ or exc
+            return f"_target_ {target}: {type(cause).__name__}: {cause}"
+    return None
+
+
+def _option_node(group: str, option: str) -> Any:
+    """The option's YAML as written (a file of a config folder, else what a plugin stored)."""
+    for root in conf_dirs():
+        path = root / group / f"{option}.yaml"
+        if path.is_file():
+            return OmegaConf.load(path)
+    return _stored_options(group).get(option)
+
+
+def _targets(tree: Any) -> list[str]:
+    """Every ``_target_`` string in a config tree (nested ones included; interpolations skipped)."""
+    if isinstance(tree, dict):
+        own = [tree["_target_"]] if isinstance(tree.get("_target_"), str) and "${" not in tree["_target_"] else []
+        return own + [t for key, value in tree.items() if key != "_target_" for t in _targets(value)]
+    if isinstance(tree, list):
+        return [t for value in tree for t in _targets(value)]
+    return []

@@ -138,14 +138,10 @@ def run_dir() -> Path:
 
 
 def _process_alive(pid: int) -> bool:
-    """Whether a process ``pid`` exists on this host (signal 0 checks without sending anything)."""
-    try:
-        os.kill(pid, 0)
-    except ProcessLookupError:
-        return False
-    except PermissionError:  # it exists, under another user
-        return True
-    return True
+    """Whether a process ``pid`` exists on this host (any user's; Linux, macOS and Windows alike)."""
+    import psutil
+
+    return psutil.pid_exists(pid)
 
 
 def fail_dead_runs(experiment_id: str, job: str) -> list[str]:

@@ -1,4 +1,4 @@
-"""The reference TacTip (DESIGN.md §3): the pad's skin as a MuJoCo flex shell pressed onto the object.
+"""The reference TacTip (docs/design.md): the pad's skin as a MuJoCo flex shell pressed onto the object.
 
 The skin is a dim-2 flex whose free vertices are the 127 pins (the 6-ring lattice of
 ``tactip_sim``) inside one more ring pinned to the sensor body. Its stretch elasticity is the

@@ -1,4 +1,4 @@
-"""Fast simulated TacTip (DESIGN.md §3): rigid hemispherical pad, 127 pins, membrane, shear, camera.
+"""Fast simulated TacTip (docs/design.md): rigid hemispherical pad, 127 pins, membrane, shear, camera.
 
 Each frame: sample the object's height under the pad on a grid in the sensor frame (from the
 object's height raster, or from the world's orthographic depth camera), take the penetration of the
