@@ -156,3 +156,45 @@ def test_pin_bayes_errors():
         model.fit(np.zeros((2, 128, 128), np.uint8), np.zeros((2, 2)))
     with pytest.raises(TouchlabError, match="estimate"):
         PinBayes(estimate="median")
+
+
+PIN_BAYES_CFG = {"_target_": "touchlab.model.pin_bayes.PinBayes", "name": "pin_bayes", "r_classes": 6,
+                 "theta_classes": 6, "bins": 6, "estimate": "map"}
+
+
+def fitted_pin_bayes() -> PinBayes:
+    images, labels = pin_data(80, seed=5)
+    return PinBayes(r_classes=6, theta_classes=6, bins=6).fit(images, labels)
+
+
+def test_model_files_hold_only_tensors_and_plain_containers(tmp_path):
+    """Both kinds of model load with weights_only=True and predict as before; the config is kept as given."""
+    images = pin_data(6, seed=7)[0]
+    bayes = fitted_pin_bayes()
+    path = save_model(bayes, PIN_BAYES_CFG, tmp_path / "bayes.pt")
+    payload = torch.load(path, weights_only=True)
+    assert payload["format"] == 2 and payload["config"] == PIN_BAYES_CFG
+    assert all(isinstance(v, torch.Tensor) for v in payload["arrays"].values())
+    np.testing.assert_array_equal(load_model(path).predict(images), bayes.predict(images))
+    cnn_cfg = {"_target_": "touchlab.model.cnn.CnnA", "name": "cnn_a", "conv_channels": [4, 4], "dense": 8,
+               "image_size": [32, 32]}
+    cnn_path = save_model(constant_cnn(1.5, -3.0), cnn_cfg, tmp_path / "cnn.pt")
+    assert torch.load(cnn_path, weights_only=True)["config"] == cnn_cfg
+    np.testing.assert_allclose(load_model(cnn_path).predict(np.zeros((2, 32, 32), np.uint8)), [[1.5, -3.0]] * 2)
+
+
+def test_a_pickled_model_file_is_refused_and_the_converted_one_loads(tmp_path, capsys):
+    from touchlab.cli import main
+
+    bayes = fitted_pin_bayes()
+    old = tmp_path / "old.pt"
+    torch.save({"format": 1, "touchlab_version": "0.1.0", "config": PIN_BAYES_CFG, "object": bayes}, old)
+    with pytest.raises(TouchlabError, match=rf"{old} holds pickled Python objects.*`touchlab convert-model {old}`"):
+        load_model(old)
+    assert main(["convert-model", str(old), str(tmp_path / "new.pt")]) == 0
+    out = capsys.readouterr().out
+    assert f"unpickled {old}" in out and str(tmp_path / "new.pt") in out and "weights_only=True" in out
+    images = pin_data(6, seed=7)[0]
+    np.testing.assert_array_equal(load_model(tmp_path / "new.pt").predict(images), bayes.predict(images))
+    assert main(["convert-model", str(old)]) == 0  # in place by default
+    assert torch.load(old, weights_only=True)["format"] == 2

@@ -11,6 +11,7 @@ from touchlab.errors import TouchlabError
 
 USAGE = f"""usage: touchlab JOB [key=value ...] [-m]   (Hydra overrides; -m runs a multirun sweep)
        touchlab plugins                       (installed plugins and every config option)
+       touchlab convert-model OLD.pt [NEW.pt] (rewrite an older, pickled model file in the safe format)
 
 jobs: {', '.join(JOBS)}
 configs: {CONF_DIR}
@@ -126,13 +127,17 @@ def main(argv: list[str] | None = None) -> int:
         return 0
     job, rest = argv[0], argv[1:]
     try:
+        if job == "convert-model":
+            from touchlab.model.convert import main as convert_main
+
+            return convert_main(rest)
         if job == "plugins":
             from touchlab.jobs.plugins import print_plugins
 
             print_plugins()
             return 0
         if job not in JOBS:
-            raise TouchlabError(f"unknown job {job!r}; jobs are: {', '.join(JOBS)}, plugins")
+            raise TouchlabError(f"unknown job {job!r}; jobs are: {', '.join(JOBS)}, plugins, convert-model")
         from touchlab.plugins import load_plugins
 
         load_plugins()

@@ -90,7 +90,7 @@ class MultirunParent(Callback):
         except InterpolationResolutionError:
             sweep_dir = ""
         fail_dead_runs(self.experiment_id, "multirun")
-        run = client.create_run(self.experiment_id, run_name=self.run_name or f"{job}-multirun", tags={
+        run = client.create_run(self.experiment_id, run_name=self.run_name or sweep_name(job, overrides), tags={
             "touchlab.job": "multirun",  # not a run of the job itself: reports of ``job`` runs skip it
             "touchlab.pid": str(os.getpid()),
             "touchlab.host": socket.gethostname(),
@@ -142,6 +142,15 @@ class MultirunParent(Callback):
             os.environ[PARENT_RUN_ENV] = self._previous_env
         print(f"[touchlab] multirun parent {run_id} ({final}): {len(children)} child runs, "
               f"{len(failed)} not finished", file=sys.stderr)
+
+
+def sweep_name(job: str, overrides: list[str]) -> str:
+    """A multirun parent's name, after what it sweeps: ``follow-multirun: object=disk,brick r_init_mm=-2,3``."""
+    from hydra.core.override_parser.overrides_parser import OverridesParser
+
+    parsed = OverridesParser.create().parse_overrides(overrides)
+    swept = [o.input_line for o in parsed if o.is_sweep_override() and not o.key_or_group.startswith("hydra")]
+    return f"{job}-multirun" + (f": {' '.join(swept)}" if swept else "")
 
 
 def _is_fresh_sqlite(uri: str) -> bool:

@@ -29,6 +29,9 @@ PARENT_TOKEN_ENV = "TOUCHLAB_PARENT_TOKEN"  # set while the parent run is being 
 PARENT_WAIT_S = 120.0  # how long a job waits for a parent run that is being created
 local_parents: dict[str, str] = {}  # sweep token -> parent run id, for jobs run in the launching process
 MAX_PARAM_LENGTH = 500
+# MLflow 3's UI opens an experiment of this kind on its runs table (not the GenAI traces view)
+EXPERIMENT_KIND_TAG, EXPERIMENT_KIND = "mlflow.experimentKind", "custom_model_development"
+MAX_RUN_NAME = 250
 
 
 def flatten_config(cfg: DictConfig | dict, prefix: str = "") -> dict[str, Any]:
@@ -73,7 +76,8 @@ def configure(cfg: DictConfig) -> str:
 def ensure_experiment(name: str, uri: str) -> str:
     """The id of experiment ``name`` in the store at ``uri``, created if missing.
 
-    A local SQLite store keeps its artifacts beside the database (``<db folder>/mlartifacts/<experiment name>``);
+    The experiment is tagged ``mlflow.experimentKind=custom_model_development``, so the MLflow UI
+    opens it on its training-runs table. A local SQLite store keeps its artifacts beside the database (``<db folder>/mlartifacts/<experiment name>``);
     MLflow's own default is ``./mlruns`` of whatever folder a job was started from, which scatters
     one store's artifacts over every launch directory. A server chooses its own artifact root.
     """
@@ -83,17 +87,54 @@ def ensure_experiment(name: str, uri: str) -> str:
     client = MlflowClient(uri)
     found = client.get_experiment_by_name(name)
     if found is not None:
+        if EXPERIMENT_KIND_TAG not in found.tags:  # made before touchlab tagged its experiments
+            client.set_experiment_tag(found.experiment_id, EXPERIMENT_KIND_TAG, EXPERIMENT_KIND)
         return found.experiment_id
     location = None
     if uri.startswith("sqlite:///"):
         location = (Path(uri.removeprefix("sqlite:///")).parent / "mlartifacts" / name).resolve().as_uri()
     try:
-        return client.create_experiment(name, artifact_location=location)
+        return client.create_experiment(name, artifact_location=location, tags={EXPERIMENT_KIND_TAG: EXPERIMENT_KIND})
     except MlflowException:  # created meanwhile by a parallel job of the same sweep
         found = client.get_experiment_by_name(name)
         if found is None:
             raise
         return found.experiment_id
+
+
+def task_overrides(cfg: DictConfig) -> list[str]:
+    """The job's command-line overrides (``object=star5``, ``step_mm=6``); [] outside a Hydra app."""
+    from hydra.core.hydra_config import HydraConfig
+
+    if HydraConfig.initialized():
+        return list(HydraConfig.get().overrides.task)
+    node = OmegaConf.select(cfg, "hydra.overrides.task", default=None)
+    return list(node) if node is not None else []
+
+
+def name_with_overrides(base: str, overrides: list[str]) -> str:
+    """``base`` followed by the overrides it does not already name: ``follow-star5-tap-oracle-step_mm=6``.
+
+    An override whose value is already a part of ``base`` (``object=star5`` above) is left out, as
+    are ``tracking.*`` and ``hydra.*``; a path is shortened to its last part. At most 250 characters.
+    """
+    parts = base.split("-")
+    extra = []
+    for override in overrides:
+        key, sep, value = override.lstrip("+~").partition("=")
+        if not sep or key.startswith(("tracking.", "hydra.")) or key == "label":
+            continue
+        value = value.rstrip("/").rsplit("/", 1)[-1] if "/" in value and "," not in value else value
+        item = f"{key}={value}"
+        if value not in parts and item not in parts:
+            extra.append(item)
+    return "-".join([base, *extra])[:MAX_RUN_NAME]
+
+
+def run_name_for(cfg: DictConfig, base: str) -> str:
+    """A run's name: the config's ``label`` when one is set, else ``base`` with the job's overrides."""
+    label = cfg.get("label") if isinstance(cfg, DictConfig) else None
+    return str(label) if label else name_with_overrides(base, task_overrides(cfg))
 
 
 def _check_server(uri: str) -> None:
@@ -230,6 +271,7 @@ def tracked_run(cfg: DictConfig, job: str, run_name: str | None = None,
     ends it FAILED (:func:`fail_dead_runs`). Inside another active run (a ``reproduce`` step) the
     run is nested under it. ``run_id`` reopens an existing run (a resumed training) instead of
     starting one: only params it does not have yet are logged, since MLflow params are write-once.
+    The run is named ``run_name`` with the job's command-line overrides (:func:`run_name_for`).
     """
     if not cfg.tracking.get("enabled", True):
         yield None
@@ -252,7 +294,8 @@ def tracked_run(cfg: DictConfig, job: str, run_name: str | None = None,
         if "touchlab.failure" in run.data.tags:  # the kill it resumes after is no longer its outcome
             mlflow.delete_tag("touchlab.failure")
     else:
-        run = mlflow.start_run(run_name=run_name or job, tags=tags, nested=nested)
+        name = run_name or job
+        run = mlflow.start_run(run_name=name if nested else run_name_for(cfg, name), tags=tags, nested=nested)
     status = "FAILED"
     try:
         params = flatten_config(cfg)

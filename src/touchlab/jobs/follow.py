@@ -34,7 +34,7 @@ from touchlab.follow import (
 from touchlab.motion import Slide, Tap
 from touchlab.plugins import build, build_kind
 from touchlab.rig import build_rig
-from touchlab.tracking import log_figure, run_dir, tracked_run
+from touchlab.tracking import log_figure, run_dir, run_name_for, tracked_run
 from touchlab.validate import check_number, check_optional
 
 MM = 1e-3
@@ -98,7 +98,8 @@ def build_sensing(cfg: DictConfig) -> TapSensing | SlideSensing:
 
 
 def run_label(cfg: DictConfig) -> str:
-    return str(cfg.label or f"follow-{cfg.object.name}-{cfg.motion.name}-{cfg.perception}")
+    """``label``, else ``follow-<object>-<motion>-<perception>`` and the command line's other overrides."""
+    return run_name_for(cfg, f"follow-{cfg.object.name}-{cfg.motion.name}-{cfg.perception}")
 
 
 def run(cfg: DictConfig) -> dict[str, float]:

@@ -43,6 +43,9 @@ class PinBayes(EdgePoseModel):
         self._detector = _blob_detector(*self._blob)
         self.reference: np.ndarray | None = None
 
+    FITTED = ("reference", "r_edges", "theta_edges", "class_centres", "feature_low", "feature_width",
+              "log_likelihood", "class_seen")
+
     def __getstate__(self) -> dict:
         state = self.__dict__.copy()
         del state["_detector"]  # an OpenCV object does not pickle; rebuilt from its parameters
@@ -51,6 +54,20 @@ class PinBayes(EdgePoseModel):
     def __setstate__(self, state: dict) -> None:
         self.__dict__.update(state)
         self._detector = _blob_detector(*self._blob)
+
+    def state_dict(self) -> dict[str, np.ndarray]:
+        """What ``fit`` learned, as arrays only (the constructor's arguments are the model config)."""
+        if not hasattr(self, "log_likelihood"):
+            raise TouchlabError(f"{self.name} is not fitted; call fit(images, labels) first")
+        return {key: np.asarray(getattr(self, key)) for key in self.FITTED}
+
+    def load_state_dict(self, state: dict[str, np.ndarray]) -> None:
+        """Restore what :meth:`state_dict` returned (a model built from the same config)."""
+        missing = [key for key in self.FITTED if key not in state]
+        if missing:
+            raise TouchlabError(f"{self.name}: the saved state lacks {', '.join(missing)}")
+        for key in self.FITTED:
+            setattr(self, key, np.asarray(state[key]))
 
     def detect_pins(self, image: np.ndarray) -> np.ndarray:
         """Centres ``[P, 2]`` (x, y pixels) of the bright pins in one uint8 image."""
