@@ -22,7 +22,9 @@ decay: 1.0e-6              # Keras semantics: lr / (1 + decay · iterations)
 shift_augmentation: null   # fraction of the image (0.02 = the paper's 0–2 %); null = the model's default (on for cnn_b)
 ema_decay: null            # e.g. 0.999: keep an exponential moving average of the weights (validated, saved)
 accelerator: auto          # CPU here, GPU when present
-threads: null              # torch intra-op threads (null = all cores)
+threads: null              # torch intra-op threads (null = all cores; 1 with deterministic=true)
+deterministic: false       # true: bit-identical weights for the same data, seed and machine (deterministic
+                           # torch algorithms, seeded shuffling, a fixed thread count)
 log_mlflow_model: true     # also log the best model as an MLflow pytorch model
 resume: false              # true: checkpoint into checkpoint_dir and continue a killed training from its
                            # last.ckpt in the same MLflow run (rerun with the same overrides); the folder

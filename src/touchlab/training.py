@@ -132,12 +132,14 @@ def make_trainer(
     checkpoint_dir: str | Path | None = None,
     accelerator: str = "auto",
     ema_decay: float | None = None,
+    deterministic: bool = False,
     **kwargs: Any,
 ) -> pl.Trainer:
     """A Trainer with early stopping and best/last checkpoints on ``val_loss``, written atomically.
 
     With ``ema_decay`` the weights validated, checkpointed and kept are an exponential moving average
-    of the trained ones, updated every step.
+    of the trained ones, updated every step. ``deterministic`` makes torch use only deterministic
+    algorithms (Lightning's ``deterministic=True``).
     """
     callbacks = [
         EarlyStopping(monitor="val_loss", patience=patience, mode="min"),
@@ -148,7 +150,7 @@ def make_trainer(
     options: dict[str, Any] = dict(
         max_epochs=max_epochs, accelerator=accelerator, devices=1, logger=logger, callbacks=callbacks,
         enable_progress_bar=False, enable_model_summary=False, log_every_n_steps=10,
-        plugins=[AtomicCheckpointIO()],
+        plugins=[AtomicCheckpointIO()], deterministic=bool(deterministic),
     )
     options.update(kwargs)
     return pl.Trainer(**options)

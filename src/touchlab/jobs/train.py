@@ -132,7 +132,7 @@ def fit_torch(model: TorchEdgePoseModel, data: TactileDataset, train_taps: np.nd
                             run_id=mlrun.info.run_id)
     trainer = make_trainer(int(cfg.max_epochs), patience=int(cfg.patience), logger=logger,
                            checkpoint_dir=checkpoints, accelerator=str(cfg.accelerator),
-                           ema_decay=cfg.get("ema_decay"))
+                           ema_decay=cfg.get("ema_decay"), deterministic=bool(cfg.get("deterministic", False)))
     trainer.callbacks.append(_EpochReport())
     seed = int(cfg.seed)
     pl.seed_everything(seed, workers=True, verbose=False)
@@ -153,6 +153,9 @@ def fit_torch(model: TorchEdgePoseModel, data: TactileDataset, train_taps: np.nd
                    "best_val_loss": float(score) if score is not None else float("nan")}
 
 
+DETERMINISTIC_THREADS = 1  # deterministic=true with threads=null: one intra-op thread, whatever the machine's load
+
+
 def validate(cfg: DictConfig) -> None:
     """Every numeric key of the job in its allowed range, before the dataset is opened."""
     check_number("val_fraction", cfg.val_fraction, 0, 1, open_lo=True, open_hi=True)
@@ -169,8 +172,10 @@ def validate(cfg: DictConfig) -> None:
 
 def run(cfg: DictConfig) -> Path:
     validate(cfg)
-    if cfg.get("threads"):
-        torch.set_num_threads(int(cfg.threads))
+    threads = cfg.get("threads") or (DETERMINISTIC_THREADS if cfg.get("deterministic") else None)
+    if threads:
+        torch.set_num_threads(int(threads))
+    pl.seed_everything(int(cfg.seed), workers=True, verbose=False)  # the model's initial weights too
     path = training_path(cfg)
     out = run_dir()
     out.mkdir(parents=True, exist_ok=True)
