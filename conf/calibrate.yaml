@@ -1,7 +1,9 @@
 # touchlab calibrate: fit tactip_sim's constants to the soft-pad reference tactip_flex (docs/design.md).
 # The same presses, slides and whole taps on the disk edge go through both sensors; their
 # pin-displacement fields are compared and the constants in `fit` searched (bounded Powell) to match them.
-#   touchlab calibrate                      # fits, logs to MLflow, writes the values into conf/sensor/tactip_sim.yaml
+#   touchlab calibrate                      # fits, logs to MLflow, writes the option tactip_sim_calibrated into
+#                                           # ./touchlab_conf/sensor/ (or $TOUCHLAB_CONF/sensor/) and the run dir
+#   touchlab collect sensor=tactip_sim_calibrated   # then uses it (from the same folder, or with --config-dir DIR)
 #   touchlab calibrate install=false        # only writes <run dir>/tactip_sim_calibrated.yaml
 defaults:
   - base
@@ -58,5 +60,6 @@ bounds:
   release_length_mm: [0.0, 5.0]
 max_evaluations: 500
 match_dot_size: false              # also set dot_radius_mm so the pins' dots at rest are as large as the reference's (images, not pin fields)
-install: true                      # also write the fitted values into conf/sensor/tactip_sim.yaml (the default)
+install: true                      # also write the option <sensor>_calibrated into the user's config folder
+install_dir: null                  # that folder (null: $TOUCHLAB_CONF, else ./touchlab_conf); never the packaged configs
 quiver_contacts: 8                 # contacts drawn in the quiver plot

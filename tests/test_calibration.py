@@ -1,7 +1,6 @@
 """Calibration of tactip_sim against a reference: the comparison, the fit, and `touchlab calibrate` end to end."""
 import csv
 import math
-import shutil
 import subprocess
 
 import mlflow
@@ -9,10 +8,10 @@ import numpy as np
 import pytest
 from omegaconf import OmegaConf
 
-from conftest import REPO, TOUCHLAB, cli_env
+from conftest import TOUCHLAB, cli_env
 from touchlab.calibration import (Contact, contact_set, cosine_similarity, fit_constants, measure_fields,
                                   relative_error, run_contact, size_ratios)
-from touchlab.config import compose
+from touchlab.config import CONF_DIR, compose
 from touchlab.errors import TouchlabError
 from touchlab.jobs import calibrate as calibrate_job
 from touchlab.motion import Tap
@@ -169,10 +168,10 @@ def test_the_fit_recovers_constants_a_reference_was_made_with(world, disk):
 
 
 @pytest.mark.integration
-def test_touchlab_calibrate_fits_logs_and_installs_the_values(tmp_path, outputs):
-    conf = tmp_path / "conf"
-    shutil.copytree(REPO / "conf", conf)
-    env = cli_env(outputs) | {"TOUCHLAB_CONF": str(conf)}
+def test_touchlab_calibrate_fits_logs_and_writes_a_new_option_not_the_package(tmp_path, outputs):
+    packaged = (CONF_DIR / "sensor" / "tactip_sim.yaml").read_bytes()
+    mine = tmp_path / "mine"  # the user's config folder, made by calibrate
+    env = cli_env(outputs) | {"TOUCHLAB_CONF": str(mine)}
     proc = subprocess.run([TOUCHLAB, "calibrate", "taps.r_mm=[-3,0]", "taps.theta_deg=[0]", "taps.depth_mm=[2.5]",
                            "taps.lift_mm=[1.0]", "slides.directions_deg=[90]", "tap_frames.r_mm=[0]",
                            "tap_frames.theta_deg=[0]", "tap_frames.hysteresis=true", "match_dot_size=true",
@@ -190,7 +189,8 @@ def test_touchlab_calibrate_fits_logs_and_installs_the_values(tmp_path, outputs)
     sigma = m["fitted_membrane_sigma_mm"]
     assert m["dot_size_ratio_after"] == pytest.approx(1.0, abs=1e-6) and m["dot_size_ratio_before"] > 1.0  # longer pins
     dots = f"dot_radius_mm: {round(m['fitted_dot_radius_mm'], 4):g}"
-    assert dots in (conf / "sensor" / "tactip_sim.yaml").read_text()
+    option = mine / "sensor" / "tactip_sim_calibrated.yaml"
+    assert dots in option.read_text()
     assert 0.5 <= sigma <= 8.0
     artifacts = {a.path for a in mlflow.MlflowClient().list_artifacts(run.info.run_id)}
     assert {"pin_fields.png", "contacts.csv", "tactip_sim_calibrated.yaml"} <= artifacts
@@ -202,11 +202,17 @@ def test_touchlab_calibrate_fits_logs_and_installs_the_values(tmp_path, outputs)
     assert [r["frame"] for r in rows[4:]] == ["", "1", "2", "3", "4", "5", "6", "7", "1", "2", "3"]
     assert all(0 < float(r["size_ratio_after"]) < 3 for r in rows if r["cosine_after"])
     assert OmegaConf.load(run_folder / "tactip_sim_calibrated.yaml").membrane_sigma_mm == pytest.approx(sigma, abs=1e-4)
-    installed = (conf / "sensor" / "tactip_sim.yaml").read_text()
-    assert f"membrane_sigma_mm: {round(sigma, 4):g}" in installed
+    installed = option.read_text()
+    assert installed == (run_folder / "tactip_sim_calibrated.yaml").read_text()  # the run keeps the same option
+    assert f"membrane_sigma_mm: {round(sigma, 4):g}" in installed and "\nname: tactip_sim_calibrated\n" in installed
     assert "# calibration: calibrated to tactip_flex" in installed and run.info.run_id in installed
     assert installed.count("# calibration:") == 1
-    installed_cfg = OmegaConf.load(conf / "sensor" / "tactip_sim.yaml")
+    installed_cfg = OmegaConf.load(option)
     assert installed_cfg.membrane_sigma_mm == pytest.approx(round(sigma, 4))
     assert installed_cfg.press_shear_length_mm == pytest.approx(round(m["fitted_press_shear_length_mm"], 4))  # a number
-    assert (REPO / "conf" / "sensor" / "tactip_sim.yaml").read_text() != installed  # only the copy changed
+    assert (CONF_DIR / "sensor" / "tactip_sim.yaml").read_bytes() == packaged  # the packaged option untouched
+    assert f"--config-dir {mine} sensor=tactip_sim_calibrated" in proc.stdout
+    with pytest.MonkeyPatch.context() as mp:  # every job now finds the option in the user's folder
+        mp.setenv("TOUCHLAB_CONF", str(mine))
+        cfg = compose("collect", ["sensor=tactip_sim_calibrated"])
+    assert cfg.sensor.name == "tactip_sim_calibrated" and cfg.sensor.membrane_sigma_mm == pytest.approx(round(sigma, 4))

@@ -105,23 +105,32 @@ def take_config_dir(argv: list[str]) -> list[str]:
     """Hydra's ``--config-dir DIR`` (``-cd DIR``) becomes ``$TOUCHLAB_CONF``: the user's config folder for
     the override checks, this job and any process it starts; the rest of ``argv`` is returned."""
     import os
+    from pathlib import Path
 
-    rest, i = [], 0
+    rest, given, i = [], None, 0
     while i < len(argv):
         arg = argv[i]
         if arg in ("--config-dir", "-cd") and i + 1 < len(argv):
-            os.environ[USER_CONF_ENV], i = argv[i + 1], i + 2
+            given, i = argv[i + 1], i + 2
             continue
         if arg.startswith("--config-dir="):
-            os.environ[USER_CONF_ENV] = arg.split("=", 1)[1]
+            given = arg.split("=", 1)[1]
         else:
             rest.append(arg)
         i += 1
+    if given is not None:
+        if not Path(given).expanduser().is_dir():
+            raise TouchlabError(f"--config-dir {given}: no such folder (it holds your own <group>/<option>.yaml files)")
+        os.environ[USER_CONF_ENV] = str(Path(given).expanduser().resolve())
     return rest
 
 
 def main(argv: list[str] | None = None) -> int:
-    argv = take_config_dir(list(sys.argv[1:] if argv is None else argv))
+    try:
+        argv = take_config_dir(list(sys.argv[1:] if argv is None else argv))
+    except TouchlabError as exc:
+        print(f"touchlab: error: {exc}", file=sys.stderr)
+        return 2
     if not argv or argv[0] in {"-h", "--help", "help"}:
         print(USAGE)
         return 0

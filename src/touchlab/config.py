@@ -62,10 +62,8 @@ def conf_dirs() -> list[Path]:
 def user_searchpath_override(overrides: list[str]) -> list[str]:
     """``hydra.searchpath=[file://USER]`` for the user's folder, unless the overrides set a search path."""
     user = user_conf_dir()
-    if user is None or user == CONF_DIR or any(o.startswith("hydra.searchpath") for o in overrides):
-        return []
-    if not user.is_dir():
-        raise TouchlabError(f"{USER_CONF_ENV}={user}: no such folder; create it or unset {USER_CONF_ENV}")
+    if user is None or user == CONF_DIR or not user.is_dir() or any(o.startswith("hydra.searchpath") for o in overrides):
+        return []  # a folder not made yet (calibrate creates it) adds nothing
     return [f"hydra.searchpath=[file://{user.as_posix()}]"]
 
 

@@ -4,10 +4,11 @@ Runs a fixed set of edge contacts (presses over r, θ and depth; slides in four 
 kept frames of whole dynamic taps, as a dataset keeps them, and optionally their way-up − way-down
 differences) through ``reference``
 (``tactip_flex``) once and through ``sensor`` (``tactip_sim``) for every trial set of constants,
-compares the pin-displacement fields, keeps the constants that match best and writes them to a
-YAML (and, with ``install=true``, into the sensor's own config file, which every job uses by
-default). Before/after similarities, per-contact numbers and a quiver plot of
-the fields go to MLflow.
+compares the pin-displacement fields, keeps the constants that match best and writes them as a new
+sensor option, ``<sensor>_calibrated``, into the run folder and (with ``install=true``) into the
+user's config folder (``$TOUCHLAB_CONF``, else ``./touchlab_conf``), where every job finds it as
+``sensor=<sensor>_calibrated``. The packaged configs are never written. Before/after similarities,
+per-contact numbers and a quiver plot of the fields go to MLflow.
 """
 from __future__ import annotations
 
@@ -24,7 +25,7 @@ from tqdm import tqdm
 
 from touchlab.calibration import (Contact, contact_set, fit_constants, measure_fields, relative_error, similarities,
                                   size_ratios)
-from touchlab.config import CONF_DIR
+from touchlab.config import USER_CONF_DEFAULT, USER_CONF_ENV, conf_dirs, user_conf_dir
 from touchlab.errors import TouchlabError
 from touchlab.files import atomic_open, atomic_write_text
 from touchlab.motion import Tap
@@ -167,7 +168,8 @@ def run(cfg: DictConfig) -> dict[str, float]:
         metrics.update({f"fitted_{k}": v for k, v in values.items()})
         metrics.update({"evaluations": float(fit.evaluations), "reference_seconds": reference_seconds,
                         "reference_contacts_per_s": len(contacts) / reference_seconds})
-        yaml_path = write_calibrated_yaml(cfg, values, metrics, out, mlrun)
+        option_text = calibrated_option(cfg, values, metrics, mlrun)
+        yaml_path = atomic_write_text(out / f"{option_name(cfg)}.yaml", option_text)
         _write_contacts_csv(out / "contacts.csv", contacts, cos_before, cos_after, size_before, size_after)
         from touchlab.plots import pin_field_quiver
 
@@ -178,7 +180,7 @@ def run(cfg: DictConfig) -> dict[str, float]:
         if panels:
             fig = pin_field_quiver(reference_pins, panels, rig.sensor.image_shape, scale=2.0)
             log_figure(fig, "pin_fields.png", local_dir=out)
-        installed = install(cfg, values, metrics, mlrun) if cfg.install else None
+        installed = install(cfg, option_text) if cfg.install else None
         if mlrun is not None:
             import mlflow
 
@@ -208,7 +210,14 @@ def run(cfg: DictConfig) -> dict[str, float]:
           f"{metrics['size_ratio_after']:.2f} after {fit.evaluations} trials; dot size at rest "
           f"{metrics['dot_size_ratio_before']:.3f} -> {metrics['dot_size_ratio_after']:.3f} of the reference's")
     print("[touchlab calibrate] fitted: " + ", ".join(f"{k}={v:.4g}" for k, v in values.items()))
-    print(f"[touchlab calibrate] wrote {yaml_path}" + (f" and installed the values in {installed}" if installed else ""))
+    print(f"[touchlab calibrate] wrote the sensor option {option_name(cfg)}: {yaml_path}"
+          + (f" and {installed}" if installed else ""))
+    if installed:
+        folder = installed.parent.parent
+        print(f"[touchlab calibrate] use it with sensor={option_name(cfg)}: "
+              + (f"from {folder.parent} as it is (./{USER_CONF_DEFAULT} is read there), from anywhere else "
+                 if folder == Path(USER_CONF_DEFAULT).resolve() else "")
+              + f"with `touchlab JOB --config-dir {folder} sensor={option_name(cfg)}` or {USER_CONF_ENV}={folder}")
     return metrics
 
 
@@ -267,36 +276,46 @@ def _provenance(cfg: DictConfig, metrics: dict[str, float], mlrun: object) -> st
             f"{metrics['cosine_before']:.3f} -> {metrics['cosine_after']:.3f}")
 
 
-def write_calibrated_yaml(cfg: DictConfig, values: dict[str, float], metrics: dict[str, float], out: Path,
-                          mlrun: object) -> Path:
-    """The complete fast-sensor config with the fitted values, in the run folder."""
-    sensor = OmegaConf.to_container(OmegaConf.merge(cfg.sensor, {k: round(v, 4) for k, v in values.items()}))
-    text = f"# {_provenance(cfg, metrics, mlrun)}\n" + OmegaConf.to_yaml(sensor)
-    return atomic_write_text(out / f"{cfg.sensor.name}_calibrated.yaml", text)
+def option_name(cfg: DictConfig) -> str:
+    """The calibrated sensor option's name: ``tactip_sim`` -> ``tactip_sim_calibrated`` (a calibrated one keeps its name)."""
+    name = str(cfg.sensor.name)
+    return name if name.endswith("_calibrated") else f"{name}_calibrated"
 
 
-def install(cfg: DictConfig, values: dict[str, float], metrics: dict[str, float], mlrun: object) -> Path:
-    """Replace the fitted keys' values in ``conf/sensor/<name>.yaml`` in place.
+def calibrated_option(cfg: DictConfig, values: dict[str, float], metrics: dict[str, float], mlrun: object) -> str:
+    """The YAML of the new sensor option: the sensor's own file with the fitted values and a new ``name``.
 
-    Each line keeps its comment and gains a "calibrated" mark; one ``# calibration:`` line after
-    the file's header comment says where the values came from (replaced by a later calibration).
+    Each replaced line keeps its comment and gains a "calibrated" mark; one ``# calibration:`` line
+    after the file's header comment says where the values came from. A sensor without a YAML file
+    (a plugin's stored config) is written out whole instead.
     """
-    path = CONF_DIR / "sensor" / f"{cfg.sensor.name}.yaml"
-    if not path.is_file():
-        raise TouchlabError(f"install=true: {path} does not exist (sensor={cfg.sensor.name} comes from a plugin?); "
-                            "copy the values from the run folder's *_calibrated.yaml into its config, or install=false")
-    lines = [line for line in path.read_text().splitlines() if not line.startswith(CALIBRATION_NOTE)]
-    for key, value in values.items():
+    source = next((root / "sensor" / f"{cfg.sensor.name}.yaml" for root in conf_dirs()
+                   if (root / "sensor" / f"{cfg.sensor.name}.yaml").is_file()), None)
+    fitted = {k: round(v, 4) for k, v in values.items()}
+    if source is None:
+        sensor = OmegaConf.to_container(OmegaConf.merge(cfg.sensor, {**fitted, "name": option_name(cfg)}))
+        return f"{CALIBRATION_NOTE} {_provenance(cfg, metrics, mlrun)}\n" + OmegaConf.to_yaml(sensor)
+    lines = [line for line in source.read_text().splitlines() if not line.startswith(CALIBRATION_NOTE)]
+    for key, value in {**values, "name": option_name(cfg)}.items():
         pattern = re.compile(rf"^{re.escape(key)}:(\s*)([^#]*?)(\s*)(#.*)?$")
         matches = [i for i, line in enumerate(lines) if pattern.match(line)]
         if not matches:
-            raise TouchlabError(f"install=true: {path} has no line '{key}: ...' to replace")
+            raise TouchlabError(f"{source} has no line '{key}: ...' to write the calibrated value into")
         i = matches[0]
+        if key == "name":
+            lines[i] = f"name: {value}"
+            continue
         comment = (pattern.match(lines[i]).group(4) or "#").removesuffix(" (calibrated)")
         head = f"{key}: {round(value, 4):g}"
         lines[i] = f"{head:<28} {comment} (calibrated)" if comment != "#" else f"{head:<28} # (calibrated)"
     header = next((i for i, line in enumerate(lines) if not line.startswith("#")), len(lines))
     lines.insert(header, f"{CALIBRATION_NOTE} {_provenance(cfg, metrics, mlrun)}; fitted "
-                         f"{', '.join(values)} (bounds and contacts: conf/calibrate.yaml)")
-    atomic_write_text(path, "\n".join(lines) + "\n")
-    return path
+                         f"{', '.join(values)} to {source.name} (bounds and contacts: the calibrate config)")
+    return "\n".join(lines) + "\n"
+
+
+def install(cfg: DictConfig, text: str) -> Path:
+    """Write the calibrated option into the user's config folder (created if missing); never the packaged configs."""
+    folder = Path(cfg.install_dir).expanduser().resolve() if cfg.get("install_dir") else (
+        user_conf_dir() or Path(USER_CONF_DEFAULT).resolve())
+    return atomic_write_text(folder / "sensor" / f"{option_name(cfg)}.yaml", text)
