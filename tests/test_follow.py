@@ -246,6 +246,9 @@ def test_joblib_multirun_writes_two_child_runs_under_one_parent(outputs):
     assert parent.data.tags["touchlab.job"] == "multirun" and parent.data.tags["touchlab.multirun_job"] == "follow"
     assert sorted(float(c.data.params["r_init_mm"]) for c in children) == [-2.0, 3.0]
     assert all(c.info.status == "FINISHED" and c.data.metrics["steps"] == 8 for c in children)
+    assert parent.info.run_name == "follow-multirun: r_init_mm=-2,3"  # named after what it sweeps
+    assert sorted(c.info.run_name for c in children) == ["follow-disk-tap-oracle-r_init_mm=-2-max_steps=8",
+                                                         "follow-disk-tap-oracle-r_init_mm=3-max_steps=8"]
     sweep_dir = Path(parent.data.tags["touchlab.sweep_dir"])
     assert sweep_dir.parent == outputs / "multirun" / "follow" and (sweep_dir / "multirun.yaml").exists()
 

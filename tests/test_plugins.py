@@ -98,3 +98,38 @@ def test_example_plugin_object_and_sensor_variant_build():
     with build_rig(cfg) as rig:
         assert rig.sensor.pin_count == 331
         assert rig.sensor.read().shape == (128, 128)
+
+
+def test_plugins_marks_an_option_whose_target_does_not_import_broken(tmp_path, outputs):
+    """A user's option naming a missing class is listed BROKEN with the reason; the packaged ones stay ok."""
+    (tmp_path / "sensor").mkdir()
+    (tmp_path / "sensor" / "ghost.yaml").write_text("_target_: touchlab.sensor.nonesuch.GhostSensor\nname: ghost\n")
+    (tmp_path / "object").mkdir()
+    (tmp_path / "object" / "wrong_class.yaml").write_text("_target_: touchlab.object.disk.NoSuchDisk\nname: w\n")
+    proc = subprocess.run([TOUCHLAB, "plugins", "--config-dir", str(tmp_path)], capture_output=True, text=True,
+                          env=cli_env(outputs), timeout=120)
+    assert proc.returncode == 0, proc.stderr
+    lines = proc.stdout.splitlines()
+    sensor_line = next(line for line in lines if line.strip().startswith("sensor"))
+    assert "ghost (BROKEN)" in sensor_line and "tactip_sim," in sensor_line + ","
+    ghost = next(line for line in lines if "BROKEN sensor=ghost" in line)
+    assert "touchlab.sensor.nonesuch.GhostSensor" in ghost and "ModuleNotFoundError" in ghost
+    wrong = next(line for line in lines if "BROKEN object=wrong_class" in line)
+    assert "NoSuchDisk" in wrong
+    assert "2 option(s) BROKEN" in proc.stdout
+    assert sum("BROKEN " in line for line in lines) == 2  # every packaged option resolves
+
+
+def test_a_users_config_folder_adds_options_to_every_job(tmp_path, monkeypatch):
+    """Options in $TOUCHLAB_CONF (or --config-dir) compose beside the packaged ones, which are read from the package."""
+    (tmp_path / "object").mkdir()
+    (tmp_path / "object" / "my_disk.yaml").write_text(
+        "_target_: touchlab.object.disk.Disk\nname: my_disk\ndiameter_mm: 30.0\nheight_mm: 5.0\n")
+    monkeypatch.setenv("TOUCHLAB_CONF", str(tmp_path))
+    assert "my_disk" in available_options("object") and "disk" in available_options("object")
+    assert compose("show", ["object=my_disk"]).object.diameter_mm == 30.0
+    assert compose("show", ["object=disk"]).object.name == "disk"
+    monkeypatch.delenv("TOUCHLAB_CONF")
+    monkeypatch.chdir(tmp_path.parent)
+    (tmp_path.parent / "touchlab_conf").mkdir(exist_ok=True)
+    assert "my_disk" not in available_options("object")

@@ -118,7 +118,7 @@ def name_with_overrides(base: str, overrides: list[str]) -> str:
     An override whose value is already a part of ``base`` (``object=star5`` above) is left out, as
     are ``tracking.*`` and ``hydra.*``; a path is shortened to its last part. At most 250 characters.
     """
-    parts = base.split("-")
+    named = f"-{base}-"
     extra = []
     for override in overrides:
         key, sep, value = override.lstrip("+~").partition("=")
@@ -126,7 +126,7 @@ def name_with_overrides(base: str, overrides: list[str]) -> str:
             continue
         value = value.rstrip("/").rsplit("/", 1)[-1] if "/" in value and "," not in value else value
         item = f"{key}={value}"
-        if value not in parts and item not in parts:
+        if f"-{value}-" not in named and f"-{item}-" not in named:
             extra.append(item)
     return "-".join([base, *extra])[:MAX_RUN_NAME]
 
