@@ -34,3 +34,13 @@ def test_experiments_are_tagged_to_open_on_the_runs_table(tmp_path):
     older = client.create_experiment("train")  # made before touchlab tagged experiments
     assert ensure_experiment("train", uri) == older
     assert client.get_experiment(older).tags[EXPERIMENT_KIND_TAG] == EXPERIMENT_KIND
+
+
+def test_printed_links_open_the_ui_on_its_model_training_view():
+    from touchlab.tracking import ui_hint
+
+    assert ui_hint("http://mlflow.lab:5000/", "3", "abc") == \
+        "open http://mlflow.lab:5000/#/experiments/3/runs/abc?workflowType=machine_learning"
+    local = ui_hint("sqlite:////data/mlflow.db", "3")
+    assert local == ("view with `mlflow ui --backend-store-uri sqlite:////data/mlflow.db`, then "
+                     "http://127.0.0.1:5000/#/experiments/3?workflowType=machine_learning")

@@ -32,7 +32,7 @@ from omegaconf.errors import InterpolationResolutionError
 import touchlab.config  # noqa: F401  (registers the tl.abspath resolver the tracking URI uses)
 from touchlab import __version__
 from touchlab.tracking import (PARENT_RUN_ENV, PARENT_TOKEN_ENV, check_store, ensure_experiment, fail_dead_runs,
-                               local_parents)
+                               local_parents, ui_hint)
 
 
 class MultirunParent(Callback):
@@ -103,7 +103,8 @@ class MultirunParent(Callback):
         })
         self.run_id = run.info.run_id
         local_parents[token] = self.run_id  # jobs run in this process (one joblib worker) read it here
-        print(f"[touchlab {job}] multirun parent MLflow run {self.run_id} in {self.uri}", file=sys.stderr)
+        print(f"[touchlab {job}] multirun parent MLflow run {self.run_id} in {self.uri}; "
+              f"{ui_hint(self.uri, self.experiment_id, self.run_id)}", file=sys.stderr)
 
     def _wait_created(self) -> None:
         """Join the thread creating the parent run; its error, if any, is raised here."""

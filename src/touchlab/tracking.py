@@ -29,8 +29,11 @@ PARENT_TOKEN_ENV = "TOUCHLAB_PARENT_TOKEN"  # set while the parent run is being 
 PARENT_WAIT_S = 120.0  # how long a job waits for a parent run that is being created
 local_parents: dict[str, str] = {}  # sweep token -> parent run id, for jobs run in the launching process
 MAX_PARAM_LENGTH = 500
-# MLflow 3's UI opens an experiment of this kind on its runs table (not the GenAI traces view)
+# MLflow 3's UI: an experiment tagged with this kind is a model-training one (the UIs of 3.x that read
+# the tag open it on its runs table); the UI's own switch to its "Model training" view, which 3.18 reads
+# instead of the tag and then remembers in the browser, is the query ?workflowType=machine_learning
 EXPERIMENT_KIND_TAG, EXPERIMENT_KIND = "mlflow.experimentKind", "custom_model_development"
+UI_QUERY = "?workflowType=machine_learning"
 MAX_RUN_NAME = 250
 
 
@@ -100,6 +103,21 @@ def ensure_experiment(name: str, uri: str) -> str:
         if found is None:
             raise
         return found.experiment_id
+
+
+def ui_link(uri: str, experiment_id: str, run_id: str | None = None) -> str:
+    """Where the MLflow UI shows an experiment's runs table (or one run): the server itself, or a local
+    ``mlflow ui`` on its default port, which :func:`ui_hint` says how to start."""
+    base = uri.rstrip("/") if uri.startswith(("http://", "https://")) else "http://127.0.0.1:5000"
+    return f"{base}/#/experiments/{experiment_id}" + (f"/runs/{run_id}" if run_id else "") + UI_QUERY
+
+
+def ui_hint(uri: str, experiment_id: str, run_id: str | None = None) -> str:
+    """'open LINK' for a server; for a local store, the ``mlflow ui`` command and then the link."""
+    link = ui_link(uri, experiment_id, run_id)
+    if uri.startswith(("http://", "https://")):
+        return f"open {link}"
+    return f"view with `mlflow ui --backend-store-uri {uri}`, then {link}"
 
 
 def task_overrides(cfg: DictConfig) -> list[str]:
@@ -311,7 +329,8 @@ def tracked_run(cfg: DictConfig, job: str, run_name: str | None = None,
         raise
     finally:
         mlflow.end_run(status=status)
-        print(f"[touchlab {job}] MLflow run {run.info.run_id} ({status}) in {uri}", file=sys.stderr)
+        print(f"[touchlab {job}] MLflow run {run.info.run_id} ({status}) in {uri}; "
+              f"{ui_hint(uri, run.info.experiment_id, run.info.run_id)}", file=sys.stderr)
 
 
 def log_figure(fig: Any, artifact_file: str, local_dir: Path | None = None) -> Path | None:
