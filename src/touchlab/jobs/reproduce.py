@@ -16,7 +16,7 @@ from typing import Any
 from hydra import compose
 from omegaconf import DictConfig, OmegaConf
 
-from touchlab.config import CONF_DIR
+from touchlab.config import conf_dirs
 from touchlab.errors import TouchlabError
 from touchlab.files import atomic_write_text
 from touchlab.jobs import collect, evaluate, follow, report, train
@@ -39,7 +39,8 @@ def validate(cfg: DictConfig) -> None:
         if str(preset[key]) not in models:
             raise TouchlabError(f"preset.{key}={preset[key]!r}: must be one of preset.models={models}")
     if not follow_experiments(list(preset.follow)):
-        raise TouchlabError(f"preset.follow={list(preset.follow)}: matches no config in {CONF_DIR / 'experiment'}")
+        raise TouchlabError(f"preset.follow={list(preset.follow)}: matches no config in "
+                            f"{' or '.join(str(d / 'experiment') for d in conf_dirs())}")
 
 
 class Steps:
@@ -110,10 +111,10 @@ def run(cfg: DictConfig) -> dict[str, dict[str, float]]:
 
 
 def follow_experiments(patterns: list[str]) -> list[str]:
-    """Experiment names in ``conf/experiment`` matching the preset's glob patterns, in order."""
+    """Experiment names in the config folders' ``experiment/`` matching the preset's glob patterns, in order."""
     names: list[str] = []
     for pattern in patterns:
-        found = sorted(p.stem for p in (CONF_DIR / "experiment").glob(f"{pattern}.yaml"))
+        found = sorted({p.stem for root in conf_dirs() for p in (root / "experiment").glob(f"{pattern}.yaml")})
         names += [n for n in found if n not in names]
     return names
 
