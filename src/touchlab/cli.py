@@ -5,15 +5,17 @@ import gc
 import importlib
 import sys
 
-from touchlab.config import CONF_DIR, JOB_MODULES, JOBS, check_overrides
+from touchlab.config import CONF_DIR, JOB_MODULES, JOBS, USER_CONF_DEFAULT, USER_CONF_ENV, check_overrides, user_searchpath_override
 from touchlab import interrupts
 from touchlab.errors import TouchlabError
 
 USAGE = f"""usage: touchlab JOB [key=value ...] [-m]   (Hydra overrides; -m runs a multirun sweep)
        touchlab plugins                       (installed plugins and every config option)
+       touchlab convert-model OLD.pt [NEW.pt] (rewrite an older, pickled model file in the safe format)
 
 jobs: {', '.join(JOBS)}
 configs: {CONF_DIR}
+your own options (new <group>/<name>.yaml files): --config-dir DIR, ${USER_CONF_ENV}=DIR or ./{USER_CONF_DEFAULT}
 """
 
 
@@ -56,7 +58,7 @@ def run_job(job: str, argv: list[str]) -> int:
             _freeze_for_exit()  # in a sweep's worker, this job may be its last
 
     saved = sys.argv
-    sys.argv = [f"touchlab-{job}", *argv]
+    sys.argv = [f"touchlab-{job}", *argv, *user_searchpath_override(argv)]
     try:
         _app()
     finally:
@@ -99,20 +101,52 @@ def check_sweep_servers(job: str, argv: list[str]) -> None:
             check_store(uri)
 
 
+def take_config_dir(argv: list[str]) -> list[str]:
+    """Hydra's ``--config-dir DIR`` (``-cd DIR``) becomes ``$TOUCHLAB_CONF``: the user's config folder for
+    the override checks, this job and any process it starts; the rest of ``argv`` is returned."""
+    import os
+    from pathlib import Path
+
+    rest, given, i = [], None, 0
+    while i < len(argv):
+        arg = argv[i]
+        if arg in ("--config-dir", "-cd") and i + 1 < len(argv):
+            given, i = argv[i + 1], i + 2
+            continue
+        if arg.startswith("--config-dir="):
+            given = arg.split("=", 1)[1]
+        else:
+            rest.append(arg)
+        i += 1
+    if given is not None:
+        if not Path(given).expanduser().is_dir():
+            raise TouchlabError(f"--config-dir {given}: no such folder (it holds your own <group>/<option>.yaml files)")
+        os.environ[USER_CONF_ENV] = str(Path(given).expanduser().resolve())
+    return rest
+
+
 def main(argv: list[str] | None = None) -> int:
-    argv = list(sys.argv[1:] if argv is None else argv)
+    try:
+        argv = take_config_dir(list(sys.argv[1:] if argv is None else argv))
+    except TouchlabError as exc:
+        print(f"touchlab: error: {exc}", file=sys.stderr)
+        return 2
     if not argv or argv[0] in {"-h", "--help", "help"}:
         print(USAGE)
         return 0
     job, rest = argv[0], argv[1:]
     try:
+        if job == "convert-model":
+            from touchlab.model.convert import main as convert_main
+
+            return convert_main(rest)
         if job == "plugins":
             from touchlab.jobs.plugins import print_plugins
 
             print_plugins()
             return 0
         if job not in JOBS:
-            raise TouchlabError(f"unknown job {job!r}; jobs are: {', '.join(JOBS)}, plugins")
+            raise TouchlabError(f"unknown job {job!r}; jobs are: {', '.join(JOBS)}, plugins, convert-model")
         from touchlab.plugins import load_plugins
 
         load_plugins()

@@ -32,7 +32,7 @@ from omegaconf.errors import InterpolationResolutionError
 import touchlab.config  # noqa: F401  (registers the tl.abspath resolver the tracking URI uses)
 from touchlab import __version__
 from touchlab.tracking import (PARENT_RUN_ENV, PARENT_TOKEN_ENV, check_store, ensure_experiment, fail_dead_runs,
-                               local_parents)
+                               local_parents, ui_hint)
 
 
 class MultirunParent(Callback):
@@ -90,7 +90,7 @@ class MultirunParent(Callback):
         except InterpolationResolutionError:
             sweep_dir = ""
         fail_dead_runs(self.experiment_id, "multirun")
-        run = client.create_run(self.experiment_id, run_name=self.run_name or f"{job}-multirun", tags={
+        run = client.create_run(self.experiment_id, run_name=self.run_name or sweep_name(job, overrides), tags={
             "touchlab.job": "multirun",  # not a run of the job itself: reports of ``job`` runs skip it
             "touchlab.pid": str(os.getpid()),
             "touchlab.host": socket.gethostname(),
@@ -103,7 +103,8 @@ class MultirunParent(Callback):
         })
         self.run_id = run.info.run_id
         local_parents[token] = self.run_id  # jobs run in this process (one joblib worker) read it here
-        print(f"[touchlab {job}] multirun parent MLflow run {self.run_id} in {self.uri}", file=sys.stderr)
+        print(f"[touchlab {job}] multirun parent MLflow run {self.run_id} in {self.uri}; "
+              f"{ui_hint(self.uri, self.experiment_id, self.run_id)}", file=sys.stderr)
 
     def _wait_created(self) -> None:
         """Join the thread creating the parent run; its error, if any, is raised here."""
@@ -142,6 +143,15 @@ class MultirunParent(Callback):
             os.environ[PARENT_RUN_ENV] = self._previous_env
         print(f"[touchlab] multirun parent {run_id} ({final}): {len(children)} child runs, "
               f"{len(failed)} not finished", file=sys.stderr)
+
+
+def sweep_name(job: str, overrides: list[str]) -> str:
+    """A multirun parent's name, after what it sweeps: ``follow-multirun: object=disk,brick r_init_mm=-2,3``."""
+    from hydra.core.override_parser.overrides_parser import OverridesParser
+
+    parsed = OverridesParser.create().parse_overrides(overrides)
+    swept = [o.input_line for o in parsed if o.is_sweep_override() and not o.key_or_group.startswith("hydra")]
+    return f"{job}-multirun" + (f": {' '.join(swept)}" if swept else "")
 
 
 def _is_fresh_sqlite(uri: str) -> bool:
