@@ -1,6 +1,7 @@
 # touchlab evaluate: a trained model on a separate test dataset (paper §IV-A, Figs 5-6).
 defaults:
   - base
+  - task: edge_2d        # what is predicted (conf/task): targets, central band, ranges
   - override hydra/launcher: joblib
   - override hydra/sweeper: touchlab   # checks only the first job's config (README: Sweeps)
   - _self_
@@ -13,7 +14,7 @@ model_path: ???              # model.pt from `touchlab train` or runs:/RUN_ID/mo
 dataset: test
 datasets_dir: ${paths.outputs}/datasets
 path: null                   # explicit test .h5 (overrides dataset/datasets_dir)
-central_band_mm: 3.0         # |true r| <= this is the paper's central band
+central_band_mm: ${task.central.max_abs}   # |true central target| <= this is the central band (edge_2d: |r| <= 3 mm, the paper's)
 moving_average_points: 500   # the paper's Fig. 6 red curve
 batch_size: 512
 label: null                  # a name for this evaluation in MLflow (default: model + dataset)

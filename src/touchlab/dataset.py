@@ -20,6 +20,7 @@ from omegaconf import DictConfig, OmegaConf
 import touchlab
 from touchlab.files import ExclusiveLock
 from touchlab.errors import TouchlabError
+from touchlab.task import Task, task_of
 
 LABEL_COLUMNS: dict[str, Any] = {
     "r_mm": np.float64,
@@ -30,7 +31,14 @@ LABEL_COLUMNS: dict[str, Any] = {
     "contour_index": np.int64,
     "object": h5py.string_dtype("utf-8", 64),
 }
-TARGET_COLUMNS = ("r_mm", "theta_deg")
+# touchlab's simulated datasets store their pose under these names; they read as the Bristol pose components.
+POSE_ALIASES: dict[str, str] = {
+    "r_mm": "pose_x",
+    "theta_deg": "pose_Rz",
+    "depth_mm": "pose_z",
+    "roll_deg": "pose_Rx",
+    "pitch_deg": "pose_Ry",
+}
 
 _HDF5_SIGNATURE = b"\x89HDF\r\n\x1a\n"
 
@@ -220,16 +228,30 @@ class TactileDataset:
         """(height, width) of every frame."""
         return tuple(self.images.shape[2:])
 
-    def targets(self) -> np.ndarray:
-        """Per-tap (r_mm, theta_deg), ``[taps, 2]`` float64."""
-        return np.stack([self.labels[c] for c in TARGET_COLUMNS], axis=1)
+    def column(self, name: str) -> np.ndarray:
+        """The per-tap label column ``name``, under its own name or its alias (``pose_x`` ↔ ``r_mm``, ...)."""
+        return label_column(self.labels, name, str(self.path))
+
+    def targets(self, task: Task | None = None) -> np.ndarray:
+        """Per-tap targets of ``task`` (default edge_2d: r_mm, theta_deg), ``[taps, targets]`` float64."""
+        task = task_of(task)
+        missing = [c for c in task.columns if _resolve(self.labels, c) is None]
+        if missing:
+            raise TouchlabError(
+                f"dataset {self.path} has no column {', '.join(missing)} for {task.describe()}; its label "
+                f"columns are: {', '.join(sorted(self.labels))}. Collect or import it with the task's components, "
+                "or choose a task whose targets it has"
+            )
+        return np.stack([np.asarray(self.column(c), dtype=np.float64) for c in task.columns], axis=1)
 
     def load_images(self, taps: Sequence[int] | None = None) -> np.ndarray:
         """The images of ``taps`` (all by default) in memory, ``[taps, frames, H, W] uint8``."""
         return self.images[slice(None) if taps is None else np.asarray(taps, dtype=np.int64)]
 
-    def frame_dataset(self, taps: Sequence[int] | None = None, frames: Sequence[int] | None = None) -> "FrameDataset":
-        """A torch Dataset of every chosen frame of ``taps``: (image ``[1, H, W]`` float 0..1, target ``[2]``)."""
+    def frame_dataset(self, taps: Sequence[int] | None = None, frames: Sequence[int] | None = None,
+                      task: Task | None = None) -> "FrameDataset":
+        """A torch Dataset of every chosen frame of ``taps``: (image ``[1, H, W]`` float 0..1, the task's
+        targets ``[targets]``; edge_2d by default)."""
         taps = np.arange(len(self)) if taps is None else np.asarray(taps, dtype=np.int64)
         if taps.size == 0:
             raise TouchlabError(f"no taps chosen from {self.path} to build a training set; choose at least one")
@@ -239,7 +261,7 @@ class TactileDataset:
         if frames is not None:
             images = images[:, np.asarray(frames, dtype=np.int64)]
         n_frames = images.shape[1]
-        targets = np.repeat(self.targets()[taps], n_frames, axis=0)
+        targets = np.repeat(self.targets(task)[taps], n_frames, axis=0)
         return FrameDataset(images.reshape(-1, *images.shape[2:]), targets, np.repeat(taps, n_frames))
 
     def close(self) -> None:
@@ -254,7 +276,7 @@ class TactileDataset:
 
 
 class FrameDataset(torch.utils.data.Dataset):
-    """In-memory frames for training: uint8 ``images [N, H, W]``, float32 ``targets [N, 2]``, source ``taps``."""
+    """In-memory frames for training: uint8 ``images [N, H, W]``, float32 ``targets [N, targets]``, source ``taps``."""
 
     def __init__(self, images: np.ndarray, targets: np.ndarray, taps: np.ndarray) -> None:
         if len(images) == 0:
@@ -268,6 +290,25 @@ class FrameDataset(torch.utils.data.Dataset):
 
     def __getitem__(self, i: int) -> tuple[torch.Tensor, torch.Tensor]:
         return self.images[i].unsqueeze(0).float().div_(255.0), self.targets[i]
+
+
+def _resolve(labels: Mapping[str, np.ndarray], name: str) -> str | None:
+    if name in labels:
+        return name
+    aliases = [legacy for legacy, pose in POSE_ALIASES.items() if pose == name] + [POSE_ALIASES.get(name)]
+    return next((a for a in aliases if a is not None and a in labels), None)
+
+
+def label_column(labels: Mapping[str, np.ndarray], name: str, where: str = "the dataset") -> np.ndarray:
+    """``labels[name]``, else the column ``name`` is an alias of (:data:`POSE_ALIASES`, either way round);
+    a missing column is one TouchlabError naming it and the columns present."""
+    found = _resolve(labels, name)
+    if found is None:
+        alias = [legacy for legacy, pose in POSE_ALIASES.items() if pose == name] + \
+            ([POSE_ALIASES[name]] if name in POSE_ALIASES else [])
+        also = f" (or its alias {', '.join(alias)})" if alias else ""
+        raise TouchlabError(f"{where} has no label column {name}{also}; its columns are: {', '.join(sorted(labels))}")
+    return labels[found]
 
 
 def open_dataset(path: str | Path) -> TactileDataset:

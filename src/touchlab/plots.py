@@ -1,19 +1,25 @@
 """Figures people look at instead of reading numbers: dataset previews and error plots."""
 from __future__ import annotations
 
+from itertools import combinations
+
 import matplotlib
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
+from touchlab.task import Target, Task, task_of  # noqa: E402
 
-def dataset_preview(data, taps: int = 8) -> plt.Figure:
-    """Peak frames of the first ``taps`` taps with their labels, beside the (r, θ) coverage."""
+
+def dataset_preview(data, taps: int = 8, task: Task | None = None) -> plt.Figure:
+    """Peak frames of the first ``taps`` taps with their labels, beside the coverage of the task's first
+    two targets (default edge_2d: r, θ)."""
+    task = task_of(task)
     taps = max(1, min(taps, len(data)))
     frames = data.frames
     images = data.load_images(range(taps))
-    labels = data.labels
+    labels = data.targets(task)
     fig = plt.figure(figsize=(1.4 * frames + 4.5, 1.4 * taps))
     grid = fig.add_gridspec(taps, frames + 4, wspace=0.15)
     for i in range(taps):
@@ -23,11 +29,15 @@ def dataset_preview(data, taps: int = 8) -> plt.Figure:
             ax.set_xticks([])
             ax.set_yticks([])
             if j == 0:
-                ax.set_ylabel(f"r={labels['r_mm'][i]:.1f}\nθ={labels['theta_deg'][i]:.0f}°", fontsize=7)
+                ax.set_ylabel("\n".join(f"{_symbol(t)}={labels[i, k]:.{1 if t.unit == 'mm' else 0}f}"
+                                        f"{'°' if t.unit == 'deg' else ''}" for k, t in enumerate(task.targets)),
+                              fontsize=7)
     ax = fig.add_subplot(grid[:, frames + 1:])
-    ax.scatter(labels["r_mm"], labels["theta_deg"], s=4, alpha=0.6)
-    ax.set_xlabel("r (mm, + = off the object)")
-    ax.set_ylabel("θ (deg)")
+    y = labels[:, 1] if len(task.targets) > 1 else np.zeros(len(labels))
+    ax.scatter(labels[:, 0], y, s=4, alpha=0.6)
+    ax.set_xlabel(axis_label(task.targets[0]).removeprefix("true "))
+    if len(task.targets) > 1:
+        ax.set_ylabel(axis_label(task.targets[1], note=False).removeprefix("true "))
     ax.set_title(f"{len(data)} taps")
     fig.suptitle(f"dataset preview: {data.path.name}")
     return fig
@@ -43,35 +53,65 @@ def moving_average(x: np.ndarray, y: np.ndarray, window: int) -> tuple[np.ndarra
     return xs, smooth
 
 
-def error_heatmaps(r: np.ndarray, theta: np.ndarray, err_r: np.ndarray, err_theta: np.ndarray,
-                   bins: tuple[int, int] = (15, 18)) -> plt.Figure:
-    """Mean absolute error over true (r, θ) as two heat maps (the paper's Fig. 5)."""
-    fig, axes = plt.subplots(1, 2, figsize=(11, 4.2), constrained_layout=True)
-    for ax, err, label, unit in ((axes[0], err_r, "position error", "mm"), (axes[1], err_theta, "rotation error", "deg")):
-        total, xe, ye = np.histogram2d(r, theta, bins=bins, weights=np.abs(err))
-        count, _, _ = np.histogram2d(r, theta, bins=(xe, ye))
-        with np.errstate(invalid="ignore", divide="ignore"):
-            mean = total / count
-        mesh = ax.pcolormesh(xe, ye, mean.T, cmap="viridis", shading="flat")
-        fig.colorbar(mesh, ax=ax, label=f"mean |error| ({unit})")
-        ax.set_xlabel("true r (mm, + = off the object)")
-        ax.set_ylabel("true θ (deg)")
-        ax.set_title(label)
+def axis_label(target: Target, note: bool = True) -> str:
+    """``true r (mm, + = off the object)``, ``true θ (deg)``, ``true z (mm)``: a target's true-value axis."""
+    notes = {"r": ", + = off the object"} if note else {}
+    return f"true {_symbol(target)} ({target.unit}{notes.get(target.name, '')})"
+
+
+def _symbol(target: Target) -> str:
+    return {"theta": "θ"}.get(target.name, target.name)
+
+
+def error_heatmaps(task: Task, true: np.ndarray, err: np.ndarray, bins: tuple[int, int] = (15, 18)) -> plt.Figure:
+    """Mean absolute error of every target over the true values of every pair of targets (the paper's Fig. 5:
+    for edge_2d, |r error| and |θ error| over true (r, θ)); a row per pair, a column per target's error."""
+    pairs = list(combinations(range(len(task.targets)), 2)) or [(0, 0)]
+    n = len(task.targets)
+    scale = 1.0 if n <= 2 else 0.7
+    fig, axes = plt.subplots(len(pairs), n, figsize=(5.5 * n * scale, 4.2 * len(pairs) * scale),
+                             constrained_layout=True, squeeze=False)
+    for row, (i, j) in zip(axes, pairs):
+        x_target, y_target = task.targets[i], task.targets[j]
+        for ax, k in zip(row, range(n)):
+            target = task.targets[k]
+            total, xe, ye = np.histogram2d(true[:, i], true[:, j], bins=bins, weights=np.abs(err[:, k]))
+            count, _, _ = np.histogram2d(true[:, i], true[:, j], bins=(xe, ye))
+            with np.errstate(invalid="ignore", divide="ignore"):
+                mean = total / count
+            mesh = ax.pcolormesh(xe, ye, mean.T, cmap="viridis", shading="flat")
+            fig.colorbar(mesh, ax=ax, label=f"mean |error| ({target.unit})")
+            ax.set_xlabel(axis_label(x_target))
+            ax.set_ylabel(axis_label(y_target))
+            ax.set_title(f"{_symbol(target)} error")
     return fig
 
 
-def error_against_r(r: np.ndarray, err_r: np.ndarray, err_theta: np.ndarray, window: int) -> plt.Figure:
-    """|error| against true r with a moving-average curve (the paper's Fig. 6)."""
-    fig, axes = plt.subplots(1, 2, figsize=(11, 4), constrained_layout=True)
-    for ax, err, label, unit in ((axes[0], err_r, "position error", "mm"), (axes[1], err_theta, "rotation error", "deg")):
-        ax.scatter(r, np.abs(err), s=2, alpha=0.25, color="tab:blue", label="frames")
-        xs, smooth = moving_average(r, np.abs(err), window)
-        ax.plot(xs, smooth, color="red", lw=2, label=f"{window}-point moving average")
-        ax.axvspan(-3, 3, color="0.9", zorder=-1, label="central band")
-        ax.set_xlabel("true r (mm)")
-        ax.set_ylabel(f"|error| ({unit})")
-        ax.set_title(label)
-        ax.legend(loc="upper left", fontsize=8)
+def error_against_r(task: Task, true: np.ndarray, err: np.ndarray, window: int,
+                    central_band: float | None = None) -> plt.Figure:
+    """Every target's |error| against each target's true value, with a moving-average curve (the paper's
+    Fig. 6: for edge_2d the first row, |r error| and |θ error| against true r, with the central band shaded).
+
+    A column per target's error, a row per true-value axis, the central band's target first.
+    """
+    n = len(task.targets)
+    order = [task.central_index, *(k for k in range(n) if k != task.central_index)]
+    band = task.central.max_abs if central_band is None else central_band
+    fig, axes = plt.subplots(n, n, figsize=(5.5 * n, 4 * n), constrained_layout=True, squeeze=False)
+    for row, i in zip(axes, order):
+        x_target = task.targets[i]
+        for ax, k in zip(row, range(n)):
+            target = task.targets[k]
+            ax.scatter(true[:, i], np.abs(err[:, k]), s=2, alpha=0.25, color="tab:blue", label="frames")
+            xs, smooth = moving_average(true[:, i], np.abs(err[:, k]), window)
+            ax.plot(xs, smooth, color="red", lw=2, label=f"{window}-point moving average")
+            if i == task.central_index:
+                centre = task.central.centre
+                ax.axvspan(centre - band, centre + band, color="0.9", zorder=-1, label="central band")
+            ax.set_xlabel(axis_label(x_target, note=False))
+            ax.set_ylabel(f"|error| ({target.unit})")
+            ax.set_title(f"{_symbol(target)} error")
+            ax.legend(loc="upper left", fontsize=8)
     return fig
 
 

@@ -1,6 +1,7 @@
 """Training any edge-pose torch model with Lightning: loss, metrics, the paper's optimiser and callbacks.
 
-MSE on normalised (r, θ); Adam, lr 1e-4 with Keras-style decay 1e-6 stepped every batch; random
+MSE on the model's encoded targets, each target weighing the same (for edge_2d: MSE on normalised
+(r, θ), the paper's loss); validation MAE per target in its units; Adam, lr 1e-4 with Keras-style decay 1e-6 stepped every batch; random
 integer shifts (0–2 % of the image) as augmentation; early stopping on ``val_loss``; optionally an
 exponential moving average of the weights (Lightning's ``EMAWeightAveraging``), validated and kept.
 """
@@ -46,7 +47,7 @@ def random_shift(images: torch.Tensor, max_shift: int, generator: torch.Generato
 
 
 class EdgePoseRegressor(pl.LightningModule):
-    """Lightning wrapper for any ``TorchEdgePoseModel``: normalised-MSE loss, MAE in mm and degrees."""
+    """Lightning wrapper for any ``TorchEdgePoseModel``: normalised-MSE loss, MAE per target in its units."""
 
     def __init__(
         self,
@@ -69,10 +70,17 @@ class EdgePoseRegressor(pl.LightningModule):
         self.save_hyperparameters(ignore=["model"])
 
     def fit_normalisation(self, targets: torch.Tensor | np.ndarray) -> None:
-        """Scale the model's outputs by the training targets' mean and standard deviation (r_mm, theta_deg)."""
+        """Scale the model's outputs by the training targets' mean and standard deviation, per target
+        (a wrapping angle, read as sin and cos, is not scaled)."""
         targets = torch.as_tensor(targets, dtype=torch.float32)
-        std = targets.std(0) if len(targets) > 1 else torch.ones(2)
-        self.model.set_target_normalisation(targets.mean(0), torch.where(std > 0, std, torch.ones_like(std)))
+        n = len(self.model.task.targets)
+        if targets.ndim != 2 or targets.shape[1] != n:
+            raise TouchlabError(f"the training targets are {tuple(targets.shape)}, but the model predicts {n} "
+                                f"targets of {self.model.task.describe()}")
+        std = targets.std(0) if len(targets) > 1 else torch.ones(n)
+        mean, std = targets.mean(0), torch.where(std > 0, std, torch.ones_like(std))
+        wraps = torch.tensor([t.wrap for t in self.model.task.targets])
+        self.model.set_target_normalisation(torch.where(wraps, 0.0, mean), torch.where(wraps, 1.0, std))
 
     def forward(self, images: torch.Tensor) -> torch.Tensor:
         """Normalised outputs for ``[N, 1, H, W]`` images in 0..1."""
@@ -80,19 +88,19 @@ class EdgePoseRegressor(pl.LightningModule):
 
     def training_step(self, batch: tuple[torch.Tensor, torch.Tensor], batch_idx: int) -> torch.Tensor:
         images, targets = batch
-        loss = F.mse_loss(self.model(random_shift(images, self.max_shift)), self.model.normalise(targets))
+        loss = self.model.loss(self.model(random_shift(images, self.max_shift)), targets)
         self.log("train_loss", loss, on_step=False, on_epoch=True, batch_size=len(images))
         return loss
 
     def validation_step(self, batch: tuple[torch.Tensor, torch.Tensor], batch_idx: int) -> None:
         images, targets = batch
         outputs = self.model(images)
-        loss = F.mse_loss(outputs, self.model.normalise(targets))
-        error = (self.model.denormalise(outputs) - targets).abs().mean(0)
+        task = self.model.task
+        error = task.error(self.model.denormalise(outputs), targets).abs().mean(0)
         n = len(images)
-        self.log("val_loss", loss, on_epoch=True, prog_bar=True, batch_size=n)
-        self.log("val_mae_r_mm", error[0], on_epoch=True, batch_size=n)
-        self.log("val_mae_theta_deg", error[1], on_epoch=True, batch_size=n)
+        self.log("val_loss", self.model.loss(outputs, targets), on_epoch=True, prog_bar=True, batch_size=n)
+        for k, key in enumerate(task.keys):
+            self.log(f"val_mae_{key}", error[k], on_epoch=True, batch_size=n)
 
     def configure_optimizers(self) -> dict[str, Any]:
         optimizer = torch.optim.Adam(self.model.parameters(), lr=self.lr)

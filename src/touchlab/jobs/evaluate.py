@@ -1,8 +1,12 @@
-"""``touchlab evaluate``: prediction errors of a trained model on a test dataset, with the paper's plots."""
+"""``touchlab evaluate``: prediction errors of a trained model on a test dataset, with the paper's plots.
+
+Every number is per target of the task (``task=edge_2d`` by default, the model's task must match):
+``mae_<name>_<unit>`` over all frames and ``central_mae_<name>_<unit>`` in the task's central band.
+"""
 from __future__ import annotations
 
 import csv
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -11,59 +15,68 @@ from omegaconf import DictConfig
 from touchlab.dataset import open_dataset
 from touchlab.files import atomic_open
 from touchlab.model.base import EdgePoseModel
-from touchlab.model.ensemble import EnsembleModel, member_predictions
+from touchlab.errors import TouchlabError
+from touchlab.model.ensemble import EnsembleModel, combine_members, member_predictions
 from touchlab.model.store import load_model
+from touchlab.task import Task, task_of
 from touchlab.tracking import log_figure, run_dir, tracked_run
 from touchlab.validate import check_number
 
 
 @dataclass(frozen=True)
 class Errors:
-    """Per-frame truth and prediction (tap-major, ``frames_per_tap`` frames each), and the summary numbers."""
+    """Per-frame truth and prediction ``[frames, targets]`` (tap-major, ``frames_per_tap`` frames each) of
+    ``task``'s targets, and the summary numbers; ``central_band_mm`` bounds |true central target|."""
 
     true: np.ndarray
     pred: np.ndarray
     central_band_mm: float
     frames_per_tap: int = 1
+    task: Task = field(default_factory=lambda: task_of(None))
 
     @property
     def err(self) -> np.ndarray:
-        return self.pred - self.true
+        """Prediction − truth per target, angles that wrap brought into [-180, 180)."""
+        return self.task.error(self.pred, self.true)
+
+    @property
+    def central(self) -> np.ndarray:
+        """Frames in the task's central band."""
+        return self.task.central_mask(self.true, self.central_band_mm)
 
     def summary(self) -> dict[str, float]:
-        central = np.abs(self.true[:, 0]) <= self.central_band_mm
+        """``mae_<name>_<unit>`` and ``central_mae_<name>_<unit>`` of every target, and the frame counts."""
+        central = self.central
         abs_err = np.abs(self.err)
-        return {
-            "mae_r_mm": float(abs_err[:, 0].mean()),
-            "mae_theta_deg": float(abs_err[:, 1].mean()),
-            "central_mae_r_mm": float(abs_err[central, 0].mean()) if central.any() else float("nan"),
-            "central_mae_theta_deg": float(abs_err[central, 1].mean()) if central.any() else float("nan"),
-            "frames": float(len(self.true)),
-            "central_frames": float(central.sum()),
-        }
+        out = {f"mae_{key}": float(abs_err[:, k].mean()) for k, key in enumerate(self.task.keys)}
+        out |= {f"central_mae_{key}": float(abs_err[central, k].mean()) if central.any() else float("nan")
+                for k, key in enumerate(self.task.keys)}
+        return out | {"frames": float(len(self.true)), "central_frames": float(central.sum())}
 
     def by_frame(self) -> dict[str, np.ndarray]:
-        """Central-band r error at each frame position of a tap (0 = first kept frame): mean (bias) and MAE.
+        """Central-band error of the central target (edge_2d: r) at each frame position of a tap (0 = first
+        kept frame): mean (``bias_<name>_<unit>``) and MAE (``mae_<name>_<unit>``).
 
         A sensor whose frames differ on a tap's way down and way up at the same depth shows here as
         biases of opposite sign at the two ends, though the tap's mean error may be small.
         """
-        n = self.frames_per_tap
-        err = self.err[:, 0].reshape(-1, n)
-        central = (np.abs(self.true[:, 0]) <= self.central_band_mm).reshape(-1, n)[:, 0]
+        n, k = self.frames_per_tap, self.task.central_index
+        key = self.task.keys[k]
+        err = self.err[:, k].reshape(-1, n)
+        central = self.central.reshape(-1, n)[:, 0]
         if not central.any():
-            return {"bias_r_mm": np.full(n, np.nan), "mae_r_mm": np.full(n, np.nan)}
-        return {"bias_r_mm": err[central].mean(0), "mae_r_mm": np.abs(err[central]).mean(0)}
+            return {f"bias_{key}": np.full(n, np.nan), f"mae_{key}": np.full(n, np.nan)}
+        return {f"bias_{key}": err[central].mean(0), f"mae_{key}": np.abs(err[central]).mean(0)}
 
 
-def predict_dataset(model: EdgePoseModel, path: Path,
-                    batch_size: int = 512) -> tuple[np.ndarray, np.ndarray, int]:
-    """True (r_mm, theta_deg) for every frame of every tap in the dataset at ``path``, tap by tap, each
-    member's prediction of it (``[members, frames, 2]``; one member unless ``model`` is an ensemble),
-    and the frames per tap."""
+def predict_dataset(model: EdgePoseModel, path: Path, batch_size: int = 512,
+                    task: Task | None = None) -> tuple[np.ndarray, np.ndarray, int]:
+    """True targets of ``task`` (default edge_2d: r_mm, theta_deg) for every frame of every tap in the dataset
+    at ``path``, tap by tap, each member's prediction of them (``[members, frames, targets]``; one member
+    unless ``model`` is an ensemble), and the frames per tap."""
     with open_dataset(path) as data:
+        targets = data.targets(task)
         images = data.load_images()
-        targets = data.targets()
     n_taps, n_frames = images.shape[:2]
     flat = images.reshape(n_taps * n_frames, *images.shape[2:])
     preds = np.concatenate([member_predictions(model, flat[i:i + batch_size])
@@ -71,20 +84,29 @@ def predict_dataset(model: EdgePoseModel, path: Path,
     return np.repeat(targets, n_frames, axis=0), preds, n_frames
 
 
-def ensemble_metrics(true: np.ndarray, members: np.ndarray, central_band_mm: float) -> dict[str, float]:
-    """Each member's central-band MAE and how far the members disagree (std of r and θ over the members,
-    mean over the central band): the part of a single model's error that is its own."""
-    central = np.abs(true[:, 0]) <= central_band_mm
+def ensemble_metrics(true: np.ndarray, members: np.ndarray, central_band_mm: float,
+                     task: Task | None = None) -> dict[str, float]:
+    """Each member's central-band MAE per target and how far the members disagree (std over the members
+    of each target, mean over the central band): the part of a single model's error that is its own."""
+    task = task_of(task)
+    central = task.central_mask(true, central_band_mm)
     out = {"ensemble_size": float(len(members))}
     if not central.any():
         return out
     for k, pred in enumerate(members):
-        abs_err = np.abs(pred - true)[central]
-        out[f"member{k}_central_mae_r_mm"] = float(abs_err[:, 0].mean())
-        out[f"member{k}_central_mae_theta_deg"] = float(abs_err[:, 1].mean())
-    spread = members[:, central].std(axis=0).mean(axis=0)
-    out["central_member_spread_r_mm"], out["central_member_spread_theta_deg"] = float(spread[0]), float(spread[1])
+        abs_err = np.abs(task.error(pred, true))[central]
+        out |= {f"member{k}_central_mae_{key}": float(abs_err[:, j].mean()) for j, key in enumerate(task.keys)}
+    deviation = task.error(members, combine_members(members, task)[None])[:, central]
+    spread = np.sqrt((deviation ** 2).mean(axis=0)).mean(axis=0)
+    out |= {f"central_member_spread_{key}": float(spread[j]) for j, key in enumerate(task.keys)}
     return out
+
+
+def check_task(model: EdgePoseModel, task: Task) -> None:
+    """The model must predict the task's targets: a model of another task is one clear error."""
+    if not model.task.same_targets(task):
+        raise TouchlabError(f"the model predicts {model.task.describe()}, not {task.describe()}; "
+                            f"evaluate it with task={model.task.name}")
 
 
 def validate(cfg: DictConfig) -> None:
@@ -104,25 +126,27 @@ def evaluate(model: EdgePoseModel, path: Path, cfg: DictConfig, out: Path) -> di
     """Errors, plots and a per-frame CSV in ``out``; everything logged to the active MLflow run."""
     from touchlab.plots import error_against_r, error_heatmaps
 
-    true, members, frames = predict_dataset(model, path, int(cfg.batch_size))
-    pred = EnsembleModel.combine(members)
-    errors = Errors(true, pred, float(cfg.central_band_mm), frames)
+    task = task_of(cfg.get("task"))
+    check_task(model, task)
+    band = float(cfg.central_band_mm)
+    true, members, frames = predict_dataset(model, path, int(cfg.batch_size), task)
+    pred = combine_members(members, task)
+    errors = Errors(true, pred, band, frames, task)
     metrics = errors.summary()
     if len(members) > 1:
-        metrics.update(ensemble_metrics(true, members, float(cfg.central_band_mm)))
+        metrics.update(ensemble_metrics(true, members, band, task))
     for name, values in errors.by_frame().items():
         metrics.update({f"central_{name}_frame{k}": float(v) for k, v in enumerate(values)})
-    err = errors.err
     figures = {
-        "error_heatmaps.png": error_heatmaps(true[:, 0], true[:, 1], err[:, 0], err[:, 1]),
-        "error_vs_r.png": error_against_r(true[:, 0], err[:, 0], err[:, 1], int(cfg.moving_average_points)),
+        "error_heatmaps.png": error_heatmaps(task, true, errors.err),
+        "error_vs_r.png": error_against_r(task, true, errors.err, int(cfg.moving_average_points), band),
     }
     for name, fig in figures.items():
         log_figure(fig, name, local_dir=out)
     csv_path = out / "predictions.csv"
     with atomic_open(csv_path, "w", newline="") as fh:
         writer = csv.writer(fh)
-        writer.writerow(["tap", "frame", "true_r_mm", "true_theta_deg", "pred_r_mm", "pred_theta_deg"])
+        writer.writerow(["tap", "frame", *(f"true_{k}" for k in task.keys), *(f"pred_{k}" for k in task.keys)])
         taps, frame = np.divmod(np.arange(len(true)), frames)
         rows = np.column_stack([true, pred]).round(4).tolist()
         writer.writerows([[int(t), int(f), *row] for t, f, row in zip(taps, frame, rows)])
@@ -142,18 +166,21 @@ def run(cfg: DictConfig) -> dict[str, float]:
     label = cfg.get("label") or f"evaluate-{kind}-{path.stem}"
     out = run_dir()
     out.mkdir(parents=True, exist_ok=True)
+    task = task_of(cfg.get("task"))
     with tracked_run(cfg, "evaluate", run_name=label):
         metrics = evaluate(model, path, cfg, out)
-    print(f"[touchlab evaluate] {path.name}: MAE r {metrics['mae_r_mm']:.3f} mm, θ {metrics['mae_theta_deg']:.2f}°; "
-          f"central band (|r| ≤ {cfg.central_band_mm} mm): r {metrics['central_mae_r_mm']:.3f} mm, "
-          f"θ {metrics['central_mae_theta_deg']:.2f}°")
+    central = task.targets[task.central_index]
+    print(f"[touchlab evaluate] {path.name}, {task.describe()}: MAE {task.format_metrics(metrics, 'mae_')}; "
+          f"central band (|{central.name}| ≤ {cfg.central_band_mm} {central.unit}): "
+          f"{task.format_metrics(metrics, 'central_mae_')}")
     if isinstance(model, EnsembleModel):
         nan = float("nan")
-        alone = " ".join(f"{metrics.get(f'member{k}_central_mae_r_mm', nan):.3f}" for k in range(len(model.members)))
-        print(f"[touchlab evaluate] mean of {len(model.members)} models; each alone, central r: {alone} mm; "
-              f"their spread: r {metrics.get('central_member_spread_r_mm', nan):.3f} mm")
-    if errors_by_frame := {k: v for k, v in metrics.items() if k.startswith("central_bias_r_mm_frame")}:
-        print("[touchlab evaluate] central r bias by frame of the tap (first to last kept, mm): "
-              + " ".join(f"{v:+.2f}" for v in errors_by_frame.values()))
+        alone = " ".join(f"{metrics.get(f'member{k}_central_mae_{central.key}', nan):.3f}"
+                         for k in range(len(model.members)))
+        print(f"[touchlab evaluate] mean of {len(model.members)} models; each alone, central {central.name}: "
+              f"{alone} {central.unit}; their spread: {task.format_metrics(metrics, 'central_member_spread_')}")
+    if errors_by_frame := {k: v for k, v in metrics.items() if k.startswith(f"central_bias_{central.key}_frame")}:
+        print(f"[touchlab evaluate] central {central.name} bias by frame of the tap (first to last kept, "
+              f"{central.unit}): " + " ".join(f"{v:+.2f}" for v in errors_by_frame.values()))
     print(f"[touchlab evaluate] plots and predictions.csv in {out}")
     return metrics

@@ -1,4 +1,7 @@
-"""``touchlab train``: fit an edge-pose model to a dataset; the best model is saved and logged to MLflow.
+"""``touchlab train``: fit a pose model to a dataset; the best model is saved and logged to MLflow.
+
+The task (``task=edge_2d`` by default) says which label columns are the targets; the model is built
+with it (its config gains the task), so the saved ``model.pt`` rebuilds the same outputs.
 
 Torch models train with Lightning (early stopping on validation loss, best checkpoint kept);
 other models (``pin_bayes``) are fitted directly on the same train split. With ``resume=true``
@@ -15,7 +18,7 @@ from pathlib import Path
 import numpy as np
 import pytorch_lightning as pl
 import torch
-from omegaconf import DictConfig
+from omegaconf import DictConfig, OmegaConf
 from pytorch_lightning.loggers import MLFlowLogger
 
 from touchlab.dataset import TactileDataset, open_dataset
@@ -24,6 +27,7 @@ from touchlab.files import ExclusiveLock, atomic_write_text
 from touchlab.model.cnn import TorchEdgePoseModel
 from touchlab.model.store import save_model
 from touchlab.plugins import build_kind
+from touchlab.task import Task, task_of
 from touchlab.tracking import run_dir, tracked_run
 from touchlab.training import EdgePoseRegressor, make_loader, make_trainer, split_taps
 from touchlab.validate import check_number, check_optional
@@ -42,13 +46,15 @@ class _EpochReport(pl.Callback):
     def on_train_epoch_start(self, trainer: pl.Trainer, module: pl.LightningModule) -> None:
         self._start = time.perf_counter()
 
+    def __init__(self, task: Task) -> None:
+        self.task = task
+
     def on_train_epoch_end(self, trainer: pl.Trainer, module: pl.LightningModule) -> None:
         m = {k: float(v) for k, v in trainer.callback_metrics.items()}
         seconds = time.perf_counter() - getattr(self, "_start", time.perf_counter())
         print(f"[touchlab train] epoch {trainer.current_epoch + 1:3d}/{trainer.max_epochs}"
               f"  train_loss {m.get('train_loss', float('nan')):.4f}  val_loss {m.get('val_loss', float('nan')):.4f}"
-              f"  val MAE r {m.get('val_mae_r_mm', float('nan')):.3f} mm  θ {m.get('val_mae_theta_deg', float('nan')):.2f}°"
-              f"  ({seconds:.1f} s)", flush=True)
+              f"  val MAE {self.task.format_metrics(m, 'val_mae_')}  ({seconds:.1f} s)", flush=True)
 
 
 RUN_ID_FILE = "mlflow_run_id.txt"
@@ -105,26 +111,38 @@ def training_path(cfg: DictConfig) -> Path:
     return Path(str(cfg.datasets_dir)) / f"{cfg.dataset}.h5"
 
 
-def _check_trainable(data: TactileDataset) -> None:
+def model_config(cfg: DictConfig, task: Task) -> dict:
+    """The job's model config with the task added: what builds the model and is saved with it."""
+    container = OmegaConf.to_container(cfg.model, resolve=True)
+    container["task"] = task.to_config()
+    return container
+
+
+def _check_trainable(data: TactileDataset, task: Task) -> None:
     if len(data) < 2:
         raise TouchlabError(f"dataset {data.path} has {len(data)} taps; training needs at least 2 "
                             "(collect more with `touchlab collect taps=N`)")
-    targets = data.targets()
-    if not np.all(np.isfinite(targets)):
-        raise TouchlabError(f"dataset {data.path} has missing (NaN) r_mm/theta_deg labels; re-collect or fix them")
+    targets = data.targets(task)
+    bad = [c for c, ok in zip(task.columns, np.all(np.isfinite(targets), axis=0)) if not ok]
+    if bad:
+        raise TouchlabError(f"dataset {data.path} has missing (NaN) {'/'.join(bad)} labels for {task.describe()}; "
+                            "re-collect or fix them")
 
 
 def fit_torch(model: TorchEdgePoseModel, data: TactileDataset, train_taps: np.ndarray, val_taps: np.ndarray,
-              cfg: DictConfig, checkpoints: Path, mlrun: object) -> tuple[TorchEdgePoseModel, dict[str, float]]:
+              cfg: DictConfig, checkpoints: Path, mlrun: object,
+              model_cfg: dict | None = None) -> tuple[TorchEdgePoseModel, dict[str, float]]:
     """Lightning training with early stopping; returns the model with the best validation weights.
 
     With ``resume=true`` and a ``last.ckpt`` in ``checkpoints``, Lightning restores the weights,
     optimiser, early-stopping state and epoch counter from it and carries on with the next epoch.
     """
-    train_frames, val_frames = data.frame_dataset(train_taps), data.frame_dataset(val_taps)
+    task = model.task
+    train_frames, val_frames = data.frame_dataset(train_taps, task=task), data.frame_dataset(val_taps, task=task)
     shift = cfg.get("shift_augmentation")
     regressor = EdgePoseRegressor(model, lr=float(cfg.lr), decay=float(cfg.decay),
-                                  shift_fraction=None if shift is None else float(shift), model_config=cfg.model)
+                                  shift_fraction=None if shift is None else float(shift),
+                                  model_config=cfg.model if model_cfg is None else model_cfg)
     regressor.fit_normalisation(train_frames.targets)
     logger = False
     if mlrun is not None:
@@ -133,7 +151,7 @@ def fit_torch(model: TorchEdgePoseModel, data: TactileDataset, train_taps: np.nd
     trainer = make_trainer(int(cfg.max_epochs), patience=int(cfg.patience), logger=logger,
                            checkpoint_dir=checkpoints, accelerator=str(cfg.accelerator),
                            ema_decay=cfg.get("ema_decay"))
-    trainer.callbacks.append(_EpochReport())
+    trainer.callbacks.append(_EpochReport(task))
     seed = int(cfg.seed)
     pl.seed_everything(seed, workers=True, verbose=False)
     last = checkpoints / LAST_CHECKPOINT
@@ -174,7 +192,9 @@ def run(cfg: DictConfig) -> Path:
     path = training_path(cfg)
     out = run_dir()
     out.mkdir(parents=True, exist_ok=True)
-    model = build_kind("model", cfg.model)
+    task = task_of(cfg.get("task"))
+    model_cfg = model_config(cfg, task)
+    model = build_kind("model", model_cfg)
     name = str(cfg.model.get("name", type(model).__name__))
     checkpoints = checkpoint_folder(cfg, out)
     resumable = bool(cfg.get("resume")) and isinstance(model, TorchEdgePoseModel)
@@ -189,17 +209,17 @@ def run(cfg: DictConfig) -> Path:
                                                        run_id=run_id) as mlrun:
         if resumable and mlrun is not None:
             _record_run_id(checkpoints, mlrun.info.run_id)
-        _check_trainable(data)
+        _check_trainable(data, task)
         train_taps, val_taps = split_taps(len(data), float(cfg.val_fraction), seed=int(cfg.seed))
-        print(f"[touchlab train] {name} on {path.name}: {len(train_taps)} train / {len(val_taps)} validation taps "
-              f"× {data.frames} frames")
+        print(f"[touchlab train] {name} on {path.name}, {task.describe()}: {len(train_taps)} train / "
+              f"{len(val_taps)} validation taps × {data.frames} frames")
         began = time.perf_counter()
         if isinstance(model, TorchEdgePoseModel):
-            model, metrics = fit_torch(model, data, train_taps, val_taps, cfg, checkpoints, mlrun)
+            model, metrics = fit_torch(model, data, train_taps, val_taps, cfg, checkpoints, mlrun, model_cfg)
         else:
-            model, metrics = _fit_direct(model, data, train_taps, val_taps)
+            model, metrics = _fit_direct(model, data, train_taps, val_taps, task)
         metrics["train_seconds"] = time.perf_counter() - began
-        model_path = save_model(model, cfg.model, out / "model.pt")
+        model_path = save_model(model, model_cfg, out / "model.pt")
         if mlrun is not None:
             _log_model(model, model_path, metrics, bool(cfg.log_mlflow_model))
     if resumable:  # done: the next resume=true run with these settings trains afresh
@@ -210,18 +230,20 @@ def run(cfg: DictConfig) -> Path:
     return model_path
 
 
-def _fit_direct(model, data: TactileDataset, train_taps: np.ndarray, val_taps: np.ndarray):
+def _fit_direct(model, data: TactileDataset, train_taps: np.ndarray, val_taps: np.ndarray, task: Task):
     """Fit a non-torch model (``fit(images, labels, reference)``) and score it on the validation taps."""
+    targets = data.targets(task)
+
     def frames_and_labels(taps: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         images = data.load_images(taps)
-        return images.reshape(-1, *images.shape[2:]), np.repeat(data.targets()[taps], images.shape[1], axis=0)
+        return images.reshape(-1, *images.shape[2:]), np.repeat(targets[taps], images.shape[1], axis=0)
 
     images, labels = frames_and_labels(train_taps)
     reference = data.attrs.get("reference_image")
     model.fit(images, labels, reference=None if reference is None else np.asarray(reference, dtype=np.uint8))
     val_images, val_labels = frames_and_labels(val_taps)
-    error = np.abs(model.predict(val_images) - val_labels).mean(0)
-    return model, {"val_mae_r_mm": float(error[0]), "val_mae_theta_deg": float(error[1])}
+    error = np.abs(task.error(model.predict(val_images), val_labels)).mean(0)
+    return model, {f"val_mae_{key}": float(e) for key, e in zip(task.keys, error)}
 
 
 def _log_model(model, model_path: Path, metrics: dict[str, float], as_mlflow_model: bool) -> None:

@@ -1,35 +1,46 @@
-"""The paper's two edge-pose CNNs (Fig. 3): conv + max-pool stages, dropout 0.25, a small dense net.
+"""The paper's two edge-pose CNNs (Fig. 3) and a deeper one for real sensors: conv + max-pool stages,
+dropout, a small dense net, and one output per target of the model's task (two for a wrapping angle).
 
 ``CnnA`` is the tapping network; ``CnnB`` puts conv stages without pooling in front and is trained
-with random shifts. Both carry their target normalisation as buffers, so a checkpoint predicts
-(r_mm, theta_deg) in real units.
+with random shifts; ``CnnDeep`` is wider and deeper with batch norm, for several targets on real
+images. All carry their task and target normalisation, so a checkpoint predicts real units.
 """
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
+from typing import Any
 
 import numpy as np
 import torch
+import torch.nn.functional as F
 from torch import nn
 
 from touchlab.errors import TouchlabError
 from touchlab.model.base import EdgePoseModel
+from touchlab.task import Task, task_of
 
 
 class TorchEdgePoseModel(nn.Module, EdgePoseModel):
-    """A torch network mapping ``[N, 1, H, W]`` floats in 0..1 to normalised (r, θ), plus ``predict``."""
+    """A torch network mapping ``[N, 1, H, W]`` floats in 0..1 to its task's encoded targets, plus ``predict``.
+
+    Each target is one output, normalised by the training set's mean and standard deviation, except
+    an angle that wraps, which is two outputs (sin, cos) decoded with atan2.
+    """
 
     #: Random-shift augmentation the trainer applies by default (fraction of the image size).
     default_shift_fraction: float = 0.0
 
-    def __init__(self, image_size: Sequence[int] = (128, 128)) -> None:
+    def __init__(self, image_size: Sequence[int] = (128, 128), task: Mapping[str, Any] | Task | None = None) -> None:
         super().__init__()
         self.image_size = tuple(int(s) for s in image_size)
-        self.register_buffer("target_mean", torch.zeros(2))
-        self.register_buffer("target_std", torch.ones(2))
+        self._task = None if task is None else task_of(task)
+        n = len(self.task.targets)
+        self.n_outputs = sum(t.outputs for t in self.task.targets)
+        self.register_buffer("target_mean", torch.zeros(n))
+        self.register_buffer("target_std", torch.ones(n))
 
     def set_target_normalisation(self, mean: Sequence[float], std: Sequence[float]) -> None:
-        """Store the (r_mm, theta_deg) mean and standard deviation the network's outputs are scaled by."""
+        """Store each target's mean and standard deviation (task units) the network's outputs are scaled by."""
         std_t = torch.as_tensor(std, dtype=torch.float32)
         if torch.any(std_t <= 0):
             raise TouchlabError(f"target standard deviations must be positive, got {std_t.tolist()}")
@@ -37,15 +48,44 @@ class TorchEdgePoseModel(nn.Module, EdgePoseModel):
         self.target_std.copy_(std_t)
 
     def normalise(self, targets: torch.Tensor) -> torch.Tensor:
-        """(r_mm, theta_deg) → the network's output scale."""
-        return (targets - self.target_mean) / self.target_std
+        """Targets ``[N, targets]`` in task units → the network's outputs ``[N, n_outputs]``."""
+        scaled = (targets - self.target_mean) / self.target_std
+        if self.n_outputs == len(self.task.targets):
+            return scaled
+        columns = []
+        for k, target in enumerate(self.task.targets):
+            if target.wrap:
+                angle = torch.deg2rad(targets[:, k])
+                columns += [torch.sin(angle), torch.cos(angle)]
+            else:
+                columns.append(scaled[:, k])
+        return torch.stack(columns, 1)
 
     def denormalise(self, outputs: torch.Tensor) -> torch.Tensor:
-        """The network's outputs → (r_mm, theta_deg)."""
-        return outputs * self.target_std + self.target_mean
+        """The network's outputs ``[N, n_outputs]`` → targets ``[N, targets]`` in task units."""
+        if self.n_outputs == len(self.task.targets):
+            return outputs * self.target_std + self.target_mean
+        columns, i = [], 0
+        for k, target in enumerate(self.task.targets):
+            if target.wrap:
+                columns.append(torch.rad2deg(torch.atan2(outputs[:, i], outputs[:, i + 1])))
+                i += 2
+            else:
+                columns.append(outputs[:, i] * self.target_std[k] + self.target_mean[k])
+                i += 1
+        return torch.stack(columns, 1)
+
+    def loss(self, outputs: torch.Tensor, targets: torch.Tensor) -> torch.Tensor:
+        """Mean squared error of the encoded targets, each target weighing the same.
+
+        A wrapping angle's (sin, cos) pair counts as one target (the squared chord between the two
+        angles); without one this is exactly the MSE over all outputs.
+        """
+        return F.mse_loss(outputs, self.normalise(targets)) * (self.n_outputs / len(self.task.targets))
 
     def predict(self, images: np.ndarray) -> np.ndarray:
-        """(r_mm, theta_deg) ``[N, 2]`` for uint8 images ``[N, H, W]`` (or one ``[H, W]`` image)."""
+        """The task's targets ``[N, targets]`` (edge_2d: r_mm, theta_deg) for uint8 images ``[N, H, W]``
+        (or one ``[H, W]`` image)."""
         images = np.asarray(images)
         if images.ndim == 2:
             images = images[None]
@@ -67,7 +107,7 @@ class TorchEdgePoseModel(nn.Module, EdgePoseModel):
 
 
 class _EdgeCnn(TorchEdgePoseModel):
-    """Unpooled conv stages → conv + 2×2 max-pool stages → dropout → dense (ReLU) → 2 outputs."""
+    """Unpooled conv stages → conv + 2×2 max-pool stages → dropout → dense (ReLU) → the task's outputs."""
 
     def __init__(
         self,
@@ -79,8 +119,9 @@ class _EdgeCnn(TorchEdgePoseModel):
         batch_norm: bool,
         image_size: Sequence[int],
         name: str,
+        task: Mapping[str, Any] | Task | None = None,
     ) -> None:
-        super().__init__(image_size)
+        super().__init__(image_size, task)
         self.name = name
         if not conv_channels:
             raise TouchlabError(f"{name}: conv_channels must list at least one stage, got {list(conv_channels)}")
@@ -95,12 +136,7 @@ class _EdgeCnn(TorchEdgePoseModel):
                     f"{name}: {len(conv_channels)} pooling stages shrink a {self.image_size} image below "
                     "one pixel; use fewer conv_channels"
                 )
-            stage = _conv(in_channels, channels, kernel_size, batch_norm)
-            if batch_norm:
-                stage.append(_MaxPool2())
-            else:  # max-pool before ReLU: the same values (ReLU is monotone), ReLU on a quarter of them
-                stage.insert(1, _MaxPool2())
-            layers += stage
+            layers += self._pooled_stage(in_channels, channels, kernel_size, batch_norm)
             in_channels, size = channels, [s // 2 for s in size]
         # The 1-channel input convolves fastest in NCHW; after the first pool, channels-last is faster.
         first_pool = next(i for i, layer in enumerate(layers) if isinstance(layer, _MaxPool2))
@@ -110,12 +146,22 @@ class _EdgeCnn(TorchEdgePoseModel):
         head: list[nn.Module] = [nn.Flatten(), nn.Dropout(dropout)]
         for fan_in, fan_out in zip(widths[:-1], widths[1:]):
             head += [nn.Linear(fan_in, fan_out), nn.ReLU(inplace=True)]
-        head.append(nn.Linear(widths[-1], 2))
+        head.append(nn.Linear(widths[-1], self.n_outputs))
         self.head = nn.Sequential(*head)
         glorot_init(self)
 
+    @staticmethod
+    def _pooled_stage(in_channels: int, out_channels: int, kernel_size: int, batch_norm: bool) -> list[nn.Module]:
+        """One conv stage that halves the image: conv, ReLU (, batch norm), 2×2 max-pool."""
+        stage = _conv(in_channels, out_channels, kernel_size, batch_norm)
+        if batch_norm:
+            stage.append(_MaxPool2())
+        else:  # max-pool before ReLU: the same values (ReLU is monotone), ReLU on a quarter of them
+            stage.insert(1, _MaxPool2())
+        return stage
+
     def forward(self, x: torch.Tensor) -> torch.Tensor:
-        """``[N, 1, H, W]`` in 0..1 → normalised (r, θ) ``[N, 2]``."""
+        """``[N, 1, H, W]`` in 0..1 → encoded targets ``[N, n_outputs]``."""
         return self.head(self.features(x))
 
 
@@ -131,8 +177,9 @@ class CnnA(_EdgeCnn):
         batch_norm: bool = False,
         image_size: Sequence[int] = (128, 128),
         name: str = "cnn_a",
+        task: Mapping[str, Any] | Task | None = None,
     ) -> None:
-        super().__init__((), conv_channels, dense, kernel_size, dropout, batch_norm, image_size, name)
+        super().__init__((), conv_channels, dense, kernel_size, dropout, batch_norm, image_size, name, task)
 
 
 class CnnB(_EdgeCnn):
@@ -150,10 +197,41 @@ class CnnB(_EdgeCnn):
         batch_norm: bool = False,
         image_size: Sequence[int] = (128, 128),
         name: str = "cnn_b",
+        task: Mapping[str, Any] | Task | None = None,
     ) -> None:
         if not pre_channels:
             raise TouchlabError(f"{name}: pre_channels must list at least one unpooled conv stage")
-        super().__init__(pre_channels, conv_channels, dense, kernel_size, dropout, batch_norm, image_size, name)
+        super().__init__(pre_channels, conv_channels, dense, kernel_size, dropout, batch_norm, image_size, name,
+                         task)
+
+
+class CnnDeep(_EdgeCnn):
+    """A deeper, wider net for several targets on real images: conv + max-pool + batch norm stages
+    (32-64-128-128-256 channels), dropout, a two-layer dense net; about four times cnn_a's training
+    time per batch on a CPU."""
+
+    def __init__(
+        self,
+        conv_channels: Sequence[int] = (32, 64, 128, 128, 256),
+        dense: Sequence[int] | int = (256, 64),
+        kernel_size: int = 3,
+        dropout: float = 0.25,
+        batch_norm: bool = True,
+        image_size: Sequence[int] = (128, 128),
+        name: str = "cnn_deep",
+        task: Mapping[str, Any] | Task | None = None,
+    ) -> None:
+        super().__init__((), conv_channels, dense, kernel_size, dropout, batch_norm, image_size, name, task)
+
+    @staticmethod
+    def _pooled_stage(in_channels: int, out_channels: int, kernel_size: int, batch_norm: bool) -> list[nn.Module]:
+        """Conv, 2×2 max-pool, batch norm, ReLU: normalising after the pool costs a quarter of before it,
+        and a per-channel scale commutes with the max (the usual conv-BN-ReLU-pool, four times cheaper)."""
+        layers: list[nn.Module] = [nn.Conv2d(in_channels, out_channels, kernel_size, padding=kernel_size // 2),
+                                   _MaxPool2()]
+        if batch_norm:
+            layers.append(nn.BatchNorm2d(out_channels))
+        return [*layers, nn.ReLU(inplace=True)]
 
 
 class _MaxPool2(nn.MaxPool2d):

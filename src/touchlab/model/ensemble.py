@@ -12,32 +12,51 @@ import numpy as np
 
 from touchlab.errors import TouchlabError
 from touchlab.model.base import EdgePoseModel
+from touchlab.task import Task, task_of
 
 
 class EnsembleModel(EdgePoseModel):
-    """The mean (r_mm, theta_deg) of its members' predictions."""
+    """The mean of its members' predictions (of one task's targets).
+
+    A wrapping angle is averaged as a direction (the angle of the mean unit vector), so members at
+    179° and −179° give 180°, not 0°.
+    """
 
     def __init__(self, members: Sequence[EdgePoseModel]) -> None:
         if len(members) < 2:
             raise TouchlabError(f"an ensemble needs at least two models, got {len(members)}; "
                                 "pass model_path=[A.pt,B.pt,...] or a single model_path=A.pt")
         self.members = list(members)
+        tasks = [m.task for m in self.members]
+        if any(not t.same_targets(tasks[0]) for t in tasks[1:]):
+            raise TouchlabError("the models of an ensemble must predict the same targets; got "
+                                + ", ".join(t.describe() for t in tasks))
+        self._task = tasks[0]
 
     def predict_members(self, images: np.ndarray) -> np.ndarray:
-        """Each member's predictions, ``[members, N, 2]``."""
+        """Each member's predictions, ``[members, N, targets]``."""
         return np.stack([np.asarray(m.predict(images), dtype=np.float64) for m in self.members])
 
     def predict(self, images: np.ndarray) -> np.ndarray:
         return self.combine(self.predict_members(images))
 
-    @staticmethod
-    def combine(member_predictions: np.ndarray) -> np.ndarray:
-        """The ensemble's prediction from its members' ``[members, N, 2]``: their mean."""
-        return member_predictions.mean(axis=0)
+    def combine(self, member_predictions: np.ndarray) -> np.ndarray:
+        """The ensemble's prediction from its members' ``[members, N, targets]``: their mean."""
+        return combine_members(member_predictions, self.task)
+
+
+def combine_members(member_predictions: np.ndarray, task: Task | None = None) -> np.ndarray:
+    """The mean over members of ``[members, N, targets]``, a wrapping angle's as a direction (degrees)."""
+    mean = member_predictions.mean(axis=0)
+    for k, target in enumerate(task_of(task).targets):
+        if target.wrap:
+            angle = np.radians(member_predictions[..., k])
+            mean[:, k] = np.degrees(np.arctan2(np.sin(angle).mean(0), np.cos(angle).mean(0)))
+    return mean
 
 
 def member_predictions(model: EdgePoseModel, images: np.ndarray) -> np.ndarray:
-    """``[members, N, 2]`` predictions: an ensemble's members', or one model's as a single member."""
+    """``[members, N, targets]`` predictions: an ensemble's members', or one model's as a single member."""
     if isinstance(model, EnsembleModel):
         return model.predict_members(images)
     return np.asarray(model.predict(images), dtype=np.float64)[None]

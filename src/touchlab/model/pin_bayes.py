@@ -7,12 +7,15 @@ prediction is the MAP class centre (or the posterior mean).
 from __future__ import annotations
 
 import warnings
+from collections.abc import Mapping
+from typing import Any
 
 import cv2
 import numpy as np
 
 from touchlab.errors import TouchlabError
 from touchlab.model.base import EdgePoseModel
+from touchlab.task import Task, builtin_task, task_of
 
 
 class PinBayes(EdgePoseModel):
@@ -31,7 +34,13 @@ class PinBayes(EdgePoseModel):
         min_threshold: int = 40,
         threshold_step: int = 20,
         name: str = "pin_bayes",
+        task: Mapping[str, Any] | Task | None = None,
     ) -> None:
+        if task is not None and not task_of(task).same_targets(builtin_task("edge_2d")):
+            raise TouchlabError(
+                f"{name} classifies over the paper's (r, θ) grid and reads only task=edge_2d; "
+                f"{task_of(task).describe()} needs a CNN: model=cnn_a, model=cnn_b or model=cnn_deep"
+            )
         if estimate not in ("map", "mean"):
             raise TouchlabError(f"{name}: estimate must be 'map' or 'mean', got {estimate!r}")
         if min(r_classes, theta_classes, bins) < 1:
