@@ -15,6 +15,6 @@ parent_run: null           # only the children of this run (e.g. a `reproduce` o
 job: follow                # runs whose tag touchlab.job is this (null = all)
 filter: null               # extra MLflow filter string, e.g. "params.`sensor.name` = 'tactip_331'"
 group_by: [row.label]      # params that name a row of the table (first found wins per run)
-metrics: [completed, mae_r_mm, mae_theta_deg, steps, distance_mm]
+metrics: [completed, mae_r_mm, mae_theta_deg, steps, distance_mm]   # names or globs: metrics=[mae_*,central_mae_*] for evaluate runs of any task
 figure_artifact: trajectory.png   # per-run image tiled into the figure grid (null = no grid)
 out: ${paths.outputs}/reports/${now:%Y-%m-%d_%H-%M-%S}

@@ -66,13 +66,26 @@ class Perception(Protocol):
 
 
 class ModelPerception:
-    """A trained model's prediction, averaged over the frames of one contact."""
+    """A trained model's prediction of r and θ, averaged over the frames of one contact.
+
+    Any model whose task predicts ``r`` (mm) and ``theta`` (deg) serves (edge_2d, edge_3d, edge_5d);
+    its other targets are ignored.
+    """
 
     def __init__(self, model: EdgePoseModel) -> None:
+        from touchlab.model.ensemble import combine_members
+
+        task = model.task
+        units = {t.name: t.unit for t in task.targets}
+        if units.get("r") != "mm" or units.get("theta") != "deg":
+            raise TouchlabError(f"following a contour needs a model that predicts r (mm) and theta (deg); this one "
+                                f"predicts {task.describe()}; train one with task=edge_2d (or edge_3d, edge_5d)")
         self.model = model
+        self._columns = [task.keys.index("r_mm"), task.keys.index("theta_deg")]
+        self._mean = lambda pred: combine_members(pred[:, None, :], task)[0]
 
     def __call__(self, frames: np.ndarray, pose: Pose) -> EdgeEstimate:
-        r_mm, theta_deg = np.asarray(self.model.predict(frames), dtype=float).mean(axis=0)
+        r_mm, theta_deg = self._mean(np.asarray(self.model.predict(frames), dtype=float))[self._columns]
         return EdgeEstimate(r_mm * MM, math.radians(theta_deg))
 
 

@@ -29,7 +29,7 @@ def dataset_preview(data, taps: int = 8, task: Task | None = None) -> plt.Figure
             ax.set_xticks([])
             ax.set_yticks([])
             if j == 0:
-                ax.set_ylabel("\n".join(f"{_symbol(t)}={labels[i, k]:.{1 if t.unit == 'mm' else 0}f}"
+                ax.set_ylabel("\n".join(f"{t.symbol}={labels[i, k]:.{1 if t.unit == 'mm' else 0}f}"
                                         f"{'°' if t.unit == 'deg' else ''}" for k, t in enumerate(task.targets)),
                               fontsize=7)
     ax = fig.add_subplot(grid[:, frames + 1:])
@@ -56,11 +56,7 @@ def moving_average(x: np.ndarray, y: np.ndarray, window: int) -> tuple[np.ndarra
 def axis_label(target: Target, note: bool = True) -> str:
     """``true r (mm, + = off the object)``, ``true θ (deg)``, ``true z (mm)``: a target's true-value axis."""
     notes = {"r": ", + = off the object"} if note else {}
-    return f"true {_symbol(target)} ({target.unit}{notes.get(target.name, '')})"
-
-
-def _symbol(target: Target) -> str:
-    return {"theta": "θ"}.get(target.name, target.name)
+    return f"true {target.symbol} ({target.unit}{notes.get(target.name, '')})"
 
 
 def error_heatmaps(task: Task, true: np.ndarray, err: np.ndarray, bins: tuple[int, int] = (15, 18)) -> plt.Figure:
@@ -83,7 +79,7 @@ def error_heatmaps(task: Task, true: np.ndarray, err: np.ndarray, bins: tuple[in
             fig.colorbar(mesh, ax=ax, label=f"mean |error| ({target.unit})")
             ax.set_xlabel(axis_label(x_target))
             ax.set_ylabel(axis_label(y_target))
-            ax.set_title(f"{_symbol(target)} error")
+            ax.set_title(f"{target.symbol} error")
     return fig
 
 
@@ -110,7 +106,7 @@ def error_against_r(task: Task, true: np.ndarray, err: np.ndarray, window: int,
                 ax.axvspan(centre - band, centre + band, color="0.9", zorder=-1, label="central band")
             ax.set_xlabel(axis_label(x_target, note=False))
             ax.set_ylabel(f"|error| ({target.unit})")
-            ax.set_title(f"{_symbol(target)} error")
+            ax.set_title(f"{target.symbol} error")
             ax.legend(loc="upper left", fontsize=8)
     return fig
 

@@ -4,6 +4,7 @@ from __future__ import annotations
 import csv
 import math
 from dataclasses import dataclass, field
+from fnmatch import fnmatchcase
 from pathlib import Path
 
 import numpy as np
@@ -83,8 +84,21 @@ def table1(rows: list[RunRow]) -> tuple[list[str], list[list[str]]]:
     return header, body
 
 
+def expand_metrics(rows: list[RunRow], metrics: list[str]) -> list[str]:
+    """Metric names with glob patterns (``central_mae_*``) replaced by every matching metric the runs have,
+    sorted: a comparison of runs of any task shows each of its targets."""
+    present = sorted({name for row in rows for name in row.metrics})
+    names: list[str] = []
+    for metric in metrics:
+        matches = [m for m in present if fnmatchcase(m, metric)] if any(c in metric for c in "*?[") else [metric]
+        names += [m for m in matches if m not in names]
+    return names
+
+
 def comparison(rows: list[RunRow], metrics: list[str]) -> tuple[list[str], list[list[str]]]:
-    """Mean (and count) of each metric per label: compares any runs (sensor variants, models, ...)."""
+    """Mean (and count) of each metric per label: compares any runs (sensor variants, models, ...);
+    ``metrics`` may hold glob patterns (:func:`expand_metrics`)."""
+    metrics = expand_metrics(rows, metrics)
     labels = list(dict.fromkeys(r.label for r in rows))
     header = ["group", "runs", *metrics]
     body = []

@@ -39,6 +39,11 @@ class Target:
         return f"{self.name}_{self.unit}"
 
     @property
+    def symbol(self) -> str:
+        """The name as figures and tables print it (``theta`` → ``θ``)."""
+        return {"theta": "θ"}.get(self.name, self.name)
+
+    @property
     def outputs(self) -> int:
         """Network outputs for this target: 2 (sin, cos) for a wrapping angle, else 1."""
         return 2 if self.wrap else 1

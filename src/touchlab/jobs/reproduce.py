@@ -2,7 +2,8 @@
 
 Steps: collect the training and test taps on the disk's 12 o'clock edge, train each model, evaluate
 each on the test taps, follow contours for every Table 1 row and object run (tapping with cnn_a,
-sliding with cnn_b), then report. Each step is the ordinary job (``collect``, ``train``,
+sliding with cnn_b), then report. Collect, train and evaluate get the job's ``task`` (edge_2d, the
+paper's, by default). Each step is the ordinary job (``collect``, ``train``,
 ``evaluate``, ``follow``, ``report``) composed from its own config plus the preset's overrides,
 writing into its own folder under ``workdir``.
 """
@@ -20,6 +21,7 @@ from touchlab.config import CONF_DIR
 from touchlab.errors import TouchlabError
 from touchlab.files import atomic_write_text
 from touchlab.jobs import collect, evaluate, follow, report, train
+from touchlab.task import Target, Task, task_of
 from touchlab.tracking import step_dir, tracked_run
 from touchlab.validate import check_number
 
@@ -38,6 +40,13 @@ def validate(cfg: DictConfig) -> None:
     for key in ("tap_model", "slide_model"):
         if str(preset[key]) not in models:
             raise TouchlabError(f"preset.{key}={preset[key]!r}: must be one of preset.models={models}")
+    tasks = available_options("task")
+    if str(cfg.task.name) not in tasks:
+        raise TouchlabError(f"task.name={cfg.task.name!r} must name its conf/task file, one of: {', '.join(tasks)}")
+    task = task_of(cfg.task)
+    if not {"r_mm", "theta_deg"} <= set(task.keys):
+        raise TouchlabError(f"reproduce follows contours, which needs r (mm) and theta (deg); {task.describe()} "
+                            "has no such targets: use task=edge_2d (the paper's), edge_3d or edge_5d")
     if not follow_experiments(list(preset.follow)):
         raise TouchlabError(f"preset.follow={list(preset.follow)}: matches no config in {CONF_DIR / 'experiment'}")
 
@@ -54,6 +63,8 @@ class Steps:
         self.done += 1
         print(f"\n[touchlab reproduce] step {self.done}/{self.total}: {label}", flush=True)
         common = [f"tracking.uri={self.cfg.tracking.uri}", f"paths.outputs={self.cfg.paths.outputs}"]
+        if job_name in ("collect", "train", "evaluate"):
+            common.append(f"task={self.cfg.task.name}")
         sub_cfg = compose(job_name, overrides=common + list(self.cfg.overrides) + overrides)
         began = time.perf_counter()
         with step_dir(self.workdir / "steps" / label):
@@ -94,7 +105,7 @@ def run(cfg: DictConfig) -> dict[str, dict[str, float]]:
                               [f"experiments=[{cfg.tracking.experiment}]", f"parent_run={parent.info.run_id}",
                                f"out={Path(str(cfg.workdir)) / 'report'}"])
         total = time.perf_counter() - began
-        summary = _summary(results, steps.timings, total)
+        summary = _summary(results, steps.timings, total, task_of(cfg.task))
         if parent is not None:
             summary += "\n" + table.read_text()
         atomic_write_text(Path(str(cfg.workdir)) / "summary.md", summary)
@@ -118,13 +129,20 @@ def follow_experiments(patterns: list[str]) -> list[str]:
     return names
 
 
-def _summary(results: dict[str, dict[str, float]], timings: dict[str, float], total: float) -> str:
-    lines = ["## Edge perception on the test taps (paper: ~0.3 mm and ~2° in the central band)", "",
-             "| model | MAE r (mm) | MAE θ (°) | central MAE r (mm) | central MAE θ (°) |",
-             "|---|---|---|---|---|"]
+def _summary(results: dict[str, dict[str, float]], timings: dict[str, float], total: float, task: Task) -> str:
+    def heading(target: Target) -> str:
+        return f"{target.symbol} ({'°' if target.unit == 'deg' else target.unit})"
+
+    def cell(metrics: dict[str, float], key: str, target: Target) -> str:
+        return f"{metrics.get(key + target.key, float('nan')):.{3 if target.unit == 'mm' else 2}f}"
+
+    title = ("## Edge perception on the test taps (paper: ~0.3 mm and ~2° in the central band)"
+             if task.name == "edge_2d" else f"## Perception on the test taps, {task.describe()}")
+    columns = [f"{prefix}MAE {heading(t)}" for prefix in ("", "central ") for t in task.targets]
+    lines = [title, "", "| model | " + " | ".join(columns) + " |", "|---|" + "---|" * len(columns)]
     for model, m in results.items():
-        lines.append(f"| {model} | {m['mae_r_mm']:.3f} | {m['mae_theta_deg']:.2f} | "
-                     f"{m['central_mae_r_mm']:.3f} | {m['central_mae_theta_deg']:.2f} |")
+        cells = [cell(m, prefix, t) for prefix in ("mae_", "central_mae_") for t in task.targets]
+        lines.append(f"| {model} | " + " | ".join(cells) + " |")
     lines += ["", "## Time per step", "", "| step | seconds |", "|---|---|"]
     lines += [f"| {label} | {seconds:.0f} |" for label, seconds in timings.items()]
     lines.append(f"| **total** | **{total:.0f}** |")
