@@ -274,8 +274,10 @@ def test_ensembles_and_following_per_task():
 
 
 def test_report_compares_every_per_target_metric_the_runs_have():
-    rows = [RunRow("a", "cnn_a", {}, {"mae_z_mm": 0.2, "central_mae_z_mm": 0.1, "mae_Rx_deg": 1.0, "frames": 9}),
+    rows = [RunRow("a", "cnn_a", {}, {"mae_z_mm": 0.2, "central_mae_z_mm": 0.1, "mae_Rx_deg": 1.0, "frames": 9,
+                                      "central_mae_z_mm_frame0": 0.3}),
             RunRow("b", "cnn_deep", {}, {"mae_z_mm": 0.1, "central_mae_z_mm": 0.05, "mae_Rx_deg": 0.4})]
     header, body = comparison(rows, ["central_mae_*", "mae_*", "frames"])
     assert header == ["group", "runs", "central_mae_z_mm", "mae_Rx_deg", "mae_z_mm", "frames"]
     assert body[1] == ["cnn_deep", "1", "0.050", "0.400", "0.100", "–"]
+    assert comparison(rows, ["central_mae_*frame*"])[0] == ["group", "runs", "central_mae_z_mm_frame0"]

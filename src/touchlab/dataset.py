@@ -292,11 +292,14 @@ class FrameDataset(torch.utils.data.Dataset):
         return self.images[i].unsqueeze(0).float().div_(255.0), self.targets[i]
 
 
+def _aliases(name: str) -> list[str]:
+    """The other names of a pose column (:data:`POSE_ALIASES`, either way round)."""
+    return [legacy for legacy, pose in POSE_ALIASES.items() if pose == name] + \
+        ([POSE_ALIASES[name]] if name in POSE_ALIASES else [])
+
+
 def _resolve(labels: Mapping[str, np.ndarray], name: str) -> str | None:
-    if name in labels:
-        return name
-    aliases = [legacy for legacy, pose in POSE_ALIASES.items() if pose == name] + [POSE_ALIASES.get(name)]
-    return next((a for a in aliases if a is not None and a in labels), None)
+    return next((n for n in (name, *_aliases(name)) if n in labels), None)
 
 
 def label_column(labels: Mapping[str, np.ndarray], name: str, where: str = "the dataset") -> np.ndarray:
@@ -304,9 +307,7 @@ def label_column(labels: Mapping[str, np.ndarray], name: str, where: str = "the 
     a missing column is one TouchlabError naming it and the columns present."""
     found = _resolve(labels, name)
     if found is None:
-        alias = [legacy for legacy, pose in POSE_ALIASES.items() if pose == name] + \
-            ([POSE_ALIASES[name]] if name in POSE_ALIASES else [])
-        also = f" (or its alias {', '.join(alias)})" if alias else ""
+        also = f" (or its alias {', '.join(_aliases(name))})" if _aliases(name) else ""
         raise TouchlabError(f"{where} has no label column {name}{also}; its columns are: {', '.join(sorted(labels))}")
     return labels[found]
 

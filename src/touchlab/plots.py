@@ -101,9 +101,11 @@ def error_against_r(task: Task, true: np.ndarray, err: np.ndarray, window: int,
             ax.scatter(true[:, i], np.abs(err[:, k]), s=2, alpha=0.25, color="tab:blue", label="frames")
             xs, smooth = moving_average(true[:, i], np.abs(err[:, k]), window)
             ax.plot(xs, smooth, color="red", lw=2, label=f"{window}-point moving average")
-            if i == task.central_index:
-                centre = task.central.centre
-                ax.axvspan(centre - band, centre + band, color="0.9", zorder=-1, label="central band")
+            if i == task.central_index:  # shaded where it holds data, so the axis keeps the data's range
+                centre, x = task.central.centre, true[:, i]
+                low, high = max(centre - band, x.min()), min(centre + band, x.max())
+                if low < high:
+                    ax.axvspan(low, high, color="0.9", zorder=-1, label="central band")
             ax.set_xlabel(axis_label(x_target, note=False))
             ax.set_ylabel(f"|error| ({target.unit})")
             ax.set_title(f"{target.symbol} error")

@@ -3,6 +3,7 @@ from __future__ import annotations
 
 import csv
 import math
+import re
 from dataclasses import dataclass, field
 from fnmatch import fnmatchcase
 from pathlib import Path
@@ -11,6 +12,9 @@ import numpy as np
 
 from touchlab.errors import TouchlabError
 from touchlab.files import atomic_open, atomic_write_text, save_figure
+
+
+_PER_FRAME = re.compile(r"_frame\d+$")
 
 
 @dataclass
@@ -86,11 +90,13 @@ def table1(rows: list[RunRow]) -> tuple[list[str], list[list[str]]]:
 
 def expand_metrics(rows: list[RunRow], metrics: list[str]) -> list[str]:
     """Metric names with glob patterns (``central_mae_*``) replaced by every matching metric the runs have,
-    sorted: a comparison of runs of any task shows each of its targets."""
+    sorted: a comparison of runs of any task shows each of its targets. A pattern matches evaluate's
+    per-frame metrics (``central_mae_r_mm_frame3``) only if it says ``frame``."""
     present = sorted({name for row in rows for name in row.metrics})
     names: list[str] = []
     for metric in metrics:
-        matches = [m for m in present if fnmatchcase(m, metric)] if any(c in metric for c in "*?[") else [metric]
+        matches = [m for m in present if fnmatchcase(m, metric) and ("frame" in metric or not _PER_FRAME.search(m))] \
+            if any(c in metric for c in "*?[") else [metric]
         names += [m for m in matches if m not in names]
     return names
 

@@ -129,7 +129,7 @@ class Task:
     def format_metrics(self, metrics: Mapping[str, float], prefix: str) -> str:
         """``r 0.312 mm, theta 2.41 deg``: every target's ``<prefix><name>_<unit>`` metric, for printed lines."""
         nan = float("nan")
-        return ", ".join(f"{t.name} {metrics.get(prefix + t.key, nan):.{3 if t.unit == 'mm' else 2}f} {t.unit}"
+        return ", ".join(f"{t.symbol} {metrics.get(prefix + t.key, nan):.{3 if t.unit == 'mm' else 2}f} {t.unit}"
                          for t in self.targets)
 
     def central_mask(self, true: np.ndarray, max_abs: float | None = None) -> np.ndarray:

@@ -13,9 +13,9 @@ import numpy as np
 from omegaconf import DictConfig
 
 from touchlab.dataset import open_dataset
+from touchlab.errors import TouchlabError
 from touchlab.files import atomic_open
 from touchlab.model.base import EdgePoseModel
-from touchlab.errors import TouchlabError
 from touchlab.model.ensemble import EnsembleModel, combine_members, member_predictions
 from touchlab.model.store import load_model
 from touchlab.task import Task, task_of

@@ -225,8 +225,8 @@ class CnnDeep(_EdgeCnn):
 
     @staticmethod
     def _pooled_stage(in_channels: int, out_channels: int, kernel_size: int, batch_norm: bool) -> list[nn.Module]:
-        """Conv, 2×2 max-pool, batch norm, ReLU: normalising after the pool costs a quarter of before it,
-        and a per-channel scale commutes with the max (the usual conv-BN-ReLU-pool, four times cheaper)."""
+        """Conv, 2×2 max-pool, batch norm, ReLU: batch norm and ReLU on a quarter of the values the usual
+        conv-BN-ReLU-pool order gives them (the same function wherever a channel's batch-norm scale is positive)."""
         layers: list[nn.Module] = [nn.Conv2d(in_channels, out_channels, kernel_size, padding=kernel_size // 2),
                                    _MaxPool2()]
         if batch_norm:
