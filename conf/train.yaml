@@ -28,4 +28,4 @@ log_mlflow_model: true     # also log the best model as an MLflow pytorch model
 resume: false              # true: checkpoint into checkpoint_dir and continue a killed training from its
                            # last.ckpt in the same MLflow run (rerun with the same overrides); the folder
                            # is removed once the training completes
-checkpoint_dir: ${paths.outputs}/checkpoints/${model.name}-${dataset}   # used when resume=true
+checkpoint_dir: ${paths.outputs}/checkpoints/${model.name}-${task.name}-${dataset}   # used when resume=true
