@@ -207,7 +207,7 @@ class CnnB(_EdgeCnn):
 
 class CnnDeep(_EdgeCnn):
     """A deeper, wider net for several targets on real images: conv + max-pool + batch norm stages
-    (32-64-128-128-256 channels), dropout, a two-layer dense net; about four times cnn_a's training
+    (32-64-128-128-256 channels), dropout, a two-layer dense net; about five times cnn_a's training
     time per batch on a CPU."""
 
     def __init__(
