@@ -281,3 +281,11 @@ def test_report_compares_every_per_target_metric_the_runs_have():
     assert header == ["group", "runs", "central_mae_z_mm", "mae_Rx_deg", "mae_z_mm", "frames"]
     assert body[1] == ["cnn_deep", "1", "0.050", "0.400", "0.100", "–"]
     assert comparison(rows, ["central_mae_*frame*"])[0] == ["group", "runs", "central_mae_z_mm_frame0"]
+
+
+def test_reproduce_takes_any_edge_task_and_refuses_one_it_cannot_follow_contours_with():
+    from touchlab.jobs import reproduce
+
+    reproduce.validate(compose("reproduce", ["task=edge_5d"]))
+    with pytest.raises(TouchlabError, match=r"needs r \(mm\) and theta \(deg\); task=surface_3d"):
+        reproduce.validate(compose("reproduce", ["task=surface_3d"]))
