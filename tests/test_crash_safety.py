@@ -50,7 +50,7 @@ def wait_for_checkpoint(path: Path, proc: subprocess.Popen, timeout: float = 240
 
 def test_a_killed_training_resumes_from_its_last_checkpoint_in_the_same_run(outputs):
     tiny_dataset(outputs / "datasets" / "tiny.h5")
-    folder = outputs / "checkpoints" / "cnn_a-tiny"
+    folder = outputs / "checkpoints" / "cnn_a-edge_2d-tiny"
     proc = subprocess.Popen([TOUCHLAB, *TRAIN], env=cli_env(outputs), stdout=subprocess.DEVNULL,
                             stderr=subprocess.DEVNULL)
     wait_for_checkpoint(folder / "last.ckpt", proc)
