@@ -2,6 +2,7 @@
 defaults:
   - base
   - model: cnn_a
+  - task: edge_2d        # what is predicted (conf/task): targets, central band, ranges
   - override hydra/launcher: joblib
   - override hydra/sweeper: touchlab   # checks only the first job's config (README: Sweeps)
   - _self_
@@ -29,4 +30,4 @@ log_mlflow_model: true     # also log the best model as an MLflow pytorch model
 resume: false              # true: checkpoint into checkpoint_dir and continue a killed training from its
                            # last.ckpt in the same MLflow run (rerun with the same overrides); the folder
                            # is removed once the training completes
-checkpoint_dir: ${paths.outputs}/checkpoints/${model.name}-${dataset}   # used when resume=true
+checkpoint_dir: ${paths.outputs}/checkpoints/${model.name}-${task.name}-${dataset}   # used when resume=true
