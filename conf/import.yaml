@@ -1,8 +1,12 @@
-# touchlab import: a published dataset in the Bristol tactile tools' layout (images/image_N.png +
-# targets.csv with sensor_image, pose_1 … pose_6 in mm / degrees) → a touchlab HDF5 dataset that
-# `touchlab train dataset=NAME` reads, with no code.
+# touchlab import: a published dataset in the Bristol tactile tools' layouts → a touchlab HDF5
+# dataset that `touchlab train dataset=NAME` reads, with no code. The folder holds images/ (camera
+# images) or processed_images/ (already cropped/thresholded), and targets.csv: an image column and
+# per-tap labels. pose_1 … pose_6 are read as pose_x, pose_y, pose_z (mm), pose_Rx, pose_Ry, pose_Rz
+# (degrees); every other numeric column (shear_*, object_*) is kept by name; a text column
+# (object_label) becomes the `object` label. A task's targets pick columns by name.
 defaults:
   - base
+  - task: null                        # task=NAME: its targets' columns must be in the data
   - override hydra/launcher: joblib
   - override hydra/sweeper: touchlab   # checks only the first job's config (README: Sweeps)
   - _self_
@@ -11,15 +15,14 @@ hydra:
     name: import
 tracking:
   experiment: import
-folder: ???                 # the folder holding images/ and targets.csv
+folder: ???                 # the folder holding images/ or processed_images/, and targets.csv
 dataset: imported           # written to <datasets_dir>/<dataset>.h5
 datasets_dir: ${paths.outputs}/datasets
-r_column: pose_2            # targets.csv column that is the radial offset r (mm)
-theta_column: pose_6        # column that is the edge angle θ (degrees)
-r_sign: 1.0                 # r_mm = r_sign · column + r_offset_mm
-r_offset_mm: 0.0
-theta_sign: 1.0             # theta_deg = theta_sign · column + theta_offset_deg
-theta_offset_deg: 0.0
-depth_column: null          # optional column holding the contact depth (mm)
-image_size: [128, 128]
-object_name: unknown
+image_dir: null             # null: whichever of images/ and processed_images/ exists; or the folder's name
+image_column: sensor_image  # targets.csv column naming each tap's image file
+image_size: [128, 128]      # [height, width] the images are brought to (the models' input)
+preprocess:                 # null = the dataset's own sensor_image_params.json (for images/); false = off
+  bbox: null                # [x0, y0, x1, y1] crop, in the stored images' pixels
+  thresh: null              # [block, offset]: adaptive mean threshold (odd block size in pixels)
+  circle_mask_radius: null  # pixels of the cropped image; outside the circle becomes black
+object_name: unknown        # the object label when targets.csv has no text column (object_label)

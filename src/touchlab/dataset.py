@@ -39,7 +39,10 @@ class DatasetWriter:
     """Append taps to a dataset file, resuming where a killed collection stopped.
 
     A tap counts once its images and labels are flushed and ``n_complete`` has been bumped and
-    flushed after them; rows at or beyond ``n_complete`` are overwritten on resume.
+    flushed after them; rows at or beyond ``n_complete`` are overwritten on resume. ``label_columns``
+    (name -> dtype, default :data:`LABEL_COLUMNS`) are the dataset's per-tap columns: every tap
+    gives exactly these, the ``labels`` group records them in its ``columns`` attribute, and
+    resuming with other columns is refused.
     """
 
     def __init__(
@@ -50,9 +53,13 @@ class DatasetWriter:
         planned_taps: int,
         attrs: Mapping[str, Any] | None = None,
         compression: str = "gzip",
+        label_columns: Mapping[str, Any] | None = None,
     ) -> None:
         self.path = Path(path)
         self.tap_shape = (int(frames), *map(int, image_shape))
+        self.label_columns = dict(LABEL_COLUMNS if label_columns is None else label_columns)
+        if not self.label_columns:
+            raise TouchlabError(f"dataset {self.path}: label_columns is empty; give at least one per-tap column")
         attrs = {k: _attr_value(v) for k, v in (attrs or {}).items()}
         self._held: ExclusiveLock | None = None
         if self.path.exists():
@@ -73,16 +80,22 @@ class DatasetWriter:
                 f"tap images for {self.path} must be uint8 of shape {self.tap_shape}, "
                 f"got {images.dtype} {images.shape}"
             )
-        missing = [c for c in LABEL_COLUMNS if c not in labels]
-        if missing:
-            raise TouchlabError(f"tap labels for {self.path} lack {', '.join(missing)}")
+        missing = [c for c in self.label_columns if c not in labels]
+        extra = [c for c in labels if c not in self.label_columns]
+        if missing or extra:
+            raise TouchlabError(
+                f"tap labels for {self.path} " + "; ".join(
+                    ([f"lack {', '.join(missing)}"] if missing else [])
+                    + ([f"have {', '.join(extra)}, which the dataset has no column for"] if extra else []))
+                + f" (its columns: {', '.join(self.label_columns)})"
+            )
         k = self.n_complete
-        columns = [self._file["images"], *(self._file["labels"][c] for c in LABEL_COLUMNS)]
+        columns = [self._file["images"], *(self._file["labels"][c] for c in self.label_columns)]
         if columns[0].shape[0] <= k:
             for column in columns:
                 column.resize(k + 1, axis=0)
         self._file["images"][k] = images
-        for name in LABEL_COLUMNS:
+        for name in self.label_columns:
             self._file["labels"][name][k] = labels[name]
         self._file.flush()
         self._file["n_complete"][()] = k + 1
@@ -116,8 +129,9 @@ class DatasetWriter:
             chunks=(1, *self.tap_shape), dtype=np.uint8, compression=compression,
         )
         labels = f.create_group("labels")
-        for name, dtype in LABEL_COLUMNS.items():
+        for name, dtype in self.label_columns.items():
             labels.create_dataset(name, shape=(0,), maxshape=(None,), chunks=(256,), dtype=dtype)
+        labels.attrs["columns"] = list(self.label_columns)
         f.create_dataset("n_complete", shape=(), dtype=np.int64, data=0)
         f.attrs.update(attrs)
         f.attrs["touchlab_version"] = touchlab.__version__
@@ -142,6 +156,12 @@ class DatasetWriter:
             problems.append(f"frames×H×W {found} (wanted {self.tap_shape})")
         if "n_complete" not in f or "labels" not in f:
             problems.append("no n_complete/labels")
+        else:
+            stored = {name: f["labels"][name].dtype for name in f["labels"]}
+            wanted = {name: np.dtype(dtype) for name, dtype in self.label_columns.items()}
+            if set(stored) != set(wanted) or any(stored[n].kind != wanted[n].kind for n in wanted):
+                problems.append(f"label columns {', '.join(sorted(stored))} "
+                                f"(wanted {', '.join(sorted(wanted))})")
         for key in ("object", "seed"):
             if key in attrs and key in f.attrs and f.attrs[key] != attrs[key]:
                 stored = f.attrs[key].item() if hasattr(f.attrs[key], "item") else f.attrs[key]
@@ -202,7 +222,7 @@ class TactileDataset:
         n = int(file["n_complete"][()])
         self.images = _TapView(file["images"], n)
         self.labels: dict[str, np.ndarray] = {}
-        for name in LABEL_COLUMNS:
+        for name in file["labels"]:
             column = file["labels"][name][:n]
             self.labels[name] = column.astype(str) if column.dtype.kind in "SO" else column
         self.attrs: dict[str, Any] = {k: _plain(v) for k, v in file.attrs.items()}
@@ -310,15 +330,14 @@ def _validate(path: Path, file: h5py.File) -> None:
         )
     if "labels" not in file or not isinstance(file["labels"], h5py.Group):
         raise TouchlabError(f"dataset file {path} has no 'labels' group; it is not a touchlab dataset")
-    missing = [c for c in LABEL_COLUMNS if c not in file["labels"]]
-    if missing:
-        raise TouchlabError(f"dataset file {path} lacks label columns {', '.join(missing)}")
+    if not len(file["labels"]):
+        raise TouchlabError(f"dataset file {path} has no label columns; it is not a touchlab dataset")
     if "n_complete" not in file:
         raise TouchlabError(f"dataset file {path} has no 'n_complete' count; it is not a touchlab dataset")
     n = int(file["n_complete"][()])
     if n <= 0:
         raise TouchlabError(f"dataset file {path} has no complete taps; collect some before using it")
-    short = [c for c in LABEL_COLUMNS if file["labels"][c].shape[0] < n]
+    short = [c for c in file["labels"] if file["labels"][c].shape[0] < n]
     if images.shape[0] < n or short:
         raise TouchlabError(
             f"dataset file {path} claims {n} taps but images has {images.shape[0]} and labels "

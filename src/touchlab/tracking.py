@@ -228,7 +228,8 @@ def tracked_run(cfg: DictConfig, job: str, run_name: str | None = None,
                 nested: bool = False, run_id: str | None = None) -> Iterator[Any]:
     """Start an MLflow run for ``job`` with the config as params; yields the active run (or None).
 
-    The run ends FAILED on an exception and KILLED on Ctrl-C (and SIGTERM), so no run is left
+    The run ends FAILED on an exception and KILLED on Ctrl-C (and SIGTERM, also when a library
+    caught the interrupt and exits: :func:`touchlab.interrupts.requested`), so no run is left
     RUNNING; its id and the store are printed at the end. A SIGKILL cannot be caught, so the run
     records its process (``touchlab.pid``, ``touchlab.host``) and the next run of the same job
     ends it FAILED (:func:`fail_dead_runs`). Inside another active run (a ``reproduce`` step) the
@@ -270,6 +271,12 @@ def tracked_run(cfg: DictConfig, job: str, run_name: str | None = None,
         interrupts.acknowledge()
         status = "KILLED"
         raise
+    except SystemExit as exc:
+        if not interrupts.requested():
+            raise
+        interrupts.acknowledge()  # a library (Lightning) caught the interrupt and exits: still a kill
+        status = "KILLED"
+        raise KeyboardInterrupt(f"interrupted (exit {exc.code})") from exc
     finally:
         mlflow.end_run(status=status)
         print(f"[touchlab {job}] MLflow run {run.info.run_id} ({status}) in {uri}", file=sys.stderr)

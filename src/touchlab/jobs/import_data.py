@@ -1,49 +1,76 @@
-"""``touchlab import``: a Bristol-layout image folder → a touchlab dataset, tracked in MLflow."""
+"""``touchlab import``: a Bristol-layout dataset folder → a touchlab dataset, tracked in MLflow."""
 from __future__ import annotations
 
 from pathlib import Path
 
-from omegaconf import DictConfig
+from omegaconf import DictConfig, OmegaConf
 
-from touchlab.dataset import open_dataset
-from touchlab.importers.bristol import import_bristol
 from touchlab.errors import TouchlabError
+from touchlab.importers.bristol import PREPROCESS_KEYS, ImportSummary, import_bristol
 from touchlab.tracking import tracked_run
 from touchlab.validate import check_number
 
 
 def validate(cfg: DictConfig) -> None:
-    """Column names, signs, offsets and image size checked before any file is read."""
-    for key in ("r_column", "theta_column", "dataset"):
+    """Names, image size and preprocessing keys checked before any file is read."""
+    for key in ("dataset", "image_column"):
         if not isinstance(cfg[key], str) or not cfg[key].strip():
             raise TouchlabError(f"{key}={cfg[key]!r}: must be a non-empty name")
-    for key in ("r_sign", "theta_sign"):
-        if check_number(key, cfg[key]) == 0:
-            raise TouchlabError(f"{key}=0: must be non-zero (1 or -1 flips the axis)")
-    for key in ("r_offset_mm", "theta_offset_deg"):
-        check_number(key, cfg[key])
+    if "/" in cfg.dataset:
+        raise TouchlabError(f"dataset={cfg.dataset!r}: a dataset name, not a path (it is written to datasets_dir)")
+    if cfg.image_dir is not None and (not isinstance(cfg.image_dir, str) or not cfg.image_dir.strip()):
+        raise TouchlabError(f"image_dir={cfg.image_dir!r}: must be null (find images/ or processed_images/) "
+                            "or the name of the image folder")
     size = cfg.image_size
     if not hasattr(size, "__len__") or isinstance(size, str) or len(size) != 2:
         raise TouchlabError(f"image_size={size!r}: must be [height, width] in pixels")
     for axis, value in zip(("height", "width"), size):
         check_number(f"image_size {axis}", value, 8, 4096, integer=True)
+    unknown = sorted(set(cfg.preprocess or {}) - set(PREPROCESS_KEYS))
+    if unknown:
+        raise TouchlabError(f"preprocess.{unknown[0]}: not a preprocessing key; use {', '.join(PREPROCESS_KEYS)}")
+
+
+def task_columns(cfg: DictConfig) -> tuple[list[str], str]:
+    """The label columns the chosen task's targets name (none without a task), and how to call the task."""
+    task = cfg.get("task")
+    if task is None:
+        return [], "the task"
+    targets = task.get("targets") or []
+    return [str(t.column) for t in targets], f"task={task.get('name', '?')}"
 
 
 def run(cfg: DictConfig) -> Path:
     validate(cfg)
     out = Path(str(cfg.datasets_dir)) / f"{cfg.dataset}.h5"
+    required, required_by = task_columns(cfg)
+    preprocess = OmegaConf.to_container(cfg.preprocess, resolve=True) if cfg.preprocess else {}
     with tracked_run(cfg, "import", run_name=f"import-{cfg.dataset}") as mlrun:
-        import_bristol(str(cfg.folder), out, str(cfg.r_column), str(cfg.theta_column),
-                       image_size=list(cfg.image_size), r_sign=float(cfg.r_sign),
-                       r_offset_mm=float(cfg.r_offset_mm), theta_sign=float(cfg.theta_sign),
-                       theta_offset_deg=float(cfg.theta_offset_deg), depth_column=cfg.get("depth_column"),
-                       object_name=str(cfg.object_name))
-        with open_dataset(out) as data:
-            taps = len(data)
+        summary = import_bristol(str(cfg.folder), out, image_size=list(cfg.image_size), image_dir=cfg.image_dir,
+                                 image_column=str(cfg.image_column), preprocess=preprocess, required=required,
+                                 required_by=required_by, object_name=str(cfg.object_name))
         if mlrun is not None:
-            import mlflow
-
-            mlflow.log_metric("taps_total", taps)
-            mlflow.set_tag("touchlab.dataset", str(out))
-    print(f"[touchlab import] {taps} taps from {cfg.folder} -> {out} (train on it with dataset={cfg.dataset})")
+            _log(summary)
+    _report(cfg, summary, mlrun)
     return out
+
+
+def _log(summary: ImportSummary) -> None:
+    import mlflow
+
+    mlflow.log_metrics({"taps_total": summary.taps, "images_per_s": summary.images_per_s,
+                        "import_seconds": summary.seconds})
+    mlflow.set_tags({"touchlab.dataset": str(summary.path), "touchlab.label_columns": ", ".join(summary.columns)})
+    mlflow.log_text(summary.preprocessing, "preprocessing.txt")
+
+
+def _report(cfg: DictConfig, summary: ImportSummary, mlrun: object) -> None:
+    sizes = ", ".join(f"{w}x{h}" for h, w in summary.source_sizes)
+    resumed = f" (resumed at tap {summary.resumed_at})" if summary.resumed_at else ""
+    print(f"[touchlab import] {summary.taps} taps{resumed} from {cfg.folder} in {summary.seconds:.1f} s "
+          f"({summary.images_per_s:.0f} images/s)")
+    print(f"[touchlab import] label columns: {', '.join(summary.columns)}")
+    print(f"[touchlab import] images {sizes} -> {summary.image_size[1]}x{summary.image_size[0]}: {summary.preprocessing}")
+    run_id = getattr(getattr(mlrun, "info", None), "run_id", None)
+    print(f"[touchlab import] -> {summary.path} (train on it with dataset={cfg.dataset})"
+          + (f"; MLflow run {run_id}" if run_id else ""))

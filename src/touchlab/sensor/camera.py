@@ -12,6 +12,18 @@ from touchlab.sensor.base import SensorBackend
 from touchlab.sensor.preprocess import Preprocess
 
 
+def parse_source(source: int | str) -> int | str:
+    """A camera source as OpenCV takes it: a device index (``0``, ``"2"``) or a video file path."""
+    if isinstance(source, bool) or source is None:
+        raise TouchlabError(f"sensor.source={source!r}: give a device index (0) or a video file path")
+    if isinstance(source, int) or str(source).strip().isdigit():
+        return int(source)
+    text = str(source).strip()
+    if not text:
+        raise TouchlabError("sensor.source='': give a device index (0) or a video file path")
+    return text
+
+
 class CameraSensor(SensorBackend):
     """Frames from ``cv2.VideoCapture(source)``, preprocessed as the paper did (crop, grey, 128×128).
 
@@ -21,10 +33,12 @@ class CameraSensor(SensorBackend):
 
     def __init__(self, source: int | str = 0, image_size: Sequence[int] = (128, 128),
                  crop: Sequence[int] | None = None, threshold_block: int = 0, threshold_offset: float = -5.0,
-                 frame_size: Sequence[int] | None = None, name: str = "camera", world: object = None) -> None:
+                 frame_size: Sequence[int] | None = None, name: str = "camera", world: object = None,
+                 circle_mask_radius: int = 0) -> None:
         self.name = name
-        self.preprocess = Preprocess.from_config(image_size, crop, threshold_block, threshold_offset)
-        self.source = int(source) if isinstance(source, int) or str(source).isdigit() else str(source)
+        self.preprocess = Preprocess.from_config(image_size, crop, threshold_block, threshold_offset,
+                                                 circle_mask_radius)
+        self.source = parse_source(source)
         self._is_device = isinstance(self.source, int)
         self._capture = cv2.VideoCapture(self.source)
         if not self._capture.isOpened():
