@@ -54,3 +54,24 @@ def test_preprocessing_crops_subsamples_and_thresholds():
         Preprocess.from_config([128, 128], threshold_block=4)
     with pytest.raises(TouchlabError, match=r"crop=\[600, 0, 100, 100\] lies outside the 640×480 frame"):
         Preprocess.from_config([128, 128], crop=[600, 0, 100, 100])(frame)
+
+
+def test_the_source_is_a_device_index_or_a_video_path(video):
+    from touchlab.config import check_overrides
+    from touchlab.sensor.camera import parse_source
+
+    assert parse_source(0) == 0 and parse_source("2") == 2 and parse_source(" 1 ") == 1
+    assert parse_source("recording.mp4") == "recording.mp4" and parse_source("/dev/video0") == "/dev/video0"
+    for bad in ("", "  ", None, True):
+        with pytest.raises(TouchlabError, match="give a device index"):
+            parse_source(bad)
+    for source in ("recording.mp4", "0", "3", str(video)):  # the command line accepts both kinds
+        check_overrides("collect", ["sensor=camera", f"sensor.source={source}"])
+    with CameraSensor(str(video)) as sensor:
+        assert sensor.source == str(video) and sensor.read().shape == (128, 128)
+
+
+def test_camera_circle_mask_blacks_out_the_corners(video):
+    with CameraSensor(str(video), crop=[160, 60, 320, 360], circle_mask_radius=40) as sensor:
+        frame = sensor.read()
+    assert frame[0, 0] == 0 and frame[64, 64] > 240

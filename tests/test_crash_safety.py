@@ -1,5 +1,5 @@
-"""Crash safety: a SIGKILLed training resumes from its last checkpoint in the same MLflow run, and a
-SIGKILLed job's run is not left RUNNING."""
+"""Crash safety: a SIGKILLed training resumes from its last checkpoint in the same MLflow run, a
+SIGTERMed training ends KILLED, and a SIGKILLed job's run is not left RUNNING."""
 import os
 import re
 import signal
@@ -75,6 +75,20 @@ def test_a_killed_training_resumes_from_its_last_checkpoint_in_the_same_run(outp
     val_steps = {m.step for m in client.get_metric_history(run.info.run_id, "val_loss")}
     assert len(val_steps) == EPOCHS  # one validation per epoch, before and after the kill
     assert not folder.exists()  # a completed training clears its checkpoints: the next resume starts afresh
+
+
+def test_a_training_stopped_with_sigterm_ends_killed_in_mlflow(outputs):
+    """Lightning catches the KeyboardInterrupt SIGTERM raises and exits; the run is still KILLED, not FAILED."""
+    tiny_dataset(outputs / "datasets" / "tiny.h5")
+    proc = subprocess.Popen([TOUCHLAB, *TRAIN], env=cli_env(outputs), stdout=subprocess.DEVNULL,
+                            stderr=subprocess.PIPE, text=True)
+    wait_for_checkpoint(outputs / "checkpoints" / "cnn_a-tiny" / "last.ckpt", proc)  # the first epoch is done
+    proc.send_signal(signal.SIGTERM)
+    _, err = proc.communicate(timeout=120)
+    assert proc.returncode != 0, "the training finished before the signal"
+    (run,) = runs(outputs, "train")
+    assert run.info.status == "KILLED", err[-3000:]
+    assert "interrupted; what was written so far is kept" in err
 
 
 def test_runs_left_running_by_dead_processes_are_failed_and_live_ones_kept(outputs):

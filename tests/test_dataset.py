@@ -13,7 +13,7 @@ import h5py
 import numpy as np
 import pytest
 
-from touchlab.dataset import DatasetWriter, open_dataset
+from touchlab.dataset import LABEL_COLUMNS, DatasetWriter, open_dataset
 from touchlab.errors import TouchlabError
 
 SHAPE = (16, 20)
@@ -161,7 +161,12 @@ def test_empty_and_unlabelled_datasets(tmp_path):
         ds.frame_dataset([])
     with h5py.File(path, "r+") as f:
         del f["labels"]["theta_deg"]
-    with pytest.raises(TouchlabError, match="theta_deg"):
+    with open_dataset(path) as ds:  # a dataset need not have any particular column
+        assert "theta_deg" not in ds.labels and "r_mm" in ds.labels
+    with h5py.File(path, "r+") as f:
+        for name in list(f["labels"]):
+            del f["labels"][name]
+    with pytest.raises(TouchlabError, match="has no label columns"):
         open_dataset(path)
 
 
@@ -173,49 +178,34 @@ def test_bad_tap_is_rejected(tmp_path):
             w.write_tap(tap_images(0), {k: v for k, v in tap_labels(0).items() if k != "object"})
 
 
-def bristol_folder(root, n=4):
-    """A small folder in the Bristol tactile tools' layout: colour PNGs of another size + targets.csv."""
-    import cv2
-
-    (root / "images").mkdir(parents=True)
-    lines = ["sensor_image,pose_1,pose_2,pose_3,pose_4,pose_5,pose_6"]
-    for k in range(n):
-        image = np.zeros((60, 80, 3), np.uint8)
-        image[:, : 10 * (k + 1)] = (40 * k, 200, 90)
-        cv2.imwrite(str(root / "images" / f"image_{k + 1}.png"), image)
-        lines.append(f"image_{k + 1}.png,0,{k * 1.5},-2.0,0,0,{-10 * k}")
-    (root / "targets.csv").write_text("\n".join(lines) + "\n")
-    return root
-
-
-def test_bristol_import(tmp_path):
-    from touchlab.importers.bristol import import_bristol
-
-    folder = bristol_folder(tmp_path / "bristol")
-    out = import_bristol(folder, tmp_path / "b.h5", r_column="pose_2", theta_column="pose_6", image_size=(32, 48),
-                         theta_sign=-1.0, r_offset_mm=1.0, depth_column="pose_3", object_name="edge")
-    with open_dataset(out) as ds:
-        assert len(ds) == 4 and ds.frames == 1 and ds.image_shape == (32, 48)
-        np.testing.assert_allclose(ds.labels["r_mm"], [1.0, 2.5, 4.0, 5.5])
-        np.testing.assert_allclose(ds.labels["theta_deg"], [0, 10, 20, 30])
-        np.testing.assert_allclose(ds.labels["depth_mm"], -2.0)
-        assert ds.labels["object"][0] == "edge" and "pose_2" in ds.attrs["config"]
-        bright = (ds.images[:, 0] > 100).mean(axis=(1, 2))
-        assert np.all(np.diff(bright) > 0)  # the bright band widens with k: images kept in csv order
+def test_a_dataset_holds_the_label_columns_it_was_created_with(tmp_path):
+    columns = {"pose_z": np.float64, "pose_Rx": np.float64, "shear_x": np.float64, "object": LABEL_COLUMNS["object"]}
+    path = tmp_path / "d.h5"
+    with DatasetWriter(path, SHAPE, FRAMES, planned_taps=3, label_columns=columns) as w:
+        for k in range(2):
+            w.write_tap(tap_images(k), {"pose_z": 1.0 + k, "pose_Rx": -k, "shear_x": 0.5 * k, "object": "flat"})
+        with pytest.raises(TouchlabError, match=r"lack shear_x; have r_mm, which the dataset has no column for"):
+            w.write_tap(tap_images(2), {"pose_z": 1.0, "pose_Rx": 0.0, "r_mm": 1.0, "object": "flat"})
+    with open_dataset(path) as ds:
+        assert sorted(ds.labels) == sorted(columns)
+        np.testing.assert_allclose(ds.labels["pose_z"], [1.0, 2.0])
+        np.testing.assert_allclose(ds.labels["shear_x"], [0.0, 0.5])
+        assert list(ds.labels["object"]) == ["flat", "flat"]
+    with h5py.File(path, "r") as f:
+        assert list(f["labels"].attrs["columns"]) == list(columns)
+    with pytest.raises(TouchlabError, match=r"already exists with label columns object, pose_Rx, pose_z, shear_x "
+                                            r"\(wanted contour_index, depth_mm, object"):
+        DatasetWriter(path, SHAPE, FRAMES, planned_taps=3)
+    with DatasetWriter(path, SHAPE, FRAMES, planned_taps=3, label_columns=columns) as w:
+        assert w.n_complete == 2  # the same columns resume
 
 
-def test_bristol_import_errors(tmp_path):
-    from touchlab.importers.bristol import import_bristol
-
-    folder = bristol_folder(tmp_path / "bristol")
-    with pytest.raises(TouchlabError, match="pose_9"):
-        import_bristol(folder, tmp_path / "x.h5", r_column="pose_9", theta_column="pose_6")
-    (folder / "images" / "image_3.png").unlink()
-    with pytest.raises(TouchlabError, match="image_3.png"):
-        import_bristol(folder, tmp_path / "x.h5", r_column="pose_2", theta_column="pose_6")
-    (folder / "targets.csv").unlink()
-    with pytest.raises(TouchlabError, match="targets.csv"):
-        import_bristol(folder, tmp_path / "x.h5", r_column="pose_2", theta_column="pose_6")
+def test_a_label_column_shorter_than_the_taps_is_damage(tmp_path):
+    path = write(tmp_path / "d.h5", 3)
+    with h5py.File(path, "r+") as f:
+        f["labels"]["pitch_deg"].resize(2, axis=0)
+    with pytest.raises(TouchlabError, match=r"claims 3 taps but .* labels pitch_deg.*damaged"):
+        open_dataset(path)
 
 
 def test_replay_sensor_plays_frames_in_order(tmp_path):

@@ -107,15 +107,22 @@ def test_collect_rejects_an_inverted_range(outputs):
     assert "r_range_mm=[9.0, -6.0]" in proc.stderr and "minimum must not exceed the maximum" in proc.stderr
 
 
-def test_import_a_bristol_folder_then_train_on_it_without_code(outputs, tmp_path):
-    from test_dataset import bristol_folder
+def test_import_a_bristol_folder_without_code(outputs, tmp_path):
+    from test_import import YAW, bristol_folder, labels_of
 
-    folder = bristol_folder(tmp_path / "published", n=6)
-    touchlab(outputs, "import", f"folder={folder}", "dataset=published", "theta_sign=-1")
-    with open_dataset(outputs / "datasets" / "published.h5") as data:
+    folder = bristol_folder(tmp_path / "published", "processed_images", "xyz", size=(60, 50), n=6)
+    proc = touchlab(outputs, "import", f"folder={folder}", "dataset=published")
+    out = outputs / "datasets" / "published.h5"
+    assert "[touchlab import] 6 taps from" in proc.stdout
+    assert "label columns: pose_x, pose_y, pose_z, pose_Rx, pose_Ry, pose_Rz, shear_x, shear_Rz, object_x, object" in proc.stdout
+    assert f"-> {out} (train on it with dataset=published); MLflow run " in proc.stdout
+    with open_dataset(out) as data:
         assert len(data) == 6 and data.image_shape == (128, 128)
-        np.testing.assert_allclose(data.labels["theta_deg"], [0, 10, 20, 30, 40, 50])
-    touchlab(outputs, "train", "dataset=published", "max_epochs=1", "tracking.enabled=false")
+        np.testing.assert_allclose(data.labels["pose_Rz"], YAW)
+        np.testing.assert_allclose(data.labels["shear_x"], [labels_of(k)["shear_x"] for k in range(6)])
+    (run,) = runs(outputs, "import")
+    assert run.info.status == "FINISHED" and run.data.metrics["taps_total"] == 6
+    assert run.data.tags["touchlab.dataset"] == str(out)
 
 
 def test_a_terminated_job_is_marked_killed_not_left_running(outputs):

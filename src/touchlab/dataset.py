@@ -343,7 +343,24 @@ def _validate(path: Path, file: h5py.File) -> None:
             f"dataset file {path} claims {n} taps but images has {images.shape[0]} and labels "
             f"{', '.join(short) or 'are complete'}; the file is damaged, re-collect it"
         )
+    end = _end_of_file_address(path)
+    if end is not None and os.path.getsize(path) < end:  # HDF5 can hang, not fail, reading past the end
+        raise TouchlabError(f"dataset file {path} is truncated ({os.path.getsize(path)} of its {end} bytes); "
+                            "re-collect it")
     images[n - 1, 0]  # decompress the last tap: a truncated file fails here rather than mid-training
+
+
+def _end_of_file_address(path: Path) -> int | None:
+    """The file length a version 2/3 HDF5 superblock records (None for older superblocks)."""
+    with open(path, "rb") as fh:
+        head = fh.read(48)
+    if len(head) < 12 or head[:8] != _HDF5_SIGNATURE or head[8] < 2:
+        return None
+    offsets = head[9]
+    start = 12 + 2 * offsets
+    if len(head) < start + offsets:
+        return None
+    return int.from_bytes(head[start:start + offsets], "little")
 
 
 def _attr_value(value: Any) -> Any:
