@@ -42,7 +42,6 @@ NUMERIC = {
     ("evaluate", "central_band_mm"): (0, None, False, True, False),
     ("evaluate", "moving_average_points"): (1, None, True, False, False),
     ("evaluate", "batch_size"): (1, None, True, False, False),
-    ("import", "r_offset_mm"): (None, None, False, False, False),
     ("show", "normals_every_mm"): (0, None, False, True, False),
     ("show", "render_size_px"): (16, 4096, True, False, False),
     ("show", "tap.r_mm"): (-20, 20, False, False, False),
