@@ -14,6 +14,7 @@ from touchlab.config import compose
 from touchlab.dataset import open_dataset
 from touchlab.jobs import collect as collect_job
 from touchlab.jobs.collect import draw_target
+from touchlab.model.store import load_model
 
 pytestmark = pytest.mark.integration
 
@@ -107,7 +108,7 @@ def test_collect_rejects_an_inverted_range(outputs):
     assert "r_range_mm=[9.0, -6.0]" in proc.stderr and "minimum must not exceed the maximum" in proc.stderr
 
 
-def test_import_a_bristol_folder_without_code(outputs, tmp_path):
+def test_import_a_bristol_folder_then_train_on_it_without_code(outputs, tmp_path):
     from test_import import YAW, bristol_folder, labels_of
 
     folder = bristol_folder(tmp_path / "published", "processed_images", "xyz", size=(60, 50), n=6)
@@ -123,6 +124,13 @@ def test_import_a_bristol_folder_without_code(outputs, tmp_path):
     (run,) = runs(outputs, "import")
     assert run.info.status == "FINISHED" and run.data.metrics["taps_total"] == 6
     assert run.data.tags["touchlab.dataset"] == str(out)
+    proc = touchlab(outputs, "train", "dataset=published", "task=edge_3d", "model.conv_channels=[8,16]",
+                    "max_epochs=1", "tracking.enabled=false")
+    model_path = Path(proc.stdout.split("model: ")[-1].split()[0])
+    model = load_model(model_path)
+    assert [t.name for t in model.task.targets] == ["r", "z", "theta"]
+    with open_dataset(out) as data:
+        assert model.predict(data.load_images()[:, 0]).shape == (6, 3)
 
 
 def test_a_terminated_job_is_marked_killed_not_left_running(outputs):
