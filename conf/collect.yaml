@@ -1,7 +1,9 @@
-# touchlab collect: random taps on an object's edge → one HDF5 dataset (paper §III-C).
+# touchlab collect: random taps on an object → one HDF5 dataset (paper §III-C); each tap's pose is drawn
+# from the task's collection ranges (conf/task/*.yaml; edge_2d is the paper's protocol).
 # The same dataset path resumes a killed collection where it stopped.
 defaults:
   - base
+  - task: edge_2d
   - object: disk
   - robot: sim
   - sensor: tactip_sim
@@ -18,13 +20,18 @@ dataset: train                # name; the file is <datasets_dir>/<dataset>.h5 un
 datasets_dir: ${paths.outputs}/datasets
 path: null                    # explicit .h5 path (overrides dataset/datasets_dir)
 taps: 2000
-frames_kept: 7                # frames around the peak (largest RMS change from the first frame)
-r_range_mm: [-6.0, 9.0]       # radial offset, + = off the object
-theta_range_deg: [-45.0, 45.0]
-tilt_jitter_deg: 1.0          # roll and pitch each ~ U(-j, +j): the paper's yaw/pitch jitter
+frames_kept: 7                # frames kept per tap, centred on the frame `keep` names
+keep: peak                    # peak: the largest RMS change from the first frame (paper §III-C) |
+                              # read: the frame at the tap's labelled pose (bottom of the press, after any shear)
+r_range_mm: null              # when set, replaces the task's pose_x range (radial offset, + = off the object)
+theta_range_deg: null         # when set, replaces the task's pose_Rz range (edge angle)
+tilt_jitter_deg: null         # when set, roll and pitch each ~ U(-j, +j) instead of the task's pose_Rx/pose_Ry ranges
 contour_angle_deg: 90.0       # collect at the contour point whose outward normal points this way (90 = 12 o'clock)
 resume: true                  # continue an incomplete dataset at the same path
 overwrite: false              # replace an existing dataset instead (its taps are lost)
 preview_taps: 8               # taps drawn in the preview figure
+preprocess: null              # a real TacTip's image chain on every sim image, e.g. with sensor.image_size=[480,640]:
+                              # {crop: [110, 30, 420, 420], threshold: [61, 5], circle_mask_radius: 210, size: [128, 128]}
+                              # (crop [x, y, width, height] → adaptive threshold [block, offset] → mask → resize)
 sensor_randomization: null    # domain randomisation: {sensor key: [low, high]}, each tap's constants drawn uniformly,
                               # e.g. {membrane_sigma_mm: [1.3, 2.4], drape_length_mm: [0.5, 2.5]} (README: sensor fidelity)

@@ -50,8 +50,10 @@ class DatasetWriter:
         planned_taps: int,
         attrs: Mapping[str, Any] | None = None,
         compression: str = "gzip",
+        label_columns: Mapping[str, Any] | None = None,
     ) -> None:
         self.path = Path(path)
+        self.label_columns = dict(LABEL_COLUMNS if label_columns is None else label_columns)
         self.tap_shape = (int(frames), *map(int, image_shape))
         attrs = {k: _attr_value(v) for k, v in (attrs or {}).items()}
         self._held: ExclusiveLock | None = None
@@ -73,16 +75,16 @@ class DatasetWriter:
                 f"tap images for {self.path} must be uint8 of shape {self.tap_shape}, "
                 f"got {images.dtype} {images.shape}"
             )
-        missing = [c for c in LABEL_COLUMNS if c not in labels]
+        missing = [c for c in self.label_columns if c not in labels]
         if missing:
             raise TouchlabError(f"tap labels for {self.path} lack {', '.join(missing)}")
         k = self.n_complete
-        columns = [self._file["images"], *(self._file["labels"][c] for c in LABEL_COLUMNS)]
+        columns = [self._file["images"], *(self._file["labels"][c] for c in self.label_columns)]
         if columns[0].shape[0] <= k:
             for column in columns:
                 column.resize(k + 1, axis=0)
         self._file["images"][k] = images
-        for name in LABEL_COLUMNS:
+        for name in self.label_columns:
             self._file["labels"][name][k] = labels[name]
         self._file.flush()
         self._file["n_complete"][()] = k + 1
@@ -116,7 +118,7 @@ class DatasetWriter:
             chunks=(1, *self.tap_shape), dtype=np.uint8, compression=compression,
         )
         labels = f.create_group("labels")
-        for name, dtype in LABEL_COLUMNS.items():
+        for name, dtype in self.label_columns.items():
             labels.create_dataset(name, shape=(0,), maxshape=(None,), chunks=(256,), dtype=dtype)
         f.create_dataset("n_complete", shape=(), dtype=np.int64, data=0)
         f.attrs.update(attrs)
@@ -142,6 +144,8 @@ class DatasetWriter:
             problems.append(f"frames×H×W {found} (wanted {self.tap_shape})")
         if "n_complete" not in f or "labels" not in f:
             problems.append("no n_complete/labels")
+        elif set(f["labels"]) != set(self.label_columns):
+            problems.append(f"label columns {sorted(f['labels'])} (wanted {sorted(self.label_columns)})")
         for key in ("object", "seed"):
             if key in attrs and key in f.attrs and f.attrs[key] != attrs[key]:
                 stored = f.attrs[key].item() if hasattr(f.attrs[key], "item") else f.attrs[key]

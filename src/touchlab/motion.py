@@ -27,25 +27,39 @@ def _positive(kind: str, key: str, value: float, allow_zero: bool = False) -> fl
 
 @dataclass(frozen=True)
 class TapResult:
-    """The frames of one tap (``[n, H, W]`` uint8) and the sensor pose at each frame."""
+    """The frames of one tap (``[n, H, W]`` uint8), the sensor pose at each frame, and ``read_index``:
+    the frame at the bottom of the press (after the shear slide, when there is one), the one whose
+    pose the tap was aimed at."""
 
     frames: np.ndarray
     poses: list[Pose]
+    read_index: int = 0
 
 
 class Tap:
-    """From ``start_above_mm`` above the surface straight down ``depth_mm`` and back up over ``duration_s``."""
+    """From ``start_above_mm`` above the surface straight down ``depth_mm`` and back up over ``duration_s``.
+
+    A tap with a shear perturbation presses at the contact pose minus the shear, slides by the
+    shear to the contact pose over ``shear_duration_s`` (taking frames), and then lifts.
+    """
 
     def __init__(self, start_above_mm: float = 1.5, depth_mm: float = 5.0, duration_s: float = 0.7,
-                 name: str = "tap") -> None:
+                 shear_duration_s: float = 0.3, name: str = "tap") -> None:
         self.name = name
         self.start_above = _positive("motion", "start_above_mm", start_above_mm, allow_zero=True) * MM
         self.depth = _positive("motion", "depth_mm", depth_mm) * MM
         self.duration = _positive("motion", "duration_s", duration_s)
+        self.shear_duration = _positive("motion", "shear_duration_s", shear_duration_s)
 
     def run(self, robot: RobotBackend, sensor: SensorBackend, contact: Pose,
-            stop_after_peak: int | None = None) -> TapResult:
+            stop_after_peak: int | None = None, depth: float | None = None,
+            shear: Pose | None = None) -> TapResult:
         """Tap at ``contact`` (its z is ignored), one frame at the start and one per robot frame after.
+
+        ``depth`` (m) is the pad tip's depth below the surface at the bottom of the press; by default
+        the motion's own, ``depth_mm - start_above_mm``. ``shear`` is a work-frame offset (x, y, z,
+        roll, pitch, yaw) that the sensor slides through in contact: it presses at the bottom pose
+        minus ``shear`` and slides to the bottom pose before lifting.
 
         With ``stop_after_peak = k`` the frames stop once the sensor is rising and ``k`` frames
         have followed the largest RMS change so far (the peak of :func:`peak_frames`); the robot
@@ -54,13 +68,24 @@ class Tap:
         The sensor is not reset here: the caller decides when contact history and noise restart.
         """
         top = contact.moved(z=robot.surface_z + self.start_above)
-        bottom = top.moved(z=top.z - self.depth)
+        travel = self.depth if depth is None else self.start_above + depth
+        bottom = top.moved(z=top.z - travel)
+        legs = [(bottom, self.duration / 2)]
+        if shear is not None:
+            press = Pose.from_array(bottom.as_array() - shear.as_array())
+            robot.check(press)
+            legs = [(press, self.duration / 2), (bottom, self.shear_duration)]
+        start = legs[0][0].moved(z=top.z)
+        legs.append((top, self.duration / 2))
         robot.check(bottom)
-        robot.move_to(top)
-        frames, poses = [sensor.read()], [top]
-        changes, peak = [0.0], 0
-        for target in (bottom, top):
-            for pose in robot.move_linear(target, self.duration / 2):
+        robot.move_to(start)
+        frames, poses = [sensor.read()], [start]
+        changes, peak, read_index = [0.0], 0, 0
+        for leg, (target, duration) in enumerate(legs):
+            rising = leg == len(legs) - 1
+            if rising:
+                read_index = len(frames) - 1
+            for pose in robot.move_linear(target, duration):
                 frames.append(sensor.read())
                 poses.append(pose)
                 if stop_after_peak is None:
@@ -68,10 +93,10 @@ class Tap:
                 changes.append(rms_change(frames[-1], frames[0]))
                 if changes[-1] > changes[peak]:
                     peak = len(changes) - 1
-                if target is top and len(frames) - 1 - peak >= stop_after_peak:
+                if rising and len(frames) - 1 - peak >= stop_after_peak:
                     robot.move_to(top)
-                    return TapResult(np.stack(frames), poses)
-        return TapResult(np.stack(frames), poses)
+                    return TapResult(np.stack(frames), poses, read_index)
+        return TapResult(np.stack(frames), poses, read_index)
 
 
 class Slide:

@@ -1,6 +1,8 @@
 """Figures people look at instead of reading numbers: dataset previews and error plots."""
 from __future__ import annotations
 
+from collections.abc import Sequence
+
 import matplotlib
 
 matplotlib.use("Agg")
@@ -8,12 +10,14 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 
-def dataset_preview(data, taps: int = 8) -> plt.Figure:
-    """Peak frames of the first ``taps`` taps with their labels, beside the (r, θ) coverage."""
+def dataset_preview(data, taps: int = 8, columns: Sequence[str] = ("r_mm", "theta_deg")) -> plt.Figure:
+    """Peak frames of the first ``taps`` taps with their labels, beside the coverage of the first two
+    of ``columns`` (the task's label columns; (r, θ) for the paper's)."""
     taps = max(1, min(taps, len(data)))
     frames = data.frames
     images = data.load_images(range(taps))
     labels = data.labels
+    columns = [c for c in columns if c in labels] or ["r_mm", "theta_deg"]
     fig = plt.figure(figsize=(1.4 * frames + 4.5, 1.4 * taps))
     grid = fig.add_gridspec(taps, frames + 4, wspace=0.15)
     for i in range(taps):
@@ -23,14 +27,27 @@ def dataset_preview(data, taps: int = 8) -> plt.Figure:
             ax.set_xticks([])
             ax.set_yticks([])
             if j == 0:
-                ax.set_ylabel(f"r={labels['r_mm'][i]:.1f}\nθ={labels['theta_deg'][i]:.0f}°", fontsize=7)
+                ax.set_ylabel("\n".join(_label_text(c, labels[c][i]) for c in columns), fontsize=7)
     ax = fig.add_subplot(grid[:, frames + 1:])
-    ax.scatter(labels["r_mm"], labels["theta_deg"], s=4, alpha=0.6)
-    ax.set_xlabel("r (mm, + = off the object)")
-    ax.set_ylabel("θ (deg)")
+    x, y = columns[0], columns[1 % len(columns)]
+    ax.scatter(labels[x], labels[y], s=4, alpha=0.6)
+    ax.set_xlabel(PREVIEW_AXES.get(x, (x, ""))[1] or x)
+    ax.set_ylabel(PREVIEW_AXES.get(y, (y, ""))[1] or y)
     ax.set_title(f"{len(data)} taps")
     fig.suptitle(f"dataset preview: {data.path.name}")
     return fig
+
+
+# label column → (short name, axis label) in the preview
+PREVIEW_AXES = {"r_mm": ("r", "r (mm, + = off the object)"), "theta_deg": ("θ", "θ (deg)"),
+                "depth_mm": ("z", "depth z (mm)"), "roll_deg": ("Rx", "roll Rx (deg)"),
+                "pitch_deg": ("Ry", "pitch Ry (deg)")}
+
+
+def _label_text(column: str, value: float) -> str:
+    """``r=3.6`` for a length, ``θ=-21°`` for an angle."""
+    short = PREVIEW_AXES.get(column, (column, ""))[0]
+    return f"{short}={value:.0f}°" if column.endswith("_deg") or "_R" in column else f"{short}={value:.1f}"
 
 
 def moving_average(x: np.ndarray, y: np.ndarray, window: int) -> tuple[np.ndarray, np.ndarray]:

@@ -1,55 +1,189 @@
-"""``touchlab collect``: random taps on an object's edge written tap by tap to an HDF5 dataset.
+"""``touchlab collect``: random taps on an object written tap by tap to an HDF5 dataset.
 
-Each tap's (r, θ, roll, pitch) and sensor noise come from a generator seeded by (seed, tap index),
-so a collection resumed after a crash produces exactly the dataset an uninterrupted one would.
-``sensor_randomization`` gives each tap its own sensor constants (domain randomisation), drawn the
-same reproducible way, so a model trained on them does not depend on the fast sensor's exact values.
+Each tap's pose comes from the task's collection ranges (``conf/task/*.yaml``: offset r, along-edge
+y, depth z, roll, pitch and edge angle θ), its shear perturbation (when the task has one) and its
+sensor noise from a generator seeded by (seed, tap index), so a collection resumed after a crash
+produces exactly the dataset an uninterrupted one would. ``sensor_randomization`` gives each tap its
+own sensor constants (domain randomisation), drawn the same reproducible way, so a model trained on
+them does not depend on the fast sensor's exact values. ``preprocess`` passes every image through a
+real TacTip's preprocessing (crop, adaptive threshold, circular mask, resize).
 """
 from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass
+from collections.abc import Mapping
+from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 from omegaconf import DictConfig, OmegaConf
 from tqdm import tqdm
 
-from touchlab.dataset import DatasetWriter
+from touchlab.dataset import LABEL_COLUMNS, DatasetWriter
 from touchlab.errors import TouchlabError
 from touchlab.files import save_figure
-from touchlab.motion import Tap, peak_frames
+from touchlab.motion import Tap, peak_frames, peak_window
 from touchlab.plugins import build, build_kind
-from touchlab.rig import build_rig
+from touchlab.pose import Pose
+from touchlab.rig import Rig, build_rig
+from touchlab.sensor.preprocess import Preprocess, circle_mask
 from touchlab.tracking import run_dir, tracked_run
 from touchlab.validate import check_number, check_range
 
 R_LIMIT_MM = 20.0  # |r| of a collected tap: further off the edge than the pad radius touches nothing
+MM = 1e-3
+POSE_COMPONENTS = ("pose_x", "pose_y", "pose_z", "pose_Rx", "pose_Ry", "pose_Rz")
+SHEAR_COMPONENTS = ("shear_x", "shear_y", "shear_z", "shear_Rx", "shear_Ry", "shear_Rz")
+# The order the components are drawn in: r, θ, roll, pitch first, as the paper's collection drew them,
+# so an edge_2d collection's taps are the same numbers for the same seed.
+DRAW_ORDER = ("pose_x", "pose_Rz", "pose_Rx", "pose_Ry", "pose_z", "pose_y")
+# Allowed collection range of each component (mm / deg): the tilt is capped by the sensor, the depth by the robot.
+COMPONENT_LIMITS = {"x": (-R_LIMIT_MM, R_LIMIT_MM), "y": (-R_LIMIT_MM, R_LIMIT_MM), "z": (-10.0, 20.0),
+                    "Rx": (-90.0, 90.0), "Ry": (-90.0, 90.0), "Rz": (-180.0, 180.0)}
+# The dataset column of each pose component: touchlab's simulated datasets keep their names (read as
+# aliases of the pose_* names); pose_y has no legacy name.
+LEGACY_COLUMNS = {"pose_x": "r_mm", "pose_Rz": "theta_deg", "pose_Rx": "roll_deg", "pose_Ry": "pitch_deg",
+                  "pose_z": "depth_mm"}
+# collect keys that, when set, replace the task's ranges (the paper's names for them)
+RANGE_OVERRIDES = {"r_range_mm": ("pose_x", -R_LIMIT_MM, R_LIMIT_MM), "theta_range_deg": ("pose_Rz", -90.0, 90.0)}
+KEEP = ("peak", "read")
 
 
 @dataclass(frozen=True)
 class TapTarget:
-    """Where one tap goes, relative to the edge (r m, θ rad) and the tilt jitter (rad)."""
+    """Where one tap goes relative to the edge: offset r and along-edge y (m), angle θ, roll and pitch
+    (rad), the tip's depth below the top (m), and the drawn shear perturbation (mm / deg by name)."""
 
     r: float
     theta: float
     roll: float
     pitch: float
+    depth: float = 0.0
+    y: float = 0.0
+    shear: dict[str, float] = field(default_factory=dict)
+
+
+def _ranges_of(where: str, spec: Any, components: tuple[str, ...], required: bool) -> dict[str, tuple[float, float]]:
+    """``spec`` ({component: [low, high]}) checked: known names, each range in its component's limits."""
+    if not isinstance(spec, (Mapping, DictConfig)):
+        raise TouchlabError(f"{where}={spec!r} must map pose components to [low, high] (mm / deg)")
+    unknown = [str(k) for k in spec if k not in components]
+    if unknown:
+        raise TouchlabError(f"{where}.{unknown[0]}: not a component; use {', '.join(components)}")
+    missing = [c for c in components if c not in spec]
+    if required and missing:
+        raise TouchlabError(f"{where} lacks {', '.join(missing)}; give every one of {', '.join(components)}")
+    ranges = {}
+    for name in components:
+        if name in spec:
+            lo, hi = COMPONENT_LIMITS[name.split("_")[1]]
+            ranges[name] = check_range(f"{where}.{name}", spec[name], lo, hi)
+    return ranges
+
+
+def collection_ranges(cfg: DictConfig) -> dict[str, tuple[float, float]]:
+    """Every pose component's collection range (mm / deg): the task's, replaced by ``r_range_mm``,
+    ``theta_range_deg`` and ``tilt_jitter_deg`` (roll and pitch in ±j) where those are set."""
+    ranges = _ranges_of(f"task={cfg.task.name} ranges", cfg.task.ranges, POSE_COMPONENTS, required=True)
+    for key, (component, lo, hi) in RANGE_OVERRIDES.items():
+        if cfg.get(key) is not None:
+            ranges[component] = check_range(key, cfg[key], lo, hi)
+    if cfg.get("tilt_jitter_deg") is not None:
+        jitter = check_number("tilt_jitter_deg", cfg.tilt_jitter_deg, 0, 10)
+        ranges["pose_Rx"] = ranges["pose_Ry"] = (-jitter, jitter)
+    return ranges
+
+
+def shear_ranges(cfg: DictConfig) -> dict[str, tuple[float, float]]:
+    """The task's shear perturbation ranges (mm / deg) by component; empty when the task has none."""
+    spec = cfg.task.get("shear")
+    if spec is None:
+        return {}
+    return _ranges_of(f"task={cfg.task.name} shear", spec, SHEAR_COMPONENTS, required=False)
+
+
+def label_columns_for(cfg: DictConfig) -> dict[str, Any]:
+    """The dataset's label columns: today's, plus pose_y when the task varies it and each shear component."""
+    columns = dict(LABEL_COLUMNS)
+    if collection_ranges(cfg)["pose_y"] != (0.0, 0.0):
+        columns["pose_y"] = np.float64
+    columns.update({name: np.float64 for name in shear_ranges(cfg)})
+    return columns
 
 
 def draw_target(cfg: DictConfig, tap_index: int) -> TapTarget:
     """The random pose of tap ``tap_index``, reproducible from (seed, index) alone."""
     rng = np.random.default_rng([int(cfg.seed), tap_index])
-    r_lo, r_hi = check_range("r_range_mm", cfg.r_range_mm)
-    t_lo, t_hi = check_range("theta_range_deg", cfg.theta_range_deg)
-    jitter = float(cfg.tilt_jitter_deg)
+    ranges = collection_ranges(cfg)
+    value = {name: rng.uniform(*ranges[name]) for name in DRAW_ORDER}
+    shear = {name: float(rng.uniform(lo, hi)) for name, (lo, hi) in shear_ranges(cfg).items()}
     return TapTarget(
-        r=rng.uniform(r_lo, r_hi) / 1e3,
-        theta=math.radians(rng.uniform(t_lo, t_hi)),
-        roll=math.radians(rng.uniform(-jitter, jitter)),
-        pitch=math.radians(rng.uniform(-jitter, jitter)),
+        r=value["pose_x"] / 1e3,
+        theta=math.radians(value["pose_Rz"]),
+        roll=math.radians(value["pose_Rx"]),
+        pitch=math.radians(value["pose_Ry"]),
+        depth=value["pose_z"] / 1e3,
+        y=value["pose_y"] / 1e3,
+        shear=shear,
     )
+
+
+def tap_poses(rig: Rig, index: int, target: TapTarget) -> tuple[Pose, Pose | None]:
+    """The contact pose of ``target`` at contour point ``index`` (z left to the tap) and its shear as a
+    work-frame offset (None without one): x along the outward normal, y along the edge."""
+    contour = rig.object.contour
+    contact = contour.edge_pose(index, target.r - rig.object.tap_inset, target.theta, 0.0, target.roll, target.pitch)
+    normal, tangent = contour.normals[index], contour.tangents[index]
+    if target.y:
+        contact = contact.moved(x=contact.x + target.y * tangent[0], y=contact.y + target.y * tangent[1])
+    if not target.shear:
+        return contact, None
+    s = {name: target.shear.get(name, 0.0) for name in SHEAR_COMPONENTS}
+    planar = (s["shear_x"] * normal + s["shear_y"] * tangent) * MM
+    return contact, Pose(float(planar[0]), float(planar[1]), s["shear_z"] * MM, math.radians(s["shear_Rx"]),
+                         math.radians(s["shear_Ry"]), math.radians(s["shear_Rz"]))
+
+
+def tap_labels(target: TapTarget, depth_mm: float, index: int, name: str, columns: Mapping[str, Any]) -> dict[str, Any]:
+    """One tap's label row in the dataset's columns (mm / deg)."""
+    labels = {"r_mm": target.r * 1e3, "theta_deg": math.degrees(target.theta),
+              "roll_deg": math.degrees(target.roll), "pitch_deg": math.degrees(target.pitch),
+              "depth_mm": depth_mm, "contour_index": index, "object": name, **target.shear}
+    if "pose_y" in columns:
+        labels["pose_y"] = target.y * 1e3
+    return labels
+
+
+def preprocessing(cfg: DictConfig):
+    """``preprocess`` as a function of one frame (a real TacTip's chain: crop, adaptive threshold at the
+    source resolution, circular mask, resize), or None when it is off."""
+    spec = cfg.get("preprocess")
+    if spec is None:
+        return None
+    known = {"crop", "threshold", "circle_mask_radius", "size"}
+    if not isinstance(spec, (Mapping, DictConfig)) or set(spec) - known or "size" not in spec:
+        raise TouchlabError(f"preprocess={spec!r} must map size: [height, width] and optionally crop: "
+                            "[x, y, width, height], threshold: [block, offset], circle_mask_radius: pixels")
+    crop = spec.get("crop")
+    threshold = spec.get("threshold")
+    if threshold is not None and len(threshold) != 2:
+        raise TouchlabError(f"preprocess.threshold={list(threshold)!r} must be [block, offset]")
+    size = Preprocess.from_config(spec["size"]).size
+    rows, cols = cfg.sensor.image_size
+    source = (int(crop[3]), int(crop[2])) if crop is not None else (int(rows), int(cols))
+    first = Preprocess.from_config(source, crop, *(threshold or (0, 0)))
+    radius = spec.get("circle_mask_radius")
+    if radius is not None:
+        radius = check_number("preprocess.circle_mask_radius", radius, 0, open_lo=True)
+    resize = Preprocess(size=size)
+
+    def apply(frame: np.ndarray) -> np.ndarray:
+        image = first(frame)
+        return resize(image if radius is None else circle_mask(image, radius))
+
+    return apply
 
 
 def randomization_ranges(cfg: DictConfig) -> dict[str, tuple[float, float]]:
@@ -95,13 +229,35 @@ def validate(cfg: DictConfig) -> None:
     """Every numeric key of the job in its allowed range, before the rig is built or a file touched."""
     check_number("taps", cfg.taps, 1, integer=True)
     check_number("frames_kept", cfg.frames_kept, 1, integer=True)
-    check_number("tilt_jitter_deg", cfg.tilt_jitter_deg, 0, 10)
-    check_range("r_range_mm", cfg.r_range_mm, -R_LIMIT_MM, R_LIMIT_MM)
-    check_range("theta_range_deg", cfg.theta_range_deg, -90, 90)
+    collection_ranges(cfg)
+    shear_ranges(cfg)
+    if cfg.keep not in KEEP:
+        raise TouchlabError(f"keep={cfg.keep!r} must be one of: {', '.join(KEEP)}")
     check_number("contour_angle_deg", cfg.contour_angle_deg, -360, 360)
     check_number("preview_taps", cfg.preview_taps, 0, integer=True)
     check_number("seed", cfg.seed, 0, integer=True)
     randomization_ranges(cfg)
+    preprocessing(cfg)
+
+
+def check_reachable(cfg: DictConfig, rig: Rig) -> None:
+    """Refuse, before any tap, ranges whose deepest or most tilted tap the robot or sensor cannot make."""
+    ranges, shear = collection_ranges(cfg), shear_ranges(cfg)
+
+    def reach(pose: str, offset: str) -> float:
+        lo, hi = ranges[pose]
+        s_lo, s_hi = shear.get(offset, (0.0, 0.0))
+        return max(abs(lo), abs(hi)) + max(abs(s_lo), abs(s_hi))
+
+    deepest = max(ranges["pose_z"][1], ranges["pose_z"][1] - shear.get("shear_z", (0.0, 0.0))[0])
+    try:
+        rig.robot.check(Pose(z=rig.object.surface_z() - deepest * MM))
+    except TouchlabError as exc:
+        raise TouchlabError(f"task={cfg.task.name}: the deepest tap (pose_z {deepest:g} mm) is refused: {exc}") from None
+    check_tilt = getattr(rig.sensor, "check_tilt", None)
+    if check_tilt is not None:  # a sensor that caps the tilt it represents
+        jitter = float(getattr(rig.sensor, "tilt_jitter", 0.0))
+        check_tilt(math.radians(reach("pose_Rx", "shear_Rx")) + jitter, math.radians(reach("pose_Ry", "shear_Ry")) + jitter)
 
 
 def run(cfg: DictConfig) -> Path:
@@ -114,22 +270,29 @@ def run(cfg: DictConfig) -> Path:
                             "overwrite=true to replace it, or choose another dataset=NAME")
     with tracked_run(cfg, "collect", run_name=f"collect-{cfg.dataset}") as mlrun, build_rig(cfg) as rig:
         tap = build(cfg.motion, Tap, kind="motion")
+        check_reachable(cfg, rig)
         ranges = randomization_ranges(cfg)
+        process = preprocessing(cfg)
+        columns = label_columns_for(cfg)
         contour = rig.object.contour
         index = contour.index_facing(math.radians(float(cfg.contour_angle_deg)))
-        lifted = contour.edge_pose(index, 0.0, 0.0, rig.object.surface_z() + 0.01)
+        lifted = contour.edge_pose(index, -rig.object.tap_inset, 0.0, rig.object.surface_z() + 0.01)
         rig.robot.move_to(lifted)
         rig.sensor.reset(seed=int(cfg.seed))
+        reference = rig.sensor.read()
         attrs = {
-            "reference_image": rig.sensor.read(),
+            "reference_image": reference if process is None else process(reference),
             "config": OmegaConf.to_yaml(cfg, resolve=True),
             # the ranges count as part of the sensor: resuming with others would mix two sensors
             "sensor": sensor_yaml(cfg.sensor, ranges),
             "seed": int(cfg.seed),
             "object": rig.object.name,
             "contour_index": index,
+            "task": str(cfg.task.name),
         }
-        writer = DatasetWriter(path, rig.sensor.image_shape, int(cfg.frames_kept), int(cfg.taps), attrs)
+        image_shape = rig.sensor.image_shape if process is None else attrs["reference_image"].shape
+        _note_depth_frames(cfg)
+        writer = DatasetWriter(path, image_shape, int(cfg.frames_kept), int(cfg.taps), attrs, label_columns=columns)
         with writer:
             start, total = writer.n_complete, int(cfg.taps)
             if start:
@@ -142,17 +305,19 @@ def run(cfg: DictConfig) -> Path:
                     sensor = build_kind("sensor", OmegaConf.merge(cfg.sensor, draw_sensor(cfg, ranges, k)),
                                         world=rig.world)
                 sensor.reset(seed=int(cfg.seed) * 1_000_003 + k)
-                contact = contour.edge_pose(index, target.r, target.theta, 0.0, target.roll, target.pitch)
-                result = tap.run(rig.robot, sensor, contact)
+                contact, shear = tap_poses(rig, index, target)
+                result = tap.run(rig.robot, sensor, contact, depth=target.depth, shear=shear)
                 if sensor is not rig.sensor:
                     sensor.close()
-                kept, peak = peak_frames(result.frames, int(cfg.frames_kept), return_peak=True)
-                depth = rig.object.surface_z() - result.poses[peak].z
-                writer.write_tap(kept, {
-                    "r_mm": target.r * 1e3, "theta_deg": math.degrees(target.theta),
-                    "roll_deg": math.degrees(target.roll), "pitch_deg": math.degrees(target.pitch),
-                    "depth_mm": depth * 1e3, "contour_index": index, "object": rig.object.name,
-                })
+                if cfg.keep == "peak":
+                    kept, centre = peak_frames(result.frames, int(cfg.frames_kept), return_peak=True)
+                else:
+                    centre = result.read_index
+                    kept = result.frames[peak_window(centre, int(cfg.frames_kept), len(result.frames))]
+                if process is not None:
+                    kept = np.stack([process(frame) for frame in kept])
+                depth = rig.object.surface_z() - result.poses[centre].z
+                writer.write_tap(kept, tap_labels(target, depth * 1e3, index, rig.object.name, columns))
             elapsed = time.perf_counter() - began
             done = total - start
         rate = done / elapsed if elapsed > 0 else float("nan")
@@ -162,12 +327,26 @@ def run(cfg: DictConfig) -> Path:
     return path
 
 
+def _note_depth_frames(cfg: DictConfig) -> None:
+    """Say when the kept frames are pressed to other depths than the one their label gives."""
+    lo, hi = collection_ranges(cfg)["pose_z"]
+    if (lo != hi or shear_ranges(cfg)) and int(cfg.frames_kept) > 1:
+        print(f"[touchlab collect] note: task={cfg.task.name} varies the depth or shears the tap, and the "
+              f"{cfg.frames_kept} frames kept per tap are at other poses than the label's; "
+              "keep=read frames_kept=1 keeps only the frame read at the labelled pose")
+
+
+def preview_columns(cfg: DictConfig) -> list[str]:
+    """The dataset columns of the task's targets (the preview draws these)."""
+    return [LEGACY_COLUMNS.get(str(t.column), str(t.column)) for t in cfg.task.targets]
+
+
 def _log_results(cfg: DictConfig, path: Path, mlrun: object, done: int, rate: float) -> None:
     from touchlab.dataset import open_dataset
     from touchlab.plots import dataset_preview
 
     with open_dataset(path) as data:
-        fig = dataset_preview(data, int(cfg.preview_taps))
+        fig = dataset_preview(data, int(cfg.preview_taps), preview_columns(cfg))
         n = len(data)
     out = run_dir()
     if mlrun is None:

@@ -20,6 +20,9 @@ class TactileObject(ABC):
     name: str = "object"
     height: float = 0.01
     compliance: float = 0.0
+    #: How far inside the edge (m, against the outward normal) a collection's r = 0 lies: 0 taps on
+    #: the edge (the paper's protocol); a surface object sets it so taps see only its top.
+    tap_inset: float = 0.0
 
     @abstractmethod
     def build_contour(self) -> Contour:

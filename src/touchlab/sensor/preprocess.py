@@ -59,3 +59,15 @@ class Preprocess:
             frame = cv2.adaptiveThreshold(frame, 255, cv2.ADAPTIVE_THRESH_GAUSSIAN_C, cv2.THRESH_BINARY,
                                           self.threshold_block, self.threshold_offset)
         return frame
+
+
+def circle_mask(image: np.ndarray, radius: float) -> np.ndarray:
+    """A copy of ``image`` black further than ``radius`` pixels from its centre (the TacTip tip's outline)."""
+    rows, cols = image.shape[:2]
+    if not radius > 0:
+        raise TouchlabError(f"circle_mask_radius={radius!r} must be a positive number of pixels")
+    y, x = np.ogrid[:rows, :cols]
+    outside = (x - (cols - 1) / 2) ** 2 + (y - (rows - 1) / 2) ** 2 > float(radius) ** 2
+    masked = image.copy()
+    masked[outside] = 0
+    return masked

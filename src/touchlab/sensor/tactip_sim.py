@@ -24,7 +24,7 @@ import numpy as np
 from scipy import sparse
 
 from touchlab.errors import TouchlabError
-from touchlab.pose import Pose
+from touchlab.pose import Pose, wrap_angle
 from touchlab.sensor.base import SensorBackend
 from touchlab.sensor.draw import PinCamera
 from touchlab.sensor.membrane import Drape
@@ -36,6 +36,10 @@ CONTACT_UPLIFT = 0.2 * MM  # membrane uplift at which a pin counts as fully in c
 RASTER_RESOLUTION = 0.2 * MM  # cell size of the object's height raster sampled on the raster path
 KERNEL_CUTOFF = 3.5  # membrane kernel support in σ (weights beyond are < 0.3 % of the peak)
 HEIGHT_SOURCES = ("raster", "depth_camera")
+# Largest sensor tilt (roll and pitch combined) the pad model represents: the tilt enters as a plane
+# added to the pad's surface (small-angle), which places the lowest point of a pad tilted 40° about
+# 12 % short of the rigid sphere's (at 25°, 3 %); further over, the contact leaves the pin field.
+MAX_TILT_DEG = 40.0
 OUTPUTS = ("pins", "depth")
 
 
@@ -77,7 +81,8 @@ class TactipSim(SensorBackend):
     contact / of the last frame), ``last_uplift`` (membrane uplift at each pin, m), ``shear``
     ((127, 2) sensor-frame shear, m), ``press_shear`` and ``edge_shear`` (the same, from pressing and
     lifting: radial, and along the contact's asymmetry), ``tilt``
-    ((roll, pitch) jitter drawn at the last reset, rad).
+    ((roll, pitch) jitter drawn at the last reset, rad), ``max_tilt`` (the largest tilt it
+    represents, rad; ``check_tilt`` refuses more).
     """
 
     def __init__(
@@ -187,6 +192,8 @@ class TactipSim(SensorBackend):
         base = self.lattice.base[:, :2]
         spread = np.linalg.norm(base, axis=1, keepdims=True)
         self._outward = np.divide(base, spread, out=np.zeros_like(base), where=spread > 0)
+        self._twist_arm = np.column_stack([-base[:, 1], base[:, 0]])  # a pin base's motion per radian of yaw
+        self.max_tilt = np.radians(MAX_TILT_DEG)
         self.tilt = (0.0, 0.0)
         self._prev_pose: Pose | None = None
         self._rng = np.random.default_rng(seed)
@@ -242,10 +249,24 @@ class TactipSim(SensorBackend):
             self._heights, self._heights_key = self._height_map.sample(x, y), key
         return self._heights.copy()
 
+    def check_tilt(self, roll: float, pitch: float) -> None:
+        """Refuse a tilt (rad) beyond ``MAX_TILT_DEG``, which the pad model cannot represent."""
+        tilt = float(np.hypot(roll, pitch))
+        if tilt > self.max_tilt + 1e-12:
+            raise TouchlabError(
+                f"sensor {self.name}: a tilt of roll {np.degrees(roll):.1f}°, pitch {np.degrees(pitch):.1f}° "
+                f"({np.degrees(tilt):.1f}° in all) exceeds the {MAX_TILT_DEG:g}° the simulated pad represents; "
+                "keep the task's pose_Rx and pose_Ry ranges (and shear_Rx, shear_Ry) within it")
+
     def indentation(self, pose: Pose) -> np.ndarray:
-        """Penetration h of the object into the pad at each sample (m), tilt and compliance included."""
+        """Penetration h of the object into the pad at each sample (m), tilt and compliance included.
+
+        A tilt (roll, pitch) adds a plane to the pad's surface, so the pad pressed onto a flat
+        surface goes deeper on its lower side and the contact patch moves there.
+        """
         roll = pose.roll + self.tilt[0]
         pitch = pose.pitch + self.tilt[1]
+        self.check_tilt(roll, pitch)
         if pose.z - (abs(roll) + abs(pitch)) * self._sample_reach > self._top:
             return np.zeros(len(self._pad_surface), dtype=np.float32)  # above the highest point: no contact
         pad = self._pad_surface + np.float32(pose.z)
@@ -311,13 +332,28 @@ class TactipSim(SensorBackend):
             c, s = np.cos(pose.yaw), np.sin(pose.yaw)
             local = np.array([c * dx + s * dy, -s * dx + c * dy])
             distance = float(np.hypot(*local))
-            if distance > 0:
+            twist = float(wrap_angle(pose.yaw - prev.yaw))
+            if twist:
+                self._slip(local[None, :] + twist * self._twist_arm, contact)
+            elif distance > 0:
                 target = -self.shear_max * contact[:, None] * (local / distance)[None, :]
                 fade = np.exp(-distance / self.shear_length)
                 self.shear = target + (self.shear - target) * fade
                 self.press_shear *= fade
                 self.edge_shear *= fade
         self.shear[contact <= 0] = 0.0
+
+    def _slip(self, moves: np.ndarray, contact: np.ndarray) -> None:
+        """The sliding shear when each pin's base moves by its own (x, y) (m, sensor frame), as in a
+        yaw twist: every contacting pin lags against its own motion, as in a straight slide."""
+        distance = np.hypot(moves[:, 0], moves[:, 1])
+        moving = distance > 0
+        direction = np.divide(moves, distance[:, None], out=np.zeros_like(moves), where=moving[:, None])
+        target = -self.shear_max * contact[:, None] * direction
+        fade = np.exp(-distance / self.shear_length)[:, None]
+        self.shear = np.where(moving[:, None], target + (self.shear - target) * fade, self.shear)
+        self.press_shear *= fade
+        self.edge_shear *= fade
 
     def read(self) -> np.ndarray:
         """The frame at the world's current sensor pose (updates shear from the last read's pose)."""
