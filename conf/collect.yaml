@@ -20,9 +20,11 @@ dataset: train                # name; the file is <datasets_dir>/<dataset>.h5 un
 datasets_dir: ${paths.outputs}/datasets
 path: null                    # explicit .h5 path (overrides dataset/datasets_dir)
 taps: 2000
-frames_kept: 7                # frames kept per tap, centred on the frame `keep` names
-keep: peak                    # peak: the largest RMS change from the first frame (paper §III-C) |
-                              # read: the frame at the tap's labelled pose (bottom of the press, after any shear)
+frames_kept: null             # frames kept per tap, centred on the frame `keep` names; null: 7 (the paper's)
+                              # for a task at one depth without shear, else 1 (only the frame at the labelled pose)
+keep: null                    # peak: the largest RMS change from the first frame (paper §III-C) |
+                              # read: the frame at the tap's labelled pose (bottom of the press, after any shear);
+                              # null: peak for a task at one depth without shear, else read
 r_range_mm: null              # when set, replaces the task's pose_x range (radial offset, + = off the object)
 theta_range_deg: null         # when set, replaces the task's pose_Rz range (edge angle)
 tilt_jitter_deg: null         # when set, roll and pitch each ~ U(-j, +j) instead of the task's pose_Rx/pose_Ry ranges

@@ -1,5 +1,6 @@
-# A flat slab much larger than the pad (40 mm): the surface_3d task taps its centre (object.tap_inset).
+# A round flat slab much larger than the pad (40 mm): the surface_3d task taps its centre (object.tap_inset),
+# where no edge is within 55 mm.
 _target_: touchlab.object.flat.Flat
 name: flat
-size_mm: 120.0
+diameter_mm: 150.0
 height_mm: 10.0

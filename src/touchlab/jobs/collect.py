@@ -49,6 +49,7 @@ LEGACY_COLUMNS = {"pose_x": "r_mm", "pose_Rz": "theta_deg", "pose_Rx": "roll_deg
 # collect keys that, when set, replace the task's ranges (the paper's names for them)
 RANGE_OVERRIDES = {"r_range_mm": ("pose_x", -R_LIMIT_MM, R_LIMIT_MM), "theta_range_deg": ("pose_Rz", -90.0, 90.0)}
 KEEP = ("peak", "read")
+PAPER_FRAMES_KEPT = 7  # frames around the peak of a tap at the paper's one depth (§III-C)
 
 
 @dataclass(frozen=True)
@@ -228,11 +229,7 @@ def dataset_path(cfg: DictConfig) -> Path:
 def validate(cfg: DictConfig) -> None:
     """Every numeric key of the job in its allowed range, before the rig is built or a file touched."""
     check_number("taps", cfg.taps, 1, integer=True)
-    check_number("frames_kept", cfg.frames_kept, 1, integer=True)
-    collection_ranges(cfg)
-    shear_ranges(cfg)
-    if cfg.keep not in KEEP:
-        raise TouchlabError(f"keep={cfg.keep!r} must be one of: {', '.join(KEEP)}")
+    kept_frames(cfg)
     check_number("contour_angle_deg", cfg.contour_angle_deg, -360, 360)
     check_number("preview_taps", cfg.preview_taps, 0, integer=True)
     check_number("seed", cfg.seed, 0, integer=True)
@@ -291,8 +288,8 @@ def run(cfg: DictConfig) -> Path:
             "task": str(cfg.task.name),
         }
         image_shape = rig.sensor.image_shape if process is None else attrs["reference_image"].shape
-        _note_depth_frames(cfg)
-        writer = DatasetWriter(path, image_shape, int(cfg.frames_kept), int(cfg.taps), attrs, label_columns=columns)
+        keep, frames_kept = kept_frames(cfg)
+        writer = DatasetWriter(path, image_shape, frames_kept, int(cfg.taps), attrs, label_columns=columns)
         with writer:
             start, total = writer.n_complete, int(cfg.taps)
             if start:
@@ -309,11 +306,11 @@ def run(cfg: DictConfig) -> Path:
                 result = tap.run(rig.robot, sensor, contact, depth=target.depth, shear=shear)
                 if sensor is not rig.sensor:
                     sensor.close()
-                if cfg.keep == "peak":
-                    kept, centre = peak_frames(result.frames, int(cfg.frames_kept), return_peak=True)
+                if keep == "peak":
+                    kept, centre = peak_frames(result.frames, frames_kept, return_peak=True)
                 else:
                     centre = result.read_index
-                    kept = result.frames[peak_window(centre, int(cfg.frames_kept), len(result.frames))]
+                    kept = result.frames[peak_window(centre, frames_kept, len(result.frames))]
                 if process is not None:
                     kept = np.stack([process(frame) for frame in kept])
                 depth = rig.object.surface_z() - result.poses[centre].z
@@ -327,13 +324,18 @@ def run(cfg: DictConfig) -> Path:
     return path
 
 
-def _note_depth_frames(cfg: DictConfig) -> None:
-    """Say when the kept frames are pressed to other depths than the one their label gives."""
-    lo, hi = collection_ranges(cfg)["pose_z"]
-    if (lo != hi or shear_ranges(cfg)) and int(cfg.frames_kept) > 1:
-        print(f"[touchlab collect] note: task={cfg.task.name} varies the depth or shears the tap, and the "
-              f"{cfg.frames_kept} frames kept per tap are at other poses than the label's; "
-              "keep=read frames_kept=1 keeps only the frame read at the labelled pose")
+def kept_frames(cfg: DictConfig) -> tuple[str, int]:
+    """(``keep``, ``frames_kept``) with nulls resolved: the paper's 7 frames around the peak for a task
+    at one depth without shear; else the one frame read at the labelled pose, as the depth (and a
+    shear) changes from frame to frame while the label holds one value."""
+    ranges = collection_ranges(cfg)
+    one_pose = ranges["pose_z"][0] == ranges["pose_z"][1] and not shear_ranges(cfg)
+    keep = cfg.get("keep") or ("peak" if one_pose else "read")
+    if keep not in KEEP:
+        raise TouchlabError(f"keep={keep!r} must be one of: {', '.join(KEEP)} (or null)")
+    frames = cfg.get("frames_kept")
+    frames = (PAPER_FRAMES_KEPT if one_pose else 1) if frames is None else check_number("frames_kept", frames, 1, integer=True)
+    return keep, int(frames)
 
 
 def preview_columns(cfg: DictConfig) -> list[str]:

@@ -1,22 +1,22 @@
 """A flat slab far larger than the pad: every tap at its centre touches only the top surface.
 
-The surface_3d task (depth and tilt of a flat surface) collects on it: ``tap_inset`` puts a
-collection's r = 0 at the slab's centre, half a side in from the edge the collection faces.
+The surface_3d task (depth and tilt of a flat surface) collects on it. The slab is round, so
+``tap_inset`` (its radius) puts a collection's r = 0 at the centre whichever way the collection faces.
 """
 from __future__ import annotations
 
-from shapely.geometry import box
+import math
 
-from touchlab.object.planar import PlanarObject, check_positive
+from touchlab.object.planar import Arc, PathObject, check_positive
 
 
-class Flat(PlanarObject):
-    """A square slab ``size_mm`` a side and ``height_mm`` tall, centred on the origin."""
+class Flat(PathObject):
+    """A round slab ``diameter_mm`` across and ``height_mm`` tall, centred on the origin."""
 
     rgba = (0.8, 0.82, 0.86, 1.0)
 
-    def __init__(self, size_mm: float = 120.0, height_mm: float = 10.0, name: str = "flat") -> None:
-        half = check_positive(name, "size_mm", size_mm) / 2
+    def __init__(self, diameter_mm: float = 150.0, height_mm: float = 10.0, name: str = "flat") -> None:
+        radius = check_positive(name, "diameter_mm", diameter_mm) / 2
         height = check_positive(name, "height_mm", height_mm)
-        super().__init__(box(-half, -half, half, half), height, name=name)
-        self.tap_inset = half
+        super().__init__([Arc((0.0, 0.0), radius, math.pi / 2, 2 * math.pi)], height, name=name)
+        self.tap_inset = radius
