@@ -209,3 +209,15 @@ def test_the_flat_slab_is_flat_under_a_pad_at_its_centre(flat):
     assert abs(centre.x) < 1e-6 and abs(centre.y) < 1e-6
     with pytest.raises(TouchlabError, match="diameter_mm"):
         Flat(diameter_mm=-1)
+
+
+def test_the_depth_camera_path_sees_a_tilted_pad_as_the_raster_does(flat):
+    with World(flat) as world:
+        raster = TactipSim(world, noise_std=0.0)
+        camera = TactipSim(world, noise_std=0.0, height_source="depth_camera")
+        pose = Pose(z=flat.surface_z() - 2 * MM, roll=math.radians(20), pitch=math.radians(-10), yaw=0.3)
+        world.set_sensor_pose(pose)
+        expected = raster.indentation(pose)
+        assert expected.max() > 3 * MM  # deeper than the tip (2 mm) on the lower side
+        np.testing.assert_allclose(camera.indentation(pose), expected, atol=0.05 * MM)
+        assert world.sensor_pose == pose

@@ -79,20 +79,28 @@ class World:
         self.data.mocap_quat[self._mocap] = pose.quaternion()
         mujoco.mj_forward(self.model, self.data)
 
-    def render_depth(self, resolution: int) -> np.ndarray:
+    def render_depth(self, resolution: int, level: bool = False) -> np.ndarray:
         """Object top-surface height (metres above the table) on a square grid under the pad.
 
         The grid spans 2·pad_radius in the sensor frame, ``resolution`` pixels a side; row 0 is
         sensor +y (image up), column 0 is sensor −x. Where no object is seen the height is 0.
+        ``level`` renders with the sensor's roll and pitch taken out (looking straight down at its
+        x, y and yaw), so the heights are vertical, as a tilted pad model wants them.
         """
         if self._renderer is None or self._renderer.width != resolution:
             if self._renderer is not None:
                 self._renderer.close()
             self._renderer = mujoco.Renderer(self.model, height=resolution, width=resolution)
             self._renderer.enable_depth_rendering()
+        tilted = level and (self._pose.roll or self._pose.pitch)
+        if tilted:
+            self.data.mocap_quat[self._mocap] = self._pose.moved(roll=0.0, pitch=0.0).quaternion()
+            mujoco.mj_forward(self.model, self.data)
         self._renderer.update_scene(self.data, camera=self._camera, scene_option=self._option)
         depth = self._renderer.render()
         camera_z = self.data.cam_xpos[self._camera, 2]
+        if tilted:
+            self.set_sensor_pose(self._pose)
         return np.maximum(camera_z - depth, 0.0).astype(np.float32)
 
     def close(self) -> None:

@@ -240,7 +240,7 @@ class TactipSim(SensorBackend):
         if self._height_map is None:
             if self.world.sensor_pose != pose:
                 self.world.set_sensor_pose(pose)
-            return self.world.render_depth(self.grid_size)[self._inside]
+            return self.world.render_depth(self.grid_size, level=True)[self._inside]  # tilt: in indentation
         key = (pose.x, pose.y, pose.yaw)
         if key != self._heights_key:  # a tap's frames share x, y and yaw: sample the raster once
             c, s = np.cos(pose.yaw), np.sin(pose.yaw)
