@@ -33,7 +33,7 @@ resume: true                  # continue an incomplete dataset at the same path
 overwrite: false              # replace an existing dataset instead (its taps are lost)
 preview_taps: 8               # taps drawn in the preview figure
 preprocess: null              # a real TacTip's image chain on every sim image, e.g. with sensor.image_size=[480,640]:
-                              # {crop: [110, 30, 420, 420], threshold: [61, 5], circle_mask_radius: 210, size: [128, 128]}
+                              # {crop: [110, 30, 420, 420], threshold: [61, -5], circle_mask_radius: 210, size: [128, 128]}
                               # (crop [x, y, width, height] → adaptive threshold [block, offset] → mask → resize)
 sensor_randomization: null    # domain randomisation: {sensor key: [low, high]}, each tap's constants drawn uniformly,
                               # e.g. {membrane_sigma_mm: [1.3, 2.4], drape_length_mm: [0.5, 2.5]} (README: sensor fidelity)

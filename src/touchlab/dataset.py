@@ -146,7 +146,7 @@ class DatasetWriter:
             problems.append("no n_complete/labels")
         elif set(f["labels"]) != set(self.label_columns):
             problems.append(f"label columns {sorted(f['labels'])} (wanted {sorted(self.label_columns)})")
-        for key in ("object", "seed"):
+        for key in ("object", "seed", "task"):
             if key in attrs and key in f.attrs and f.attrs[key] != attrs[key]:
                 stored = f.attrs[key].item() if hasattr(f.attrs[key], "item") else f.attrs[key]
                 problems.append(f"{key}={stored!r} (wanted {attrs[key]!r})")
