@@ -3,6 +3,7 @@ shear perturbations, the flat object and the real sensor's preprocessing (real M
 from __future__ import annotations
 
 import math
+import re
 import subprocess
 
 import h5py
@@ -221,3 +222,17 @@ def test_the_depth_camera_path_sees_a_tilted_pad_as_the_raster_does(flat):
         assert expected.max() > 3 * MM  # deeper than the tip (2 mm) on the lower side
         np.testing.assert_allclose(camera.indentation(pose), expected, atol=0.05 * MM)
         assert world.sensor_pose == pose
+
+
+@pytest.mark.parametrize("spec, words", [
+    ("{crop:[0,0,10]}", "must map size"),
+    ("{size:[32,32],crop:[0,0,10]}", "preprocess.crop"),
+    ("{size:[32,32],threshold:[30,5]}", "threshold_block=30 must be 0 (off) or an odd number"),
+    ("{size:[32,32],threshold:5}", "preprocess.threshold"),
+    ("{size:[32,32],circle_mask_radius:-1}", "circle_mask_radius"),
+    ("{size:[a,b]}", "must hold numbers"),
+])
+def test_a_bad_preprocess_is_one_clear_error(spec, words):
+    cfg = compose("collect", [f"preprocess={spec}"])
+    with pytest.raises(TouchlabError, match=re.escape(words)):
+        collect.validate(cfg)

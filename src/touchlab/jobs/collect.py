@@ -167,14 +167,22 @@ def preprocessing(cfg: DictConfig):
     if not isinstance(spec, (Mapping, DictConfig)) or set(spec) - known or "size" not in spec:
         raise TouchlabError(f"preprocess={spec!r} must map size: [height, width] and optionally crop: "
                             "[x, y, width, height], threshold: [block, offset], circle_mask_radius: pixels")
-    crop = spec.get("crop")
-    threshold = spec.get("threshold")
-    if threshold is not None and len(threshold) != 2:
-        raise TouchlabError(f"preprocess.threshold={list(threshold)!r} must be [block, offset]")
-    size = Preprocess.from_config(spec["size"]).size
-    rows, cols = cfg.sensor.image_size
-    source = (int(crop[3]), int(crop[2])) if crop is not None else (int(rows), int(cols))
-    first = Preprocess.from_config(source, crop, *(threshold or (0, 0)))
+    crop, threshold = spec.get("crop"), spec.get("threshold")
+    for key, value, length in (("crop", crop, 4), ("threshold", threshold, 2)):
+        if value is not None and (isinstance(value, (str, bytes)) or not hasattr(value, "__len__")
+                                  or len(value) != length):
+            raise TouchlabError(f"preprocess.{key}={value!r} must be a list of {length} numbers "
+                                f"({'[x, y, width, height]' if length == 4 else '[block, offset]'})")
+    image_size = (crop[3], crop[2]) if crop is not None else cfg.sensor.get("image_size")
+    if image_size is None:
+        raise TouchlabError(f"preprocess needs a crop: sensor={cfg.sensor.name} has no image_size")
+    try:
+        size = Preprocess.from_config(spec["size"]).size
+        first = Preprocess.from_config(image_size, crop, *(threshold or (0, 0)))
+    except TouchlabError:
+        raise
+    except (TypeError, ValueError):
+        raise TouchlabError(f"preprocess={spec!r}: size, crop and threshold must hold numbers") from None
     radius = spec.get("circle_mask_radius")
     if radius is not None:
         radius = check_number("preprocess.circle_mask_radius", radius, 0, open_lo=True)
