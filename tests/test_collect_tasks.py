@@ -144,6 +144,8 @@ def test_a_tilt_the_sim_cannot_represent_is_refused_before_any_tap(outputs, flat
         sensor.indentation(Pose(z=flat.surface_z(), roll=math.radians(45)))
     proc = touchlab(outputs, "task=surface_3d", "object=flat", "taps=2", "task.ranges.pose_Rx=[-45,45]", *TINY)
     assert proc.returncode == 2 and "pose_Rx" in proc.stderr and "40°" in proc.stderr
+    proc = touchlab(outputs, "task=surface_3d", "object=flat", "taps=2", "task.ranges.pose_z=[1,8]", *TINY)
+    assert proc.returncode == 2 and "deepest press (8 mm)" in proc.stderr and "max_depth_mm=6" in proc.stderr
     assert not (outputs / "datasets" / "train.h5").exists()
 
 

@@ -254,15 +254,17 @@ def check_reachable(cfg: DictConfig, rig: Rig) -> None:
         s_lo, s_hi = shear.get(offset, (0.0, 0.0))
         return max(abs(lo), abs(hi)) + max(abs(s_lo), abs(s_hi))
 
-    deepest = max(ranges["pose_z"][1], ranges["pose_z"][1] - shear.get("shear_z", (0.0, 0.0))[0])
+    # the press is at the read pose minus the shear: a rising slide (shear_z > 0) presses deeper first
+    deepest = ranges["pose_z"][1] + max(shear.get("shear_z", (0.0, 0.0))[1], 0.0)
     try:
         rig.robot.check(Pose(z=rig.object.surface_z() - deepest * MM))
     except TouchlabError as exc:
-        raise TouchlabError(f"task={cfg.task.name}: the deepest tap (pose_z {deepest:g} mm) is refused: {exc}") from None
+        raise TouchlabError(f"task={cfg.task.name}: the deepest press ({deepest:g} mm) is refused: {exc}") from None
     check_tilt = getattr(rig.sensor, "check_tilt", None)
     if check_tilt is not None:  # a sensor that caps the tilt it represents
         jitter = float(getattr(rig.sensor, "tilt_jitter", 0.0))
-        check_tilt(math.radians(reach("pose_Rx", "shear_Rx")) + jitter, math.radians(reach("pose_Ry", "shear_Ry")) + jitter)
+        check_tilt(math.radians(reach("pose_Rx", "shear_Rx")) + jitter,
+                   math.radians(reach("pose_Ry", "shear_Ry")) + jitter)
 
 
 def run(cfg: DictConfig) -> Path:
@@ -342,8 +344,9 @@ def kept_frames(cfg: DictConfig) -> tuple[str, int]:
     if keep not in KEEP:
         raise TouchlabError(f"keep={keep!r} must be one of: {', '.join(KEEP)} (or null)")
     frames = cfg.get("frames_kept")
-    frames = (PAPER_FRAMES_KEPT if one_pose else 1) if frames is None else check_number("frames_kept", frames, 1, integer=True)
-    return keep, int(frames)
+    if frames is None:
+        return keep, PAPER_FRAMES_KEPT if one_pose else 1
+    return keep, int(check_number("frames_kept", frames, 1, integer=True))
 
 
 def preview_columns(cfg: DictConfig) -> list[str]:
