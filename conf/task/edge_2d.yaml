@@ -7,7 +7,7 @@ central: {target: r, max_abs: 3.0}     # evaluate's central band: |true r| <= 3 
 ranges:                  # collection range of every pose component [low, high], mm / deg
   pose_x: [-6.0, 9.0]    # r, + = off the object
   pose_y: [0.0, 0.0]
-  pose_z: [5.0, 5.0]     # the tap motion's depth (motion.depth_mm)
+  pose_z: [3.5, 3.5]     # the tip's depth below the top at the tap's bottom: motion=tap starts 1.5 mm above and travels 5 mm
   pose_Rx: [-1.0, 1.0]   # tilt jitter
   pose_Ry: [-1.0, 1.0]
   pose_Rz: [-45.0, 45.0] # θ

@@ -8,7 +8,7 @@ central: {target: r, max_abs: 3.0}
 ranges:
   pose_x: [-6.0, 9.0]
   pose_y: [0.0, 0.0]
-  pose_z: [1.0, 6.0]     # depth of the tap below the object's top surface (+ = pressed in), mm
+  pose_z: [1.5, 5.0]     # depth of the tap below the object's top surface (+ = pressed in), mm
   pose_Rx: [-1.0, 1.0]
   pose_Ry: [-1.0, 1.0]
   pose_Rz: [-45.0, 45.0]

@@ -10,7 +10,7 @@ central: {target: r, max_abs: 3.0}
 ranges:
   pose_x: [-6.0, 9.0]
   pose_y: [0.0, 0.0]
-  pose_z: [1.0, 6.0]
+  pose_z: [1.5, 5.0]
   pose_Rx: [-15.0, 15.0]
   pose_Ry: [-15.0, 15.0]
   pose_Rz: [-45.0, 45.0]

@@ -170,7 +170,7 @@ class DatasetWriter:
             if set(stored) != set(wanted) or any(stored[n].kind != wanted[n].kind for n in wanted):
                 problems.append(f"label columns {', '.join(sorted(stored))} "
                                 f"(wanted {', '.join(sorted(wanted))})")
-        for key in ("object", "seed"):
+        for key in ("object", "seed", "task"):
             if key in attrs and key in f.attrs and f.attrs[key] != attrs[key]:
                 stored = f.attrs[key].item() if hasattr(f.attrs[key], "item") else f.attrs[key]
                 problems.append(f"{key}={stored!r} (wanted {attrs[key]!r})")

@@ -94,9 +94,7 @@ class Preprocess:
             frame = cv2.adaptiveThreshold(frame, 255, THRESHOLD_METHODS[self.threshold_method], cv2.THRESH_BINARY,
                                           self.threshold_block, self.threshold_offset)
         if self.circle_mask_radius:
-            inside = np.zeros_like(frame)
-            cv2.circle(inside, (frame.shape[1] // 2, frame.shape[0] // 2), self.circle_mask_radius, 1, -1)
-            frame = np.where(inside.astype(bool), frame, 0).astype(np.uint8)
+            frame = circle_mask(frame, self.circle_mask_radius)
         return _resize(frame, self.size)
 
 
@@ -115,3 +113,15 @@ def _ints(key: str, value: Any, n: int) -> tuple[int, ...]:
     if len(values) != n:
         raise TouchlabError(f"{key}={value!r} must be a list of {n} integers")
     return values
+
+
+def circle_mask(image: np.ndarray, radius: float) -> np.ndarray:
+    """A copy of ``image`` black further than ``radius`` pixels from its centre (the TacTip tip's outline)."""
+    rows, cols = image.shape[:2]
+    if not radius > 0:
+        raise TouchlabError(f"circle_mask_radius={radius!r} must be a positive number of pixels")
+    y, x = np.ogrid[:rows, :cols]
+    outside = (x - (cols - 1) / 2) ** 2 + (y - (rows - 1) / 2) ** 2 > float(radius) ** 2
+    masked = image.copy()
+    masked[outside] = 0
+    return masked
