@@ -62,7 +62,7 @@ def test_tap_frames_are_paired_with_the_pose_at_their_exposure(disk: Disk) -> No
 
 
 def test_collect_labels_each_tap_with_the_measured_depth_at_its_peak_frame(outputs, monkeypatch) -> None:  # noqa: ANN001
-    from touchlab.jobs.collect import run
+    from touchlab.jobs.collect import kept_frames, run
 
     monkeypatch.chdir(outputs.parent)  # outside Hydra the preview goes to the working directory
 
@@ -85,7 +85,7 @@ def test_collect_labels_each_tap_with_the_measured_depth_at_its_peak_frame(outpu
     tap = Tap(**{k: v for k, v in cfg.motion.items() if k not in ("_target_", "name")})
     for k in range(taps):
         stamps, frames = zip(*groups[k + 2])  # group 1: the reference image; tap k resets into group k + 2
-        _, peak = peak_frames(np.stack(frames), int(cfg.frames_kept), return_peak=True)
+        _, peak = peak_frames(np.stack(frames), kept_frames(cfg)[1], return_peak=True)
         truth.append(disk_top_mm - bench.arm.true_pose_at(stamps[peak]).z / MM)
         steps = (len(frames) - 1) // 2
         fraction = peak / steps if peak <= steps else 2 - peak / steps
