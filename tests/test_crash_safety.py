@@ -82,7 +82,7 @@ def test_a_training_stopped_with_sigterm_ends_killed_in_mlflow(outputs):
     tiny_dataset(outputs / "datasets" / "tiny.h5")
     proc = subprocess.Popen([TOUCHLAB, *TRAIN], env=cli_env(outputs), stdout=subprocess.DEVNULL,
                             stderr=subprocess.PIPE, text=True)
-    wait_for_checkpoint(outputs / "checkpoints" / "cnn_a-tiny" / "last.ckpt", proc)  # the first epoch is done
+    wait_for_checkpoint(outputs / "checkpoints" / "cnn_a-edge_2d-tiny" / "last.ckpt", proc)  # the first epoch is done
     proc.send_signal(signal.SIGTERM)
     _, err = proc.communicate(timeout=120)
     assert proc.returncode != 0, "the training finished before the signal"

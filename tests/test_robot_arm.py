@@ -95,7 +95,7 @@ def test_follow_on_the_arm_with_the_oracle() -> None:
 
 def test_collect_on_the_arm(outputs, monkeypatch) -> None:  # noqa: ANN001
     from touchlab.dataset import open_dataset
-    from touchlab.jobs.collect import run
+    from touchlab.jobs.collect import kept_frames, run
 
     monkeypatch.chdir(outputs.parent)
     cfg = compose("collect", ["robot=arm", "taps=3", "dataset=arm", "tracking.enabled=false", "preview_taps=2"])
@@ -103,5 +103,5 @@ def test_collect_on_the_arm(outputs, monkeypatch) -> None:  # noqa: ANN001
         del cfg["hydra"]
     with open_dataset(run(cfg)) as data:
         depth = np.asarray(data.labels["depth_mm"])
-        assert len(data) == 3 and data.images.shape[1:] == (int(cfg.frames_kept), 128, 128)
+        assert len(data) == 3 and data.images.shape[1:] == (kept_frames(cfg)[1], 128, 128)
     assert np.all(np.abs(depth - 3.5) < DEPTH_TOLERANCE_MM)
