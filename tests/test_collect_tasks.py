@@ -134,7 +134,7 @@ def test_a_tilted_pad_presses_the_surface_deeper_on_its_lower_side(flat_rig, fla
     h = sensor.indentation(pose)
     level = sensor.indentation(pose.moved(roll=0.0, pitch=0.0))
     assert h.max() > 2 * level.max()  # deeper than the tip's depth on the lower side
-    centroid = np.array([h @ sensor._sample_x, h @ sensor._sample_y]) / h.sum()
+    centroid = np.array([h @ sensor.contact.sample_x, h @ sensor.contact.sample_y]) / h.sum()
     assert centroid @ np.array(side) > 5 * MM and abs(centroid @ np.array(side[::-1])) < 1 * MM
 
 

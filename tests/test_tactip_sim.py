@@ -378,3 +378,39 @@ def test_the_drape_lifts_the_skin_past_the_edge(world: World, disk: Disk) -> Non
     assert near.sum() >= 3 and np.all(uplift[2.0][near] > uplift[0.0][near] + 0.1 * MM)
     assert np.all(uplift[2.0] >= uplift[0.0] - 1e-9)
     assert np.all(uplift[2.0][far] < 0.01 * MM) and np.all(uplift[0.0][far] < 1e-3 * MM)  # 10 µm, 1 µm
+
+
+# SHA-256 of the frames below as the sensor drew them before its contact geometry moved into
+# touchlab.sensor.contact.PadContact: the refactor (and any later one) must leave them bit-identical.
+PINNED_FRAMES_SHA256 = "7101c8b0a828a6bf082f14fa01df8ca8c4bf60940d1fc6bd2f51f78ac976783d"
+
+
+def _pinned_frames(obj, edge_y: float, **keys) -> np.ndarray:
+    """36 frames: presses at four (r, θ) with tilts, then short slides and twists, with every shear on."""
+    with World(obj) as world:
+        sensor = TactipSim(world, seed=3, press_shear_mm=0.19, edge_shear_mm=0.1, release_length_mm=0.5,
+                           tilt_jitter_deg=1.0, **keys)
+        sensor.reset(5)
+        top, frames = obj.surface_z(), []
+        for i, (r, th) in enumerate([(0, 0), (-4, 0.3), (5, -0.5), (2, 1.0)]):
+            y = edge_y + r * MM
+            for d in np.linspace(-1, 4, 6) * MM:
+                world.set_sensor_pose(Pose(0.0, y, top - d, roll=0.05 * (i % 2), pitch=-0.04 * (i == 2),
+                                           yaw=np.pi / 2 + th))
+                frames.append(sensor.read())
+            for k in range(3):
+                world.set_sensor_pose(Pose(0.001 * k, y, top - 3 * MM, yaw=np.pi / 2 + th + 0.02 * k))
+                frames.append(sensor.read())
+    return np.stack(frames)
+
+
+def test_frames_are_bit_identical_to_the_pinned_ones() -> None:
+    """Pin images, depth images and a compliant object (the brick) hash to the frames pinned above."""
+    import hashlib
+
+    from touchlab.object.brick import Brick
+
+    digest = hashlib.sha256()
+    for obj, edge_y, keys in [(Disk(), 0.0525, {}), (Disk(), 0.0525, {"output": "depth"}), (Brick(), 0.0375, {})]:
+        digest.update(_pinned_frames(obj, edge_y, **keys).tobytes())
+    assert digest.hexdigest() == PINNED_FRAMES_SHA256

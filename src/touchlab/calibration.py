@@ -118,7 +118,7 @@ def run_contact(robot: RobotBackend, sensor: SensorBackend, contour: Contour, in
             step = contact.slide_distance * k / contact.slide_frames
             robot.move_to(bottom.moved(x=bottom.x + step * math.cos(heading), y=bottom.y + step * math.sin(heading)))
             sensor.read()
-    field = np.asarray(sensor.last_pins, dtype=float) - np.asarray(sensor.reference_pins, dtype=float)
+    field = sensor.pin_field()
     robot.move_to(robot.pose.moved(z=top + start_above))
     return field
 
@@ -136,7 +136,7 @@ class _PinRecorder:
 
     def read(self) -> np.ndarray:
         image = self.sensor.read()
-        self.fields.append(np.asarray(self.sensor.last_pins, float) - np.asarray(self.sensor.reference_pins, float))
+        self.fields.append(self.sensor.pin_field())
         return image
 
 

@@ -31,6 +31,7 @@ from touchlab.files import atomic_open, atomic_write_text
 from touchlab.motion import Tap
 from touchlab.plugins import build
 from touchlab.rig import build_rig
+from touchlab.sensor.base import SensorBackend
 from touchlab.tracking import log_figure, run_dir, tracked_run
 from touchlab.validate import check_number, check_range
 
@@ -87,9 +88,18 @@ def contacts_from(cfg: DictConfig, tap: Tap) -> list[Contact]:
                        bool(cfg.tap_frames.hysteresis))
 
 
-def _mean_dot_radius(sensor: object) -> float:
+def _mean_dot_radius(sensor: SensorBackend) -> float:
     """Mean radius (pixels) of a sensor's pin dots with no contact; NaN for one that draws no dots."""
-    return float(np.mean(getattr(sensor, "reference_dot_radii", np.nan)))
+    radii = sensor.reference_dot_radii
+    return float("nan") if radii is None else float(np.mean(radii))
+
+
+def _require_pins(sensor: SensorBackend, role: str, name: str) -> None:
+    """Calibration compares marker fields: refuse, naming it, a sensor that reports no markers."""
+    if not sensor.has_pins():
+        raise TouchlabError(f"{role}={name} reports no marker (pin) positions (reference_pins/last_pins), which "
+                            "calibrate compares; choose sensors that track markers (e.g. sensor=tactip_sim "
+                            "reference=tactip_flex)")
 
 
 def run(cfg: DictConfig) -> dict[str, float]:
@@ -109,6 +119,8 @@ def run(cfg: DictConfig) -> dict[str, float]:
         contour = rig.object.contour
         index = contour.index_facing(math.radians(float(cfg.contour_angle_deg)))
         reference = rig.build_sensor(cfg.reference)
+        _require_pins(rig.sensor, "sensor", cfg.sensor.name)
+        _require_pins(reference, "reference", cfg.reference.name)
         reference_dots = _mean_dot_radius(reference)
         if cfg.match_dot_size and (not np.isfinite(reference_dots) or "dot_radius_mm" not in cfg.sensor):
             raise TouchlabError(f"match_dot_size=true: reference={cfg.reference.name} draws no pin dots or "

@@ -26,6 +26,7 @@ from scipy import sparse
 from touchlab.errors import TouchlabError
 from touchlab.pose import Pose, wrap_angle
 from touchlab.sensor.base import SensorBackend
+from touchlab.sensor.contact import HEIGHT_SOURCES, PadContact
 from touchlab.sensor.draw import PinCamera
 from touchlab.sensor.membrane import Drape
 from touchlab.sensor.pins import PinLattice, pin_lattice
@@ -33,9 +34,7 @@ from touchlab.world import World
 
 MM = 1e-3
 CONTACT_UPLIFT = 0.2 * MM  # membrane uplift at which a pin counts as fully in contact (for shear)
-RASTER_RESOLUTION = 0.2 * MM  # cell size of the object's height raster sampled on the raster path
 KERNEL_CUTOFF = 3.5  # membrane kernel support in σ (weights beyond are < 0.3 % of the peak)
-HEIGHT_SOURCES = ("raster", "depth_camera")
 # Largest sensor tilt (roll and pitch combined) the pad model represents: the tilt enters as a plane
 # added to the pad's surface (small-angle), which places the lowest point of a pad tilted 40° about
 # 12 % short of the rigid sphere's (at 25°, 3 %); further over, the contact leaves the pin field.
@@ -148,44 +147,19 @@ class TactipSim(SensorBackend):
                                low_open=True) * MM
         dot_radius = _check("dot_radius_mm", dot_radius_mm, 0, pad_radius_mm / 4, low_open=True) * MM
         self.depth_max = _check("depth_max_mm", depth_max_mm, 0, pad_radius_mm, low_open=True) * MM
-        if self.height_source == "depth_camera" and not np.isclose(world.pad_radius, radius):
-            raise TouchlabError(
-                f"sensor key pad_radius_mm={pad_radius_mm} differs from the world's pad radius "
-                f"({world.pad_radius / MM:g} mm), whose depth camera the depth_camera path reads"
-            )
         self.pad_radius = radius
         self.lattice: PinLattice = pin_lattice(radius, rings, max_polar, length)
         # the pins' image places and dot radii (pixels) with no contact: how large the pins look
         self.camera, self.reference_pins, self.reference_dot_radii = PinCamera.fitted(
             self.lattice.rest_tips, shape, camera_height, dot_radius, blur, noise)
 
-        # Sample grid: pixel centres of an n × n square over the pad (row 0 = sensor +y), the same
-        # grid the depth camera renders, keeping the samples inside the pad's footprint.
-        compliance = float(np.clip(getattr(world.obj, "compliance", 0.0), 0.0, 0.9))
-        self.grid_size = int(np.ceil(2 * radius / spacing))
-        cell = 2 * radius / self.grid_size
-        centres = (np.arange(self.grid_size) + 0.5) * cell - radius
-        gx, gy = np.meshgrid(centres, -centres)
-        inside = np.hypot(gx, gy) < radius * 0.999
-        self._inside = inside
-        self._sample_x = gx[inside]
-        self._sample_y = gy[inside]
-        rho2 = self._sample_x**2 + self._sample_y**2
-        self._pad_surface = (radius - np.sqrt(radius**2 - rho2)).astype(np.float32)
-        # Compliant objects: less effective indentation, spread wider (rounded edges).
-        self._indent_scale = 1.0 - compliance
-        self._operator = self._membrane_operator(sigma * (1.0 + 2.0 * compliance), cell)
-        self._drape = Drape(inside, cell, drape)
-
-        self._height_map = world.obj.height_map(RASTER_RESOLUTION) if self.height_source == "raster" else None
-        self._heights_key: tuple[float, float, float] | None = None
-        self._heights = np.zeros(0, dtype=np.float32)
-        self._top = float(world.obj.height_map(RASTER_RESOLUTION).heights.max())
-        self._sample_reach = float(np.sqrt(self._sample_x**2 + self._sample_y**2).max())
+        self.contact = PadContact(world, radius, spacing, self.height_source)
+        self._operator = self._membrane_operator(self.contact.spread(sigma), self.contact.cell)
+        self._drape = Drape(self.contact.inside, self.contact.cell, drape)
         self._clean_reference: np.ndarray | None = None
         self.last_pins = self.reference_pins.copy()
         self.last_uplift = np.zeros(len(self.lattice))
-        self.last_indentation = np.zeros(len(self._sample_x), dtype=np.float32)
+        self.last_indentation = np.zeros(len(self.contact), dtype=np.float32)
         self.shear = np.zeros((len(self.lattice), 2))
         self.press_shear = np.zeros((len(self.lattice), 2))
         self.edge_shear = np.zeros((len(self.lattice), 2))
@@ -209,8 +183,8 @@ class TactipSim(SensorBackend):
         """
         px = self.lattice.base[:, 0:1]
         py = self.lattice.base[:, 1:2]
-        dx = px - self._sample_x[None, :]
-        dy = py - self._sample_y[None, :]
+        dx = px - self.contact.sample_x[None, :]
+        dy = py - self.contact.sample_y[None, :]
         d2 = dx**2 + dy**2
         kernel = np.exp(-d2 / (2 * sigma**2)) * cell**2 / (2 * np.pi * sigma**2)
         kernel[d2 > (KERNEL_CUTOFF * sigma) ** 2] = 0.0
@@ -239,17 +213,7 @@ class TactipSim(SensorBackend):
 
     def object_heights(self, pose: Pose) -> np.ndarray:
         """Object top-surface height (m above the table) at the sample points under the pad."""
-        if self._height_map is None:
-            if self.world.sensor_pose != pose:
-                self.world.set_sensor_pose(pose)
-            return self.world.render_depth(self.grid_size, level=True)[self._inside]  # tilt: in indentation
-        key = (pose.x, pose.y, pose.yaw)
-        if key != self._heights_key:  # a tap's frames share x, y and yaw: sample the raster once
-            c, s = np.cos(pose.yaw), np.sin(pose.yaw)
-            x = pose.x + c * self._sample_x - s * self._sample_y
-            y = pose.y + s * self._sample_x + c * self._sample_y
-            self._heights, self._heights_key = self._height_map.sample(x, y), key
-        return self._heights.copy()
+        return self.contact.object_heights(pose)
 
     def check_tilt(self, roll: float, pitch: float) -> None:
         """Refuse a tilt (rad) beyond ``MAX_TILT_DEG``, which the pad model cannot represent."""
@@ -261,24 +225,12 @@ class TactipSim(SensorBackend):
                 "keep the task's pose_Rx and pose_Ry ranges (and shear_Rx, shear_Ry) within it")
 
     def indentation(self, pose: Pose) -> np.ndarray:
-        """Penetration h of the object into the pad at each sample (m), tilt and compliance included.
-
-        A tilt (roll, pitch) adds a plane to the pad's surface, so the pad pressed onto a flat
-        surface goes deeper on its lower side and the contact patch moves there.
-        """
+        """Penetration h of the object into the pad at each sample (m), tilt (the pose's and the
+        jitter's) and compliance included (``PadContact.indentation``)."""
         roll = pose.roll + self.tilt[0]
         pitch = pose.pitch + self.tilt[1]
         self.check_tilt(roll, pitch)
-        if pose.z - (abs(roll) + abs(pitch)) * self._sample_reach > self._top:
-            return np.zeros(len(self._pad_surface), dtype=np.float32)  # above the highest point: no contact
-        pad = self._pad_surface + np.float32(pose.z)
-        if roll or pitch:
-            pad = pad + (roll * self._sample_y - pitch * self._sample_x).astype(np.float32)
-        h = self.object_heights(pose) - pad
-        np.maximum(h, 0.0, out=h)
-        if self._indent_scale != 1.0:
-            h *= np.float32(self._indent_scale)
-        return h
+        return self.contact.indentation(pose, roll, pitch)
 
     def pin_tips(self, field: np.ndarray) -> np.ndarray:
         """Deformed pin tips (sensor frame, m) from the membrane field (w, ∂w/∂x, ∂w/∂y at the pins).
@@ -306,7 +258,7 @@ class TactipSim(SensorBackend):
         total = float(h.sum())
         if total <= 0:
             return np.zeros(2)
-        centroid = np.array([h @ self._sample_x, h @ self._sample_y]) / total
+        centroid = np.array([h @ self.contact.sample_x, h @ self.contact.sample_y]) / total
         return centroid / max(float(np.hypot(*centroid)), self._asymmetry_scale)
 
     def _update_shear(self, pose: Pose, contact: np.ndarray, h: np.ndarray) -> None:
@@ -403,8 +355,7 @@ class TactipSim(SensorBackend):
 
     def depth_image(self, h: np.ndarray, rng: np.random.Generator | None) -> np.ndarray:
         """Indentation as an image: 0 → 0, ``depth_max_mm`` → 255, same orientation as the pin image."""
-        grid = np.zeros(self._inside.shape, dtype=np.float32)
-        grid[self._inside] = h * np.float32(255.0 / self.depth_max)
+        grid = self.contact.depth_grid(h * np.float32(255.0 / self.depth_max))
         rows, cols = self.image_shape
         image = cv2.resize(grid, (cols, rows), interpolation=cv2.INTER_LINEAR)
         return self.camera.finish(np.clip(image + 0.5, 0, 255).astype(np.uint8), rng)
