@@ -8,7 +8,6 @@ defaults:
   - robot: sim
   - sensor: tactip_sim
   - motion: tap
-  - task: edge_2d        # what is predicted (conf/task): targets, central band, ranges
   - override hydra/launcher: joblib
   - override hydra/sweeper: touchlab   # checks only the first job's config (README: Sweeps)
   - _self_
