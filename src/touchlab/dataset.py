@@ -1,7 +1,8 @@
 """Tactile datasets on disk: one HDF5 file of tap images and per-tap labels, written crash-safely.
 
-Layout: ``images`` ``[taps, frames, H, W] uint8`` (one tap per compressed chunk, resizable along
-taps), a ``labels`` group of 1-D per-tap columns, a scalar ``n_complete`` dataset (taps whose images
+Layout: ``images`` ``[taps, frames, H, W] uint8`` for a grey sensor, ``[taps, frames, H, W, C]`` for
+one with C > 1 colour channels (channels last, as the sensor reads them; one tap per compressed
+chunk, resizable along taps), a ``labels`` group of 1-D per-tap columns, a scalar ``n_complete`` dataset (taps whose images
 and labels are both on disk), and file attributes (config and sensor YAML, seed, version, planned
 taps). The writer uses HDF5 SWMR mode so a SIGKILLed collection leaves a readable file.
 """
@@ -50,7 +51,8 @@ class DatasetWriter:
     flushed after them; rows at or beyond ``n_complete`` are overwritten on resume. ``label_columns``
     (name -> dtype, default :data:`LABEL_COLUMNS`) are the dataset's per-tap columns: every tap
     gives exactly these, the ``labels`` group records them in its ``columns`` attribute, and
-    resuming with other columns is refused.
+    resuming with other columns is refused. ``image_shape`` is the sensor's ``frame_shape``:
+    ``(H, W)`` for grey frames, ``(H, W, C)`` for C colour channels.
     """
 
     def __init__(
@@ -81,7 +83,8 @@ class DatasetWriter:
         self.n_complete = int(self._file["n_complete"][()])
 
     def write_tap(self, images: np.ndarray, labels: Mapping[str, Any]) -> int:
-        """Store one tap's frames ``[frames, H, W] uint8`` and its labels; returns the tap's index."""
+        """Store one tap's frames ``[frames, H, W]`` (or ``[frames, H, W, C]``) uint8 and its labels; returns
+        the tap's index."""
         images = np.asarray(images)
         if images.shape != self.tap_shape or images.dtype != np.uint8:
             raise TouchlabError(
@@ -161,7 +164,7 @@ class DatasetWriter:
         found = tuple(f["images"].shape[1:]) if "images" in f else None
         problems = []
         if found != self.tap_shape:
-            problems.append(f"frames×H×W {found} (wanted {self.tap_shape})")
+            problems.append(f"frames×H×W(×C) {found} (wanted {self.tap_shape})")
         if "n_complete" not in f or "labels" not in f:
             problems.append("no n_complete/labels")
         else:
@@ -246,7 +249,12 @@ class TactileDataset:
     @property
     def image_shape(self) -> tuple[int, int]:
         """(height, width) of every frame."""
-        return tuple(self.images.shape[2:])
+        return tuple(self.images.shape[2:4])
+
+    @property
+    def channels(self) -> int:
+        """Colour channels of every frame: 1 for ``[taps, frames, H, W]``, C for ``[taps, frames, H, W, C]``."""
+        return 1 if len(self.images.shape) == 4 else int(self.images.shape[4])
 
     def column(self, name: str) -> np.ndarray:
         """The per-tap label column ``name``, under its own name or its alias (``pose_x`` ↔ ``r_mm``, ...)."""
@@ -265,12 +273,12 @@ class TactileDataset:
         return np.stack([np.asarray(self.column(c), dtype=np.float64) for c in task.columns], axis=1)
 
     def load_images(self, taps: Sequence[int] | None = None) -> np.ndarray:
-        """The images of ``taps`` (all by default) in memory, ``[taps, frames, H, W] uint8``."""
+        """The images of ``taps`` (all by default) in memory, ``[taps, frames, H, W(, C)] uint8``."""
         return self.images[slice(None) if taps is None else np.asarray(taps, dtype=np.int64)]
 
     def frame_dataset(self, taps: Sequence[int] | None = None, frames: Sequence[int] | None = None,
                       task: Task | None = None) -> "FrameDataset":
-        """A torch Dataset of every chosen frame of ``taps``: (image ``[1, H, W]`` float 0..1, the task's
+        """A torch Dataset of every chosen frame of ``taps``: (image ``[C, H, W]`` float 0..1, the task's
         targets ``[targets]``; edge_2d by default)."""
         taps = np.arange(len(self)) if taps is None else np.asarray(taps, dtype=np.int64)
         if taps.size == 0:
@@ -296,7 +304,8 @@ class TactileDataset:
 
 
 class FrameDataset(torch.utils.data.Dataset):
-    """In-memory frames for training: uint8 ``images [N, H, W]``, float32 ``targets [N, targets]``, source ``taps``."""
+    """In-memory frames for training: uint8 ``images [N, H, W]`` (grey) or ``[N, H, W, C]``, float32
+    ``targets [N, targets]``, source ``taps``; an item's image is ``[C, H, W]`` float in 0..1."""
 
     def __init__(self, images: np.ndarray, targets: np.ndarray, taps: np.ndarray) -> None:
         if len(images) == 0:
@@ -309,7 +318,14 @@ class FrameDataset(torch.utils.data.Dataset):
         return len(self.images)
 
     def __getitem__(self, i: int) -> tuple[torch.Tensor, torch.Tensor]:
-        return self.images[i].unsqueeze(0).float().div_(255.0), self.targets[i]
+        image = self.images[i]
+        image = image.unsqueeze(0) if image.ndim == 2 else image.permute(2, 0, 1)
+        return image.float().div_(255.0), self.targets[i]
+
+    @property
+    def channels(self) -> int:
+        """Colour channels of each image (1 for grey)."""
+        return 1 if self.images.ndim == 3 else int(self.images.shape[3])
 
 
 def _aliases(name: str) -> list[str]:
@@ -366,9 +382,10 @@ def _validate(path: Path, file: h5py.File) -> None:
     if "images" not in file:
         raise TouchlabError(f"dataset file {path} has no 'images' dataset; it is not a touchlab dataset")
     images = file["images"]
-    if images.ndim != 4 or images.dtype != np.uint8:
+    if images.ndim not in (4, 5) or images.dtype != np.uint8:
         raise TouchlabError(
-            f"dataset file {path}: 'images' must be uint8 [taps, frames, H, W], got {images.dtype} {images.shape}"
+            f"dataset file {path}: 'images' must be uint8 [taps, frames, H, W] or [taps, frames, H, W, C], "
+            f"got {images.dtype} {images.shape}"
         )
     if "labels" not in file or not isinstance(file["labels"], h5py.Group):
         raise TouchlabError(f"dataset file {path} has no 'labels' group; it is not a touchlab dataset")

@@ -12,6 +12,18 @@ import numpy as np  # noqa: E402
 from touchlab.task import Target, Task, task_of  # noqa: E402
 
 
+def show_frame(ax: plt.Axes, image: np.ndarray) -> None:
+    """Draw one tactile frame: grey ``[H, W]`` on a 0..255 grey scale, ``[H, W, C]`` in its colours
+    (the first three channels; a single channel as grey)."""
+    image = np.asarray(image)
+    if image.ndim == 3 and image.shape[2] == 1:
+        image = image[..., 0]
+    if image.ndim == 2:
+        ax.imshow(image, cmap="gray", vmin=0, vmax=255)
+    else:
+        ax.imshow(image[..., :3])
+
+
 def dataset_preview(data, taps: int = 8, task: Task | None = None) -> plt.Figure:
     """Peak frames of the first ``taps`` taps with their labels, beside the coverage of the task's first
     two targets (default edge_2d: r, θ)."""
@@ -25,7 +37,7 @@ def dataset_preview(data, taps: int = 8, task: Task | None = None) -> plt.Figure
     for i in range(taps):
         for j in range(frames):
             ax = fig.add_subplot(grid[i, j])
-            ax.imshow(images[i, j], cmap="gray", vmin=0, vmax=255)
+            show_frame(ax, images[i, j])
             ax.set_xticks([])
             ax.set_yticks([])
             if j == 0:

@@ -83,7 +83,7 @@ class EdgePoseRegressor(pl.LightningModule):
         self.model.set_target_normalisation(torch.where(wraps, 0.0, mean), torch.where(wraps, 1.0, std))
 
     def forward(self, images: torch.Tensor) -> torch.Tensor:
-        """Normalised outputs for ``[N, 1, H, W]`` images in 0..1."""
+        """Normalised outputs for ``[N, C, H, W]`` images in 0..1."""
         return self.model(images)
 
     def training_step(self, batch: tuple[torch.Tensor, torch.Tensor], batch_idx: int) -> torch.Tensor:

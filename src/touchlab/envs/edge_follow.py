@@ -73,10 +73,15 @@ def plan_in_sensor_frame(pose: Pose, action: Action) -> Pose:
     return plan(pose, EdgeEstimate(0.0, -action.dtheta), action)
 
 
+def _with_channels(frame: np.ndarray) -> np.ndarray:
+    """A sensor frame as ``[H, W, C]`` (a grey ``[H, W]`` frame gains a channel axis)."""
+    return (frame[..., None] if frame.ndim == 2 else frame).copy()
+
+
 class EdgeFollowEnv(gym.Env):
     """Follow an object's edge by tapping or sliding, one contact per step.
 
-    * Observation: the tactile image of the contact, uint8 ``[H, W, 1]`` (a tap's deepest frame, a
+    * Observation: the tactile image of the contact, uint8 ``[H, W, C]`` (C = the sensor's channels) (a tap's deepest frame, a
       slide move's last); with ``observe_pose`` a Dict of that ``image`` and the sensor ``pose``
       ``[x (m), y (m), cos yaw, sin yaw]`` in the object's frame.
     * Action: ``[-1, 1]²`` scaled to (Δr, Δθ) by ``max_dr_mm`` and ``max_dtheta_deg``; the sensor
@@ -122,7 +127,7 @@ class EdgeFollowEnv(gym.Env):
             end_tolerance=float(self.cfg.end_tolerance_mm) * MM)
         self.weights = {k: float(v) for k, v in self.cfg.reward.items()}
         self.action_space = spaces.Box(-1.0, 1.0, shape=(2,), dtype=np.float32)
-        image = spaces.Box(0, 255, shape=(*self.rig.sensor.image_shape, 1), dtype=np.uint8)
+        image = spaces.Box(0, 255, shape=(*self.rig.sensor.image_shape, self.rig.sensor.channels), dtype=np.uint8)
         self.observation_space = spaces.Dict({"image": image, "pose": self._pose_space()}) if self.observe_pose else image
         self.sensing: Sensing | None = None
         self.tracker: ContourTracker | None = None
@@ -163,7 +168,7 @@ class EdgeFollowEnv(gym.Env):
         self.steps = 0
         frames, self.pose = self.sensing.sense(self.rig.robot, self.rig.sensor,
                                                self.contour.edge_pose(index, r_init, 0.0), 0)
-        self.image = frames[-1][..., None].copy()
+        self.image = _with_channels(frames[-1])
         _, truth = self.tracker.update(self.pose)
         return self._observation(), self._info(truth, completed=False, reason="")
 
@@ -182,7 +187,7 @@ class EdgeFollowEnv(gym.Env):
             truth = EdgeEstimate(math.nan, math.nan)
             reason = f"robot refused the move at step {self.steps}: {exc}"
             return self._observation(), -self.weights["lost"], True, False, self._info(truth, False, reason)
-        self.image = frames[-1][..., None].copy()
+        self.image = _with_channels(frames[-1])
         index, truth = self.tracker.update(self.pose)
         outcome = stop_reason(self.contour, index, truth, self.tracker.progress, self.settings, self.steps)
         completed, reason = outcome if outcome is not None else (False, "")
@@ -203,7 +208,7 @@ class EdgeFollowEnv(gym.Env):
         """``rgb_array``: the last contact's tactile image as RGB ``[H, W, 3]`` uint8."""
         if self.render_mode != "rgb_array" or self.image is None:
             return None
-        return np.repeat(self.image, 3, axis=2)
+        return self.image if self.image.shape[2] == 3 else np.repeat(self.image[..., :1], 3, axis=2)
 
     def close(self) -> None:
         """Lift out of contact and close the rig (sensor, robot, MuJoCo world); safe to call twice."""

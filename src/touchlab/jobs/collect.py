@@ -292,7 +292,7 @@ def run(cfg: DictConfig) -> Path:
             "contour_index": index,
             "task": str(cfg.task.name),
         }
-        image_shape = rig.sensor.image_shape if process is None else attrs["reference_image"].shape
+        image_shape = rig.sensor.frame_shape if process is None else attrs["reference_image"].shape
         keep, frames_kept = kept_frames(cfg)
         writer = DatasetWriter(path, image_shape, frames_kept, int(cfg.taps), attrs, label_columns=columns)
         with writer:

@@ -227,7 +227,7 @@ def write_video(frames: list[np.ndarray], path: Path, fps: float) -> Path | None
                             "build with FFmpeg")
     try:
         for frame in frames:
-            writer.write(cv2.cvtColor(frame, cv2.COLOR_GRAY2BGR))
+            writer.write(cv2.cvtColor(frame, cv2.COLOR_GRAY2BGR if frame.ndim == 2 else cv2.COLOR_RGB2BGR))
     finally:
         writer.release()
     return path

@@ -49,6 +49,7 @@ def _show_tap(cfg: DictConfig) -> Path:
 
     from touchlab.config import CONF_DIR
     from touchlab.motion import Tap, peak_frames
+    from touchlab.plots import show_frame
     from touchlab.plugins import build
     from touchlab.rig import build_rig
 
@@ -73,7 +74,7 @@ def _show_tap(cfg: DictConfig) -> Path:
     for ax in axes.flat:
         ax.axis("off")
     for ax, (title, image) in zip(axes.flat, panels):
-        ax.imshow(image, cmap="gray", vmin=0, vmax=255)
+        show_frame(ax, image)
         ax.set_title(title, fontsize=8)
     fig.suptitle(f"{rig.object.name}: tap at r = {float(cfg.tap.r_mm):g} mm, θ = {float(cfg.tap.theta_deg):g}°"
                  " (depth below the top per frame)", fontsize=9)

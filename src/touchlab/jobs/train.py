@@ -1,7 +1,8 @@
 """``touchlab train``: fit a pose model to a dataset; the best model is saved and logged to MLflow.
 
 The task (``task=edge_2d`` by default) says which label columns are the targets; the model is built
-with it (its config gains the task), so the saved ``model.pt`` rebuilds the same outputs.
+with it (its config gains the task, and ``in_channels`` when the dataset's frames have colour
+channels), so the saved ``model.pt`` rebuilds the same inputs and outputs.
 
 Torch models train with Lightning (early stopping on validation loss, best checkpoint kept);
 other models (``pin_bayes``) are fitted directly on the same train split. With ``resume=true``
@@ -24,6 +25,7 @@ from pytorch_lightning.loggers import MLFlowLogger
 from touchlab.dataset import TactileDataset, open_dataset
 from touchlab.errors import TouchlabError
 from touchlab.files import ExclusiveLock, atomic_write_text
+from touchlab.model.base import EdgePoseModel
 from touchlab.model.cnn import TorchEdgePoseModel
 from touchlab.model.store import save_model
 from touchlab.plugins import build_kind
@@ -111,10 +113,13 @@ def training_path(cfg: DictConfig) -> Path:
     return Path(str(cfg.datasets_dir)) / f"{cfg.dataset}.h5"
 
 
-def model_config(cfg: DictConfig, task: Task) -> dict:
-    """The job's model config with the task added: what builds the model and is saved with it."""
+def model_config(cfg: DictConfig, task: Task, channels: int = 1) -> dict:
+    """The job's model config with the task (and the data's colour ``channels``, if more than 1) added:
+    what builds the model and is saved with it."""
     container = OmegaConf.to_container(cfg.model, resolve=True)
     container["task"] = task.to_config()
+    if channels != 1:
+        container["in_channels"] = int(channels)
     return container
 
 
@@ -198,7 +203,11 @@ def run(cfg: DictConfig) -> Path:
     out = run_dir()
     out.mkdir(parents=True, exist_ok=True)
     task = task_of(cfg.get("task"))
-    model_cfg = model_config(cfg, task)
+    channels = 1
+    if path.is_file():  # a missing file is reported below, after the model's keys are checked
+        with open_dataset(path) as data:
+            channels = data.channels
+    model_cfg = model_config(cfg, task, channels)
     model = build_kind("model", model_cfg)
     name = str(cfg.model.get("name", type(model).__name__))
     checkpoints = checkpoint_folder(cfg, out)
@@ -235,8 +244,8 @@ def run(cfg: DictConfig) -> Path:
     return model_path
 
 
-def _fit_direct(model, data: TactileDataset, train_taps: np.ndarray, val_taps: np.ndarray, task: Task):
-    """Fit a non-torch model (``fit(images, labels, reference)``) and score it on the validation taps."""
+def _fit_direct(model: EdgePoseModel, data: TactileDataset, train_taps: np.ndarray, val_taps: np.ndarray, task: Task):
+    """Fit a non-torch model (``EdgePoseModel.fit``) and score it on the validation taps."""
     targets = data.targets(task)
 
     def frames_and_labels(taps: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -259,5 +268,5 @@ def _log_model(model, model_path: Path, metrics: dict[str, float], as_mlflow_mod
     if as_mlflow_model and isinstance(model, torch.nn.Module):
         import mlflow.pytorch
 
-        example = np.zeros((1, 1, *model.image_size), dtype=np.float32)
+        example = np.zeros((1, model.in_channels, *model.image_size), dtype=np.float32)
         mlflow.pytorch.log_model(model, name="mlflow_model", input_example=example)

@@ -21,7 +21,10 @@ from touchlab.task import Task, task_of
 
 
 class TorchEdgePoseModel(nn.Module, EdgePoseModel):
-    """A torch network mapping ``[N, 1, H, W]`` floats in 0..1 to its task's encoded targets, plus ``predict``.
+    """A torch network mapping ``[N, C, H, W]`` floats in 0..1 to its task's encoded targets, plus ``predict``.
+
+    ``in_channels`` (C) is the images' colour channels: 1 (grey, the default, so models saved before
+    it existed load) or e.g. 3 for an RGB sensor; the trainer sets it from the dataset.
 
     Each target is one output, normalised by the training set's mean and standard deviation, except
     an angle that wraps, which is two outputs (sin, cos) decoded with atan2.
@@ -30,9 +33,13 @@ class TorchEdgePoseModel(nn.Module, EdgePoseModel):
     #: Random-shift augmentation the trainer applies by default (fraction of the image size).
     default_shift_fraction: float = 0.0
 
-    def __init__(self, image_size: Sequence[int] = (128, 128), task: Mapping[str, Any] | Task | None = None) -> None:
+    def __init__(self, image_size: Sequence[int] = (128, 128), task: Mapping[str, Any] | Task | None = None,
+                 in_channels: int = 1) -> None:
         super().__init__()
         self.image_size = tuple(int(s) for s in image_size)
+        self.in_channels = int(in_channels)
+        if self.in_channels < 1 or self.in_channels != in_channels:
+            raise TouchlabError(f"model key in_channels={in_channels!r} must be a whole number ≥ 1")
         self._task = None if task is None else task_of(task)
         n = len(self.task.targets)
         self.n_outputs = sum(t.outputs for t in self.task.targets)
@@ -85,21 +92,25 @@ class TorchEdgePoseModel(nn.Module, EdgePoseModel):
 
     def predict(self, images: np.ndarray) -> np.ndarray:
         """The task's targets ``[N, targets]`` (edge_2d: r_mm, theta_deg) for uint8 images ``[N, H, W]``
-        (or one ``[H, W]`` image)."""
+        (grey) or ``[N, H, W, C]`` (C = ``in_channels``), or one such image without the N axis."""
         images = np.asarray(images)
-        if images.ndim == 2:
+        frame = self.image_size if self.in_channels == 1 else (*self.image_size, self.in_channels)
+        if images.ndim == len(frame):
             images = images[None]
-        if images.dtype != np.uint8 or tuple(images.shape[1:]) != self.image_size:
+        if images.dtype != np.uint8 or tuple(images.shape[1:]) != frame:
             raise TouchlabError(
-                f"{type(self).__name__} expects uint8 images of size {self.image_size}, "
-                f"got {images.dtype} {images.shape}; resize them or set the model's image_size"
+                f"{type(self).__name__} expects uint8 images of shape {frame} (height, width"
+                f"{', channels' if self.in_channels > 1 else ''}), got {images.dtype} {images.shape}; resize "
+                "them, or train the model on images of this sensor (image_size and channels come from the data)"
             )
         was_training = self.training
         if was_training:
             self.eval()
         try:
             with torch.inference_mode():
-                x = torch.from_numpy(images).unsqueeze(1).to(torch.float32).mul_(1.0 / 255.0)
+                x = torch.from_numpy(np.ascontiguousarray(images))
+                x = x.unsqueeze(1) if self.in_channels == 1 else x.permute(0, 3, 1, 2)
+                x = x.to(torch.float32).mul_(1.0 / 255.0)
                 return self.denormalise(self(x)).numpy().astype(np.float64)
         finally:
             if was_training:
@@ -120,13 +131,14 @@ class _EdgeCnn(TorchEdgePoseModel):
         image_size: Sequence[int],
         name: str,
         task: Mapping[str, Any] | Task | None = None,
+        in_channels: int = 1,
     ) -> None:
-        super().__init__(image_size, task)
+        super().__init__(image_size, task, in_channels)
         self.name = name
         if not conv_channels:
             raise TouchlabError(f"{name}: conv_channels must list at least one stage, got {list(conv_channels)}")
         layers: list[nn.Module] = []
-        in_channels, size = 1, list(self.image_size)
+        in_channels, size = self.in_channels, list(self.image_size)
         for channels in pre_channels:
             layers += _conv(in_channels, channels, kernel_size, batch_norm)
             in_channels = channels
@@ -161,7 +173,7 @@ class _EdgeCnn(TorchEdgePoseModel):
         return stage
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:
-        """``[N, 1, H, W]`` in 0..1 → encoded targets ``[N, n_outputs]``."""
+        """``[N, C, H, W]`` in 0..1 → encoded targets ``[N, n_outputs]``."""
         return self.head(self.features(x))
 
 
@@ -178,8 +190,10 @@ class CnnA(_EdgeCnn):
         image_size: Sequence[int] = (128, 128),
         name: str = "cnn_a",
         task: Mapping[str, Any] | Task | None = None,
+        in_channels: int = 1,
     ) -> None:
-        super().__init__((), conv_channels, dense, kernel_size, dropout, batch_norm, image_size, name, task)
+        super().__init__((), conv_channels, dense, kernel_size, dropout, batch_norm, image_size, name, task,
+                         in_channels)
 
 
 class CnnB(_EdgeCnn):
@@ -198,11 +212,12 @@ class CnnB(_EdgeCnn):
         image_size: Sequence[int] = (128, 128),
         name: str = "cnn_b",
         task: Mapping[str, Any] | Task | None = None,
+        in_channels: int = 1,
     ) -> None:
         if not pre_channels:
             raise TouchlabError(f"{name}: pre_channels must list at least one unpooled conv stage")
         super().__init__(pre_channels, conv_channels, dense, kernel_size, dropout, batch_norm, image_size, name,
-                         task)
+                         task, in_channels)
 
 
 class CnnDeep(_EdgeCnn):
@@ -220,8 +235,10 @@ class CnnDeep(_EdgeCnn):
         image_size: Sequence[int] = (128, 128),
         name: str = "cnn_deep",
         task: Mapping[str, Any] | Task | None = None,
+        in_channels: int = 1,
     ) -> None:
-        super().__init__((), conv_channels, dense, kernel_size, dropout, batch_norm, image_size, name, task)
+        super().__init__((), conv_channels, dense, kernel_size, dropout, batch_norm, image_size, name, task,
+                         in_channels)
 
     @staticmethod
     def _pooled_stage(in_channels: int, out_channels: int, kernel_size: int, batch_norm: bool) -> list[nn.Module]:

@@ -35,6 +35,10 @@ class ReplaySensor(SensorBackend):
     def image_shape(self) -> tuple[int, int]:
         return self._data.image_shape
 
+    @property
+    def channels(self) -> int:
+        return self._data.channels
+
     def __len__(self) -> int:
         """Frames in one pass through the recording."""
         return len(self._data) * len(self._frames)
