@@ -216,3 +216,15 @@ def test_touchlab_calibrate_fits_logs_and_writes_a_new_option_not_the_package(tm
         mp.setenv("TOUCHLAB_CONF", str(mine))
         cfg = compose("collect", ["sensor=tactip_sim_calibrated"])
     assert cfg.sensor.name == "tactip_sim_calibrated" and cfg.sensor.membrane_sigma_mm == pytest.approx(round(sigma, 4))
+
+
+def test_calibrating_a_sensor_without_markers_names_it(tmp_path, monkeypatch, world):
+    """Calibration compares marker fields: a sensor that reports none is refused by name (the base contract)."""
+    from touchlab.sensor.camera import CameraSensor
+
+    assert TactipSim(world).has_pins() and CameraSensor.reference_pins is None
+    monkeypatch.chdir(tmp_path)
+    cfg = compose("calibrate", ["sensor=gelsight_sim", "fit=[gel_sigma_mm]", "+bounds.gel_sigma_mm=[0.2,2.0]",
+                                "tracking.enabled=false"])
+    with pytest.raises(TouchlabError, match=r"sensor=gelsight_sim reports no marker \(pin\) positions"):
+        calibrate_job.run(cfg)

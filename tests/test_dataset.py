@@ -232,3 +232,24 @@ def test_replay_sensor_plays_frames_in_order(tmp_path):
     cfg.frame_index = FRAMES
     with pytest.raises(TouchlabError, match="frame_index"):
         build_kind("sensor", cfg)
+
+
+def test_colour_frames_round_trip_as_channels_last_and_train_as_channels_first(tmp_path):
+    """A C-channel sensor's taps are stored [taps, frames, H, W, C]; FrameDataset gives [C, H, W] per frame."""
+    rng = np.random.default_rng(0)
+    taps = [rng.integers(0, 256, (FRAMES, *SHAPE, 3), dtype=np.uint8) for _ in range(2)]
+    with DatasetWriter(tmp_path / "rgb.h5", (*SHAPE, 3), FRAMES, planned_taps=2) as w:
+        for k, images in enumerate(taps):
+            w.write_tap(images, tap_labels(k))
+        with pytest.raises(TouchlabError, match="uint8 of shape"):
+            w.write_tap(taps[0][..., 0], tap_labels(2))  # grey frames into a colour dataset
+    with open_dataset(tmp_path / "rgb.h5") as ds:
+        assert ds.images.shape == (2, FRAMES, *SHAPE, 3) and ds.image_shape == SHAPE and ds.channels == 3
+        np.testing.assert_array_equal(ds.load_images(), np.stack(taps))
+        frames = ds.frame_dataset()
+        image, _ = frames[FRAMES + 1]  # tap 1, frame 1
+        assert image.shape == (3, *SHAPE) and frames.channels == 3
+        np.testing.assert_allclose(image.numpy(), np.moveaxis(taps[1][1], 2, 0) / 255.0, rtol=1e-6)
+    with open_dataset(write(tmp_path / "grey.h5", 1)) as grey:  # grey files keep their layout
+        assert grey.images.shape == (1, FRAMES, *SHAPE) and grey.channels == 1
+        assert grey.frame_dataset()[0][0].shape == (1, *SHAPE)

@@ -198,3 +198,36 @@ def test_a_pickled_model_file_is_refused_and_the_converted_one_loads(tmp_path, c
     np.testing.assert_array_equal(load_model(tmp_path / "new.pt").predict(images), bayes.predict(images))
     assert main(["convert-model", str(old)]) == 0  # in place by default
     assert torch.load(old, weights_only=True)["format"] == 2
+
+
+def test_a_model_saved_without_in_channels_loads_grey_and_an_rgb_model_keeps_its_channels(tmp_path):
+    """Model files written before in_channels existed (no key) load as 1-channel; a 3-channel one rebuilds
+    with 3 and predicts [N, H, W, 3] images, refusing grey ones."""
+    grey_cfg = {"_target_": "touchlab.model.cnn.CnnA", "name": "cnn_a", "conv_channels": [4, 4], "dense": 8,
+                "image_size": [32, 32]}
+    grey = load_model(save_model(constant_cnn(1.5, -3.0), grey_cfg, tmp_path / "grey.pt"))
+    assert grey.in_channels == 1 and grey.features[0].in_channels == 1
+    np.testing.assert_allclose(grey.predict(np.zeros((2, 32, 32), np.uint8)), [[1.5, -3.0]] * 2)
+    rgb_cfg = {**grey_cfg, "in_channels": 3}
+    model = build_kind("model", OmegaConf.create(rgb_cfg))
+    model.set_target_normalisation([2.0, 5.0], [1.0, 1.0])
+    images = np.random.default_rng(0).integers(0, 256, (3, 32, 32, 3), dtype=np.uint8)
+    rgb = load_model(save_model(model, rgb_cfg, tmp_path / "rgb.pt"))
+    assert rgb.in_channels == 3 and rgb.features[0].in_channels == 3
+    np.testing.assert_allclose(rgb.predict(images), model.predict(images), rtol=1e-6)
+    assert rgb.predict(images[0]).shape == (1, 2)
+    x = torch.from_numpy(np.moveaxis(images, 3, 1).copy()).float() / 255.0  # predict feeds channels first
+    with torch.no_grad():
+        np.testing.assert_allclose(rgb.predict(images), rgb.denormalise(rgb.eval()(x)).numpy(), rtol=1e-5)
+    with pytest.raises(TouchlabError, match=r"\(32, 32, 3\)"):
+        rgb.predict(np.zeros((2, 32, 32), np.uint8))
+
+
+def test_a_model_without_fit_says_it_cannot_be_fitted_directly():
+    class Fixed(EdgePoseModel):
+        def predict(self, images):
+            return np.zeros((len(images), 2))
+
+    with pytest.raises(TouchlabError, match="cannot be fitted directly"):
+        Fixed().fit(np.zeros((1, 8, 8), np.uint8), np.zeros((1, 2)))
+    assert PinBayes.fit is not EdgePoseModel.fit
