@@ -1,10 +1,12 @@
 """Images per second of the simulated TacTip during taps on the disk's 12 o'clock edge.
 
 Usage: .venv/bin/python benchmarks/bench_sensor.py [--taps 50] [--repeats 7] [--flex-taps 10] [--flex-repeats 3]
+                                                   [--sensor gelsight_sim ...]
 Each repeat runs ``--taps`` full taps (robot moves + one sensor read per frame, ~21 frames each) at
 random (r, θ) on the edge; the rate counts every frame of the tap, so it includes the robot and
 MuJoCo kinematics, not just the sensor model. The soft-pad reference ``tactip_flex`` is timed the
-same way with fewer taps and reported in taps/s as well (``--flex-taps 0`` skips it).
+same way with fewer taps and reported in taps/s as well (``--flex-taps 0`` skips it). Each
+``--sensor OPTION`` (e.g. a plugin's ``gelsight_sim``) is timed like the raster path, after it.
 """
 from __future__ import annotations
 
@@ -49,6 +51,7 @@ def main() -> None:
     parser.add_argument("--repeats", type=int, default=7, help="timed repeats per path (median reported)")
     parser.add_argument("--flex-taps", type=int, default=10, help="tactip_flex taps per repeat (0 = skip)")
     parser.add_argument("--flex-repeats", type=int, default=3, help="tactip_flex timed repeats")
+    parser.add_argument("--sensor", action="append", default=[], help="another sensor option to time (repeatable)")
     args = parser.parse_args()
     print(f"machine: {platform.machine()}, {platform.processor() or platform.platform()}, python {platform.python_version()}")
     print(f"{'path':<14}{'images/s (median)':>19}{'min':>9}{'max':>9}{'taps/s':>9}   repeats x taps")
@@ -56,6 +59,7 @@ def main() -> None:
              ("depth_camera", ["sensor.height_source=depth_camera"], args.taps, args.repeats)]
     if args.flex_taps > 0:
         cases.append(("tactip_flex", ["sensor=tactip_flex"], args.flex_taps, args.flex_repeats))
+    cases += [(name, [f"sensor={name}"], args.taps, args.repeats) for name in args.sensor]
     for label, overrides, taps, repeats in cases:
         rates = bench(overrides, taps, repeats)
         median = np.median(rates)

@@ -2,7 +2,7 @@
 
 Each frame: sample the object's height under the pad on a grid in the sensor frame (from the
 object's height raster, or from the world's orthographic depth camera), take the penetration of the
-pad, drape the skin past the object's edges (``membrane.Drape``), smooth it into a membrane uplift
+pad (both the shared contact geometry, ``touchlab.sensor.contact.PadContact``), drape the skin past the object's edges (``membrane.Drape``), smooth it into a membrane uplift
 and its gradient at the pins with precomputed (pins × samples) matrices, move and tilt each pin,
 add friction-limited shear while sliding and while pressing or lifting (the skin's hysteresis
 between loading and unloading: radially about the pad's axis, and along the contact's asymmetry
