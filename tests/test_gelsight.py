@@ -77,7 +77,7 @@ def touchlab(outputs: Path, *args: str) -> subprocess.CompletedProcess:
 def test_plugin_is_listed(outputs):
     proc = touchlab(outputs, "plugins")
     assert any(line.split()[:1] == ["gelsight"] and "ok" in line for line in proc.stdout.splitlines()), proc.stdout
-    sensor_line = next(line for line in proc.stdout.splitlines() if line.strip().startswith("sensor"))
+    sensor_line = next(line for line in proc.stdout.splitlines() if line.strip().startswith("sensor ("))
     assert "gelsight_sim" in sensor_line
 
 

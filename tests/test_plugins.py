@@ -80,10 +80,10 @@ def test_example_plugin_options_are_listed(outputs):
                           env=cli_env(outputs), timeout=120)
     assert proc.returncode == 0, proc.stderr
     assert "example" in proc.stdout and "ok" in proc.stdout
-    object_line = next(line for line in proc.stdout.splitlines() if line.strip().startswith("object"))
+    object_line = next(line for line in proc.stdout.splitlines() if line.strip().startswith("object ("))
     for option in ["disk", "teardrop", "clover", "volute", "spiral", "brick", "banana", "rounded_square"]:
         assert option in object_line
-    sensor_line = next(line for line in proc.stdout.splitlines() if line.strip().startswith("sensor"))
+    sensor_line = next(line for line in proc.stdout.splitlines() if line.strip().startswith("sensor ("))
     assert "tactip_sim" in sensor_line and "tactip_331" in sensor_line
 
 
@@ -110,7 +110,7 @@ def test_plugins_marks_an_option_whose_target_does_not_import_broken(tmp_path, o
                           env=cli_env(outputs), timeout=120)
     assert proc.returncode == 0, proc.stderr
     lines = proc.stdout.splitlines()
-    sensor_line = next(line for line in lines if line.strip().startswith("sensor"))
+    sensor_line = next(line for line in lines if line.strip().startswith("sensor ("))
     assert "ghost (BROKEN)" in sensor_line and "tactip_sim," in sensor_line + ","
     ghost = next(line for line in lines if "BROKEN sensor=ghost" in line)
     assert "touchlab.sensor.nonesuch.GhostSensor" in ghost and "ModuleNotFoundError" in ghost
