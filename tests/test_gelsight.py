@@ -100,6 +100,8 @@ def test_collect_train_and_follow_with_the_rgb_sensor(tmp_path, monkeypatch):
     with open_dataset(data) as stored:
         assert stored.images.shape == (12, 7, 32, 32, 3) and stored.channels == 3
         assert stored.load_images([0]).std(axis=(0, 1, 2, 3)).min() > 0  # every channel carries the image
+    with pytest.raises(TouchlabError, match="3-channel images, but model=pin_bayes reads grey images only"):
+        train.run(job_config("train", [f"path={data}", "model=pin_bayes"]))
     model_path = train.run(job_config("train", [f"path={data}", "model=cnn_a", "model.image_size=[32,32]",
                                                 "max_epochs=1", "batch_size=16", "threads=1"]))
     model = load_model(model_path)

@@ -19,6 +19,7 @@ from pathlib import Path
 import numpy as np
 import pytorch_lightning as pl
 import torch
+from hydra.utils import get_class
 from omegaconf import DictConfig, OmegaConf
 from pytorch_lightning.loggers import MLFlowLogger
 
@@ -207,6 +208,9 @@ def run(cfg: DictConfig) -> Path:
     if path.is_file():  # a missing file is reported below, after the model's keys are checked
         with open_dataset(path) as data:
             channels = data.channels
+    if channels != 1 and not issubclass(get_class(str(cfg.model._target_)), TorchEdgePoseModel):
+        raise TouchlabError(f"dataset {path.name} holds {channels}-channel images, but model={cfg.model.get('name')} "
+                            "reads grey images only; train a CNN on it (model=cnn_a, cnn_b or cnn_deep)")
     model_cfg = model_config(cfg, task, channels)
     model = build_kind("model", model_cfg)
     name = str(cfg.model.get("name", type(model).__name__))
