@@ -23,7 +23,7 @@ from touchlab.contour import Contour
 from touchlab.errors import SafetyLimitError, TouchlabError
 from touchlab.model.base import EdgePoseModel
 from touchlab.motion import Slide, Tap, peak_frames
-from touchlab.policy.base import Action, Policy
+from touchlab.policy.base import Action, Observation, Policy
 from touchlab.pose import Pose, wrap_angle
 from touchlab.robot.base import RobotBackend
 from touchlab.sensor.base import SensorBackend
@@ -33,10 +33,13 @@ MM = 1e-3
 
 @dataclass(frozen=True)
 class EdgeEstimate:
-    """An edge pose relative to the sensor: r (m, + = sensor off the object), θ = yaw − normal angle (rad)."""
+    """An edge pose relative to the sensor: r (m, + = sensor off the object), θ = yaw − normal angle (rad);
+    an ensemble's perception adds its members' spread (standard deviation, m and rad; 0 = not known)."""
 
     r: float
     theta: float
+    r_spread: float = 0.0
+    theta_spread: float = 0.0
 
 
 def edge_truth(contour: Contour, pose: Pose) -> tuple[int, EdgeEstimate]:
@@ -69,7 +72,8 @@ class ModelPerception:
     """A trained model's prediction of r and θ, averaged over the frames of one contact.
 
     Any model whose task predicts ``r`` (mm) and ``theta`` (deg) serves (edge_2d, edge_3d, edge_5d);
-    its other targets are ignored.
+    its other targets are ignored. An ensemble also reports its members' spread of the contact's
+    r and θ (each member averaged over the frames first), the uncertainty a policy may weigh.
     """
 
     def __init__(self, model: EdgePoseModel) -> None:
@@ -85,8 +89,17 @@ class ModelPerception:
         self._mean = lambda pred: combine_members(pred[:, None, :], task)[0]
 
     def __call__(self, frames: np.ndarray, pose: Pose) -> EdgeEstimate:
-        r_mm, theta_deg = self._mean(np.asarray(self.model.predict(frames), dtype=float))[self._columns]
-        return EdgeEstimate(r_mm * MM, math.radians(theta_deg))
+        from touchlab.model.ensemble import EnsembleModel
+
+        if not isinstance(self.model, EnsembleModel):
+            r_mm, theta_deg = self._mean(np.asarray(self.model.predict(frames), dtype=float))[self._columns]
+            return EdgeEstimate(r_mm * MM, math.radians(theta_deg))
+        members = self.model.predict_members(frames)
+        r_mm, theta_deg = self._mean(self.model.combine(members))[self._columns]
+        per_member = np.array([self._mean(m) for m in members])[:, self._columns]
+        theta_gap = np.angle(np.exp(1j * np.radians(per_member[:, 1] - theta_deg)))
+        return EdgeEstimate(r_mm * MM, math.radians(theta_deg), float(per_member[:, 0].std() * MM),
+                            float(np.sqrt(np.mean(theta_gap ** 2))))
 
 
 class OraclePerception:
@@ -349,7 +362,7 @@ def follow(robot: RobotBackend, sensor: SensorBackend, contour: Contour, sensing
                 break
             sensed_at = time.perf_counter()
             estimate = perception(frames, sensed)
-            action = policy.act(estimate.r, estimate.theta)
+            action = policy.decide(Observation(estimate.r, estimate.theta, estimate.r_spread, estimate.theta_spread))
             # the step is taken from where the sensor was; the tilt is the commanded one (no drift)
             pose = plan(sensed, estimate, action).moved(roll=pose.roll, pitch=pose.pitch)
             think_s = time.perf_counter() - sensed_at

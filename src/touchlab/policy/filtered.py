@@ -1,0 +1,97 @@
+"""Servo on a filtered edge estimate, re-tapping where the estimate is uncertain or the contour turns.
+
+The paper's servo (Eq. 1) acts on each contact's raw prediction, so one wrong reading (a shallow
+contact, a compliant object, a feature unlike the training edge) sends the next contact off the
+edge. Two parts, each switchable for an ablation:
+
+* ``filter``: an :class:`~touchlab.filters.EdgeFilter` on (r, θ, curvature) with the step as its
+  motion model; the servo acts on the filtered estimate, and an ensemble's member spread widens the
+  measurement noise so an uncertain reading counts for less.
+* ``retap``: a contact whose reading is doubtful (member spread above a threshold, a measurement the
+  filter finds improbable, or a sharp turn: |Δθ| above ``retap_turn_deg``) is followed by a second
+  contact after the correction, at a step shortened to ``retap_step_fraction`` of the normal one
+  (0: the same place along the contour), at most ``max_retaps`` times in a row.
+
+The action is expressed in the frame of the raw prediction (the one the follow loop plans in,
+:func:`touchlab.follow.plan`), so the move is the one intended in the filtered frame.
+"""
+from __future__ import annotations
+
+import math
+
+from touchlab.errors import TouchlabError
+from touchlab.filters import EdgeFilter, FilterNoise
+from touchlab.policy.base import Action, Observation
+from touchlab.policy.servo import ServoPolicy
+
+
+class FilteredServoPolicy(ServoPolicy):
+    """Eq. 1 on a Kalman-filtered (r, θ), with re-taps where the reading is uncertain or the contour turns."""
+
+    def __init__(self, gain_r: float = 1.0, gain_theta: float = 1.0, setpoint_r_mm: float = 0.0,
+                 setpoint_theta_deg: float = 0.0, step_mm: float = 3.0, filter: bool = True, retap: bool = True,
+                 measure_r_mm: float = 0.5, measure_theta_deg: float = 5.0, process_r_mm: float = 0.3,
+                 process_theta_deg: float = 2.0, process_curvature_per_m: float = 5.0,
+                 retap_spread_r_mm: float = 0.5, retap_spread_theta_deg: float = 5.0, retap_gate: float = 9.21,
+                 retap_turn_deg: float = 20.0, retap_step_fraction: float = 0.0, max_retaps: int = 2,
+                 inflate: float = 4.0, name: str = "filtered") -> None:
+        super().__init__(gain_r, gain_theta, setpoint_r_mm, setpoint_theta_deg, step_mm, name)
+        if not 0 <= retap_step_fraction < 1:
+            raise TouchlabError(f"policy {name}: retap_step_fraction={retap_step_fraction!r} must be in [0, 1)")
+        if int(max_retaps) < 0:
+            raise TouchlabError(f"policy {name}: max_retaps={max_retaps!r} must be 0 or more")
+        for key, value in {"retap_spread_r_mm": retap_spread_r_mm, "retap_spread_theta_deg": retap_spread_theta_deg,
+                           "retap_gate": retap_gate, "retap_turn_deg": retap_turn_deg, "inflate": inflate}.items():
+            if not math.isfinite(value) or value <= 0:
+                raise TouchlabError(f"policy {name}: {key}={value!r} must be a positive number")
+        self.use_filter, self.use_retap = bool(filter), bool(retap)
+        self.noise = FilterNoise(measure_r_mm * 1e-3, math.radians(measure_theta_deg), process_r_mm * 1e-3,
+                                 math.radians(process_theta_deg), float(process_curvature_per_m))
+        self.spread_limit = (retap_spread_r_mm * 1e-3, math.radians(retap_spread_theta_deg))
+        self.gate, self.turn_limit = float(retap_gate), math.radians(retap_turn_deg)
+        self.retap_fraction, self.max_retaps, self.inflate_by = float(retap_step_fraction), int(max_retaps), float(inflate)
+        self.filter = EdgeFilter(self.noise)
+        self.retaps_in_row = 0
+        self.retaps = 0
+
+    def reset(self) -> None:
+        self.filter.reset()
+        self.retaps_in_row = self.retaps = 0
+
+    def act(self, r: float, theta: float) -> Action:
+        return self.decide(Observation(r, theta))
+
+    def decide(self, observation: Observation) -> Action:
+        r, theta, surprise = self._estimate(observation)
+        dr = self.gain_r * (self.setpoint_r - r)
+        dtheta = self.gain_theta * (self.setpoint_theta - theta)
+        doubtful = (surprise or observation.r_spread > self.spread_limit[0]
+                    or observation.theta_spread > self.spread_limit[1] or abs(dtheta) > self.turn_limit)
+        de = self.step
+        if self.use_retap and doubtful and self.retaps_in_row < self.max_retaps:
+            de = self.step * self.retap_fraction
+            self.retaps_in_row += 1
+            self.retaps += 1
+        else:
+            self.retaps_in_row = 0
+        if self.use_filter:
+            self.filter.predict(dr, dtheta, de)
+        # the loop plans in the raw prediction's frame: turn (dr, de) by the frames' difference
+        gap = observation.theta - theta
+        return Action(dr=dr * math.cos(gap) - de * math.sin(gap), dtheta=dtheta,
+                      de=dr * math.sin(gap) + de * math.cos(gap))
+
+    def _estimate(self, obs: Observation) -> tuple[float, float, bool]:
+        """The (r, θ) to act on and whether the reading was improbable under the filter's prediction."""
+        if not self.use_filter:
+            return obs.r, obs.theta, False
+        f = self.filter
+        if not f.started:
+            f.start(obs.r, obs.theta, obs.r_spread, obs.theta_spread)
+            return f.r, f.theta, False
+        _, _, nis = f.innovation(obs.r, obs.theta, obs.r_spread, obs.theta_spread)
+        surprise = nis > self.gate
+        if surprise:
+            f.inflate(self.inflate_by)
+        f.update(obs.r, obs.theta, obs.r_spread, obs.theta_spread)
+        return f.r, f.theta, surprise
