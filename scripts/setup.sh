@@ -13,7 +13,7 @@ PIP=".venv/bin/python -m pip"
 $PIP install --quiet --upgrade pip
 # torch first and pinned: 2.13.0 is the CPU build on these machines; a looser pin pulls CUDA (GBs).
 $PIP install --quiet torch==2.13.0
-$PIP install --quiet -e ".[test]" -e plugins/touchlab-example
+$PIP install --quiet -e ".[test]" -e plugins/touchlab-example -e plugins/touchlab-objects-extra
 
 # MuJoCo renders offscreen through EGL (falling back to OSMesa); install Mesa's libraries if absent.
 if ! ldconfig -p 2>/dev/null | grep -q 'libEGL.so.1'; then
