@@ -53,16 +53,19 @@ class FilteredServoPolicy(ServoPolicy):
         self.filter = EdgeFilter(self.noise)
         self.retaps_in_row = 0
         self.retaps = 0
+        self.last_estimate: tuple[float, float] | None = None  # the (r, θ) the last action was planned on
 
     def reset(self) -> None:
         self.filter.reset()
         self.retaps_in_row = self.retaps = 0
+        self.last_estimate = None
 
     def act(self, r: float, theta: float) -> Action:
         return self.decide(Observation(r, theta))
 
     def decide(self, observation: Observation) -> Action:
         r, theta, surprise = self._estimate(observation)
+        self.last_estimate = (r, theta)
         dr = self.gain_r * (self.setpoint_r - r)
         dtheta = self.gain_theta * (self.setpoint_theta - theta)
         doubtful = (surprise or observation.r_spread > self.spread_limit[0]
