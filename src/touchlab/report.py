@@ -161,3 +161,39 @@ def figure_grid(rows: list[RunRow], artifact: str, out: Path, columns: int = 4) 
     save_figure(fig, path, dpi=110, bbox_inches="tight")
     plt.close(fig)
     return path
+
+
+def _policy_cell(row: RunRow) -> str:
+    """A policy's cell: 'r mm, θ°' plus '|r − r0|' where the set-point is not zero, or 'fail at step N'."""
+    m = row.metrics
+    if m.get("completed", 0.0) < 0.5:
+        return f"fail ({_fmt(m.get('progress_mm'), 0)} of {_fmt(m.get('contour_length_mm'), 0)} mm)"
+    cell = f"{m.get('mae_r_mm', float('nan')):.1f} mm, {m.get('mae_theta_deg', float('nan')):.0f}°"
+    if abs(float(row.params.get("policy.setpoint_r_mm", 0) or 0)) > 0:
+        cell += f"; \\|r − r0\\| {m.get('mae_r_from_setpoint_mm', float('nan')):.1f} mm"
+    return cell
+
+
+def policies_of(rows: list[RunRow]) -> list[str]:
+    """The follow policies (``policy.name``) of ``rows``, in order of first appearance."""
+    return list(dict.fromkeys(r.params.get("policy.name", "servo") for r in rows))
+
+
+def table1_by_policy(rows: list[RunRow]) -> tuple[list[str], list[list[str]]]:
+    """Table 1 with one column per policy side by side (the paper's numbers first), one line per row label;
+    a policy's latest run of a row counts."""
+    policies = policies_of(rows)
+    header = ["experiment", "variation", "paper: probabilistic", "paper: deep CNN", *policies,
+              *[f"{p}: completed" for p in policies]]
+    lines: dict[str, dict[str, RunRow]] = {}
+    for row in rows:
+        lines.setdefault(row.params.get("row.label", row.label), {})[row.params.get("policy.name", "servo")] = row
+    body = []
+    for by_policy in lines.values():
+        first = next(iter(by_policy.values())).params
+        cells = [_policy_cell(by_policy[p]) if p in by_policy else "–" for p in policies]
+        done = [("yes" if by_policy[p].metrics.get("completed", 0) >= 0.5 else "no") if p in by_policy else "–"
+                for p in policies]
+        body.append([first.get("row.experiment", first.get("motion.name", "")), first.get("row.variation", ""),
+                     first.get("paper.probabilistic", "–"), first.get("paper.cnn", "–"), *cells, *done])
+    return header, body

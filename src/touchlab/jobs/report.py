@@ -5,8 +5,10 @@ from pathlib import Path
 
 from omegaconf import DictConfig
 
-from touchlab.report import comparison, figure_grid, find_runs, table1, to_rows, write_tables
+from touchlab.report import (comparison, figure_grid, find_runs, policies_of, table1, table1_by_policy, to_rows,
+                             write_tables)
 from touchlab.errors import TouchlabError
+from touchlab.files import atomic_write_text
 from touchlab.tracking import configure
 
 
@@ -32,6 +34,10 @@ def run(cfg: DictConfig) -> Path:
         header, body = table1(rows)
         md, csv_path = write_tables(header, body, out, "table1",
                                     "Contour following (layout of the paper's Table 1)")
+        if len(policies_of(rows)) > 1:
+            side = write_tables(*table1_by_policy(rows), out, "table1_policies",
+                                f"Contour following by policy ({', '.join(policies_of(rows))}), row by row")[0]
+            atomic_write_text(md, md.read_text() + "\n" + side.read_text())
     else:
         header, body = comparison(rows, list(cfg.metrics))
         md, csv_path = write_tables(header, body, out, "comparison", "Comparison of tracked runs")

@@ -18,6 +18,7 @@ from hydra import compose
 from omegaconf import DictConfig, OmegaConf
 
 from touchlab.config import conf_dirs
+from touchlab.dataset_union import union
 from touchlab.errors import TouchlabError
 from touchlab.files import atomic_write_text
 from touchlab.jobs import collect, evaluate, follow, report, train
@@ -47,6 +48,10 @@ def validate(cfg: DictConfig) -> None:
     if not {"r_mm", "theta_deg"} <= set(task.keys):
         raise TouchlabError(f"reproduce follows contours, which needs r (mm) and theta (deg); {task.describe()} "
                             "has no such targets: use task=edge_2d (the paper's), edge_3d or edge_5d")
+    policies = available_options("policy")
+    if any(str(p) not in policies for p in preset.get("policies", ["servo"])):
+        raise TouchlabError(f"preset.policies={list(preset.policies)}: must list policies from: {', '.join(policies)}")
+    check_number("preset.ensemble", preset.get("ensemble", 1), 1, integer=True)
     if not follow_experiments(list(preset.follow)):
         raise TouchlabError(f"preset.follow={list(preset.follow)}: matches no config in "
                             f"{' or '.join(str(d / 'experiment') for d in conf_dirs())}")
@@ -81,7 +86,11 @@ def run(cfg: DictConfig) -> dict[str, dict[str, float]]:
     models = list(preset.models)
     train_settings = [f"{key}={value}" for key, value in preset.train.items()]
     experiments = follow_experiments(list(preset.follow))
-    steps = Steps(cfg, total=2 + 2 * len(models) + len(experiments) + 1)
+    ranges = [str(r) for r in preset.get("range_collections", [])]
+    policies = [str(p) for p in preset.get("policies", ["servo"])]
+    members = int(preset.get("ensemble", 1)) if ranges else 0
+    steps = Steps(cfg, total=2 + len(ranges) + 2 * len(models) + len(models) * members
+                  + len(experiments) * len(policies) + 1)
     results: dict[str, dict[str, float]] = {}
     model_paths: dict[str, Path] = {}
     began = time.perf_counter()
@@ -89,6 +98,13 @@ def run(cfg: DictConfig) -> dict[str, dict[str, float]]:
         for name, taps, seed in (("train", preset.train_taps, cfg.seed), ("test", preset.test_taps, int(cfg.seed) + 1)):
             steps.run(f"collect-{name}", collect.run, "collect",
                       [f"dataset={name}", f"taps={taps}", f"seed={seed}", f"datasets_dir={datasets}"])
+        for k, overrides in enumerate(ranges):
+            steps.run(f"collect-range{k}", collect.run, "collect",
+                      [f"dataset=range{k}", f"taps={preset.get('range_taps', preset.train_taps)}",
+                       f"seed={int(cfg.seed) + 10 + k}", f"datasets_dir={datasets}", *overrides.split()])
+        if ranges and not (datasets / "ranges.h5").exists():
+            union([datasets / "train.h5", *(datasets / f"range{k}.h5" for k in range(len(ranges)))],
+                  datasets / "ranges.h5")
         for model in models:
             model_paths[model] = steps.run(f"train-{model}", train.run, "train",
                                            [f"model={model}", f"datasets_dir={datasets}", "dataset=train",
@@ -96,11 +112,21 @@ def run(cfg: DictConfig) -> dict[str, dict[str, float]]:
             results[model] = steps.run(f"evaluate-{model}", evaluate.run, "evaluate",
                                        [f"model_path={model_paths[model]}", f"datasets_dir={datasets}",
                                         "dataset=test", f"label=evaluate-{model}"])
-        tap_model = model_paths.get(str(preset.tap_model))
-        slide_model = model_paths.get(str(preset.slide_model), tap_model)
-        for name in experiments:
-            steps.run(name, follow.run, "follow",
-                      [f"+experiment={name}", f"model_path_tap={tap_model}", f"model_path_slide={slide_model}"])
+        range_paths = {model: [steps.run(f"train-{model}-ranges{m}", train.run, "train",
+                                         [f"model={model}", f"datasets_dir={datasets}", "dataset=ranges",
+                                          f"seed={int(cfg.seed) + m}", *train_settings]) for m in range(members)]
+                       for model in models} if ranges else {}
+        for policy in policies:
+            # servo follows with the paper's training; any other policy with the ranges' (an ensemble if several)
+            chosen = {m: model_paths[m] for m in models} if policy == "servo" or not ranges else \
+                {m: (f"[{','.join(map(str, p))}]" if len(p) > 1 else p[0]) for m, p in range_paths.items()}
+            tap_model = chosen.get(str(preset.tap_model))
+            slide_model = chosen.get(str(preset.slide_model), tap_model)
+            for name in experiments:
+                label = name if policy == "servo" else f"{name}-{policy}"
+                steps.run(label, follow.run, "follow",
+                          [f"+experiment={name}", f"model_path_tap={tap_model}", f"model_path_slide={slide_model}",
+                           f"policy={policy}", f"label={label}"])
         if parent is not None:
             table = steps.run("report", report.run, "report",
                               [f"experiments=[{cfg.tracking.experiment}]", f"parent_run={parent.info.run_id}",

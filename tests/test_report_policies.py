@@ -1,0 +1,30 @@
+"""The report puts each policy's run of a Table 1 row side by side, with |r − r0| where the set-point is not zero."""
+import mlflow
+
+from touchlab.config import compose
+from touchlab.jobs import report
+
+
+def _log(label: str, policy: str, completed: float, mae_r: float, from_setpoint: float, setpoint: float) -> None:
+    with mlflow.start_run(run_name=label, tags={"touchlab.job": "follow"}):
+        mlflow.log_params({"row.label": label, "row.experiment": "tapping contact", "row.variation": label,
+                           "paper.cnn": "3 mm, 7°", "paper.probabilistic": "fail", "policy.name": policy,
+                           "policy.setpoint_r_mm": setpoint})
+        mlflow.log_metrics({"completed": completed, "mae_r_mm": mae_r, "mae_theta_deg": 4.0, "steps": 40,
+                            "mae_r_from_setpoint_mm": from_setpoint, "progress_mm": 20, "contour_length_mm": 330})
+
+
+def test_report_shows_the_policies_side_by_side_row_by_row(outputs):
+    mlflow.set_tracking_uri(f"sqlite:///{outputs}/mlflow.db")
+    mlflow.set_experiment("follow")
+    _log("r0 = +6 mm", "servo", 1.0, 5.9, 0.4, 6.0)
+    _log("r0 = +6 mm", "filtered", 1.0, 6.0, 0.2, 6.0)
+    _log("Δ = -1.5 mm", "servo", 0.0, 9.0, 9.0, 0.0)
+    _log("Δ = -1.5 mm", "filtered", 1.0, 0.3, 0.3, 0.0)
+    md = report.run(compose("report", [f"out={outputs}/report", "figure_artifact=null"]))
+    side = (outputs / "report" / "table1_policies.md").read_text()
+    assert "| servo | filtered | servo: completed | filtered: completed |" in side
+    assert ("| tapping contact | r0 = +6 mm | fail | 3 mm, 7° | 5.9 mm, 4°; \\|r − r0\\| 0.4 mm | "
+            "6.0 mm, 4°; \\|r − r0\\| 0.2 mm | yes | yes |") in side
+    assert "| Δ = -1.5 mm | fail | 3 mm, 7° | fail (20 of 330 mm) | 0.3 mm, 4° | no | yes |" in side
+    assert side in md.read_text()
