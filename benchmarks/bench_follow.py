@@ -33,13 +33,13 @@ WARMUP = 3
 TARGET_MS = 10.0
 
 
-def time_steps(motion: str, model_path: str | None, steps: int) -> dict[str, float]:
+def time_steps(motion: str, model_path: str | None, steps: int, policy: str = "servo") -> dict[str, float]:
     """Median (and p90) ms per step of ``steps`` timed steps around the disk.
 
     A run that stops early (a weak model can lose the edge) is followed by another from the start
     until enough steps are timed; each run's first steps are warm-up.
     """
-    cfg = compose("follow", [f"motion={motion}", f"perception={'model' if model_path else 'oracle'}"])
+    cfg = compose("follow", [f"motion={motion}", f"perception={'model' if model_path else 'oracle'}", f"policy={policy}"])
     records = []
     with build_rig(cfg) as rig:
         contour = rig.object.contour
