@@ -39,7 +39,8 @@ def time_steps(motion: str, model_path: str | None, steps: int, policy: str = "s
     A run that stops early (a weak model can lose the edge) is followed by another from the start
     until enough steps are timed; each run's first steps are warm-up.
     """
-    cfg = compose("follow", [f"motion={motion}", f"perception={'model' if model_path else 'oracle'}", f"policy={policy}"])
+    cfg = compose("follow", [f"motion={motion}", f"perception={'model' if model_path else 'oracle'}",
+                             f"policy={policy}"])
     records = []
     with build_rig(cfg) as rig:
         contour = rig.object.contour

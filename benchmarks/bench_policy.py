@@ -5,7 +5,7 @@ predict + plan on the disk, median after warm-up), and the policy's ``decide`` a
 recorded stream of noisy readings. The two policies are timed alternately, so a machine busy with
 other work slows both alike.
 
-    .venv/bin/python benchmarks/bench_policy.py --model A/model.pt [--model B/model.pt]   # two: an ensemble
+    .venv/bin/python benchmarks/bench_policy.py --model A/model.pt
 """
 from __future__ import annotations
 
@@ -43,13 +43,11 @@ def decide_us(policy_name: str, n: int = 2000) -> float:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--model", action="append", default=[], help="model.pt (twice: an ensemble); none: oracle")
+    parser.add_argument("--model", help="model.pt (none: the oracle)")
     parser.add_argument("--steps", type=int, default=40, help="timed steps per case and round")
     parser.add_argument("--rounds", type=int, default=2, help="alternating rounds of servo and filtered")
     args = parser.parse_args()
-    model = None if not args.model else (args.model[0] if len(args.model) == 1 else f"[{','.join(args.model)}]")
-    if model and model.startswith("["):
-        raise SystemExit("bench_follow.time_steps takes one model path; pass a single --model")
+    model = args.model
     print(f"{'motion':<7}{'policy':<10}{'decide µs':>10}{'step ms':>9}{'think ms':>10}")
     for motion in ("tap", "slide"):
         step: dict[str, list[float]] = {p: [] for p in POLICIES}

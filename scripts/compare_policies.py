@@ -31,7 +31,8 @@ def follow_metrics(overrides: list[str]) -> dict[str, float]:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--model", action="append", default=[], help="model.pt (twice or more: an ensemble)")
-    parser.add_argument("--policy", action="append", required=True, help="policy overrides, e.g. 'filtered policy.retap=false'")
+    parser.add_argument("--policy", action="append", required=True,
+                        help="policy overrides, e.g. 'filtered policy.retap=false'")
     parser.add_argument("--run", action="append", required=True, help="follow overrides naming one run")
     parser.add_argument("--oracle", action="store_true", help="perception=oracle instead of the model")
     args = parser.parse_args()

@@ -18,7 +18,8 @@ pytestmark = pytest.mark.skipif(not set(EXTRA) <= set(available_options("object"
 
 
 def build(name: str, **overrides):  # noqa: ANN003, ANN201
-    return build_kind("object", compose("show", [f"object={name}", *[f"object.{k}={v}" for k, v in overrides.items()]]).object)
+    cfg = compose("show", [f"object={name}", *[f"object.{k}={v}" for k, v in overrides.items()]])
+    return build_kind("object", cfg.object)
 
 
 @pytest.mark.parametrize("name", EXTRA)
@@ -42,7 +43,8 @@ def test_extra_objects_have_the_configured_sizes():
     assert np.abs(ellipse.points[:, 1]).max() == pytest.approx(0.035, abs=2e-4)
     # Ramanujan's perimeter of a 60 x 35 mm ellipse
     a, b = 60.0, 35.0
-    assert ellipse.length * 1e3 == pytest.approx(math.pi * (3 * (a + b) - math.sqrt((3 * a + b) * (a + 3 * b))), rel=2e-3)
+    perimeter = math.pi * (3 * (a + b) - math.sqrt((3 * a + b) * (a + 3 * b)))
+    assert ellipse.length * 1e3 == pytest.approx(perimeter, rel=2e-3)
     star = build("star_concave").contour
     radii = np.linalg.norm(star.points, axis=1)
     assert radii.min() == pytest.approx(0.025, abs=3e-4) and radii.max() < 0.045

@@ -36,8 +36,8 @@ def union(sources: Sequence[str | Path], out: str | Path) -> Path:
             total += len(data)
             attrs = dict(data.attrs)
     if len(shapes) > 1:
-        raise TouchlabError(f"datasets {', '.join(map(str, sources))} differ in frames or image shape ({sorted(shapes)}); "
-                            "collect them with the same sensor and frames_kept")
+        raise TouchlabError(f"datasets {', '.join(map(str, sources))} differ in frames or image shape "
+                            f"({sorted(shapes)}); collect them with the same sensor and frames_kept")
     (frames, image_shape), = shapes
     attrs = {k: v for k, v in attrs.items() if k not in ("touchlab_version", "planned_taps")}
     attrs["union_of"] = json.dumps([str(p) for p in sources])

@@ -49,7 +49,8 @@ class FilteredServoPolicy(ServoPolicy):
                                  math.radians(process_theta_deg), float(process_curvature_per_m))
         self.spread_limit = (retap_spread_r_mm * 1e-3, math.radians(retap_spread_theta_deg))
         self.gate, self.turn_limit = float(retap_gate), math.radians(retap_turn_deg)
-        self.retap_fraction, self.max_retaps, self.inflate_by = float(retap_step_fraction), int(max_retaps), float(inflate)
+        self.retap_fraction, self.max_retaps = float(retap_step_fraction), int(max_retaps)
+        self.inflate_by = float(inflate)
         self.filter = EdgeFilter(self.noise)
         self.retaps_in_row = 0
         self.retaps = 0
