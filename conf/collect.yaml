@@ -3,7 +3,6 @@
 # The same dataset path resumes a killed collection where it stopped.
 defaults:
   - base
-  - task: edge_2d
   - object: disk
   - robot: sim
   - sensor: tactip_sim

@@ -20,6 +20,10 @@ patience: 5                # early stopping on validation loss
 batch_size: 32
 lr: 1.0e-4                 # Adam
 decay: 1.0e-6              # Keras semantics: lr / (1 + decay · iterations)
+lr_schedule: keras_decay   # keras_decay (the paper's) | onecycle | cosine (over all of max_epochs; decay unused)
+train_fraction: 1.0        # a seeded random part of the training taps (after the val_fraction split)
+init_from: null            # a model.pt (or runs:/ URI) of the same model and task to start from (fine-tuning);
+                           # its output scaling is kept
 shift_augmentation: null   # fraction of the image (0.02 = the paper's 0–2 %); null = the model's default (on for cnn_b)
 ema_decay: null            # e.g. 0.999: keep an exponential moving average of the weights (validated, saved)
 accelerator: auto          # CPU here, GPU when present

@@ -1,17 +1,23 @@
 """Training: the Keras decay schedule, shift augmentation, tap-wise splits and a tiny real Lightning fit."""
 from __future__ import annotations
 
+from pathlib import Path
+from types import SimpleNamespace
+
 import numpy as np
 import pytest
 import torch
 from omegaconf import OmegaConf
 
-from touchlab.dataset import FrameDataset
+from test_follow import job_config, runs
+from touchlab.dataset import DatasetWriter, FrameDataset
+from touchlab.jobs import train
 from touchlab.errors import TouchlabError
 from touchlab.model.cnn import CnnA, CnnB
 from touchlab.plugins import build_kind
 from touchlab.training import (
     EdgePoseRegressor, keras_decay, load_checkpoint, make_loader, make_trainer, random_shift, split_taps,
+    subset_taps,
 )
 
 
@@ -129,3 +135,81 @@ def test_ema_decay_keeps_the_averaged_weights_not_the_last_steps(tmp_path):
     one_step = weights_moved(1 - 1e-9, "ema")
     assert one_step == pytest.approx(3e-3, rel=0.5)  # one Adam step of lr 3e-3
     assert weights_moved(None, "plain") > 4 * one_step  # 24 steps
+
+
+def attached(regressor: EdgePoseRegressor, steps: int) -> EdgePoseRegressor:
+    """The regressor as a Trainer of ``steps`` optimiser steps in all would see it."""
+    regressor.trainer = SimpleNamespace(estimated_stepping_batches=steps)
+    return regressor
+
+
+def learning_rates(regressor: EdgePoseRegressor, steps: int) -> list[float]:
+    optimizer = regressor.configure_optimizers()
+    opt, schedule = optimizer["optimizer"], optimizer["lr_scheduler"]["scheduler"]
+    rates = [opt.param_groups[0]["lr"]]
+    for _ in range(steps):
+        opt.step()
+        schedule.step()
+        rates.append(opt.param_groups[0]["lr"])
+    return rates
+
+
+def test_onecycle_and_cosine_schedules_span_all_steps():
+    model = CnnA(conv_channels=[2], dense=4, image_size=(8, 8))
+    onecycle = learning_rates(attached(EdgePoseRegressor(model, lr=2e-3, lr_schedule="onecycle"), 10), 9)
+    assert onecycle[0] == pytest.approx(2e-3 / 25)  # OneCycleLR's default start: max_lr / 25
+    assert max(onecycle) == pytest.approx(2e-3) and int(np.argmax(onecycle)) == 2  # peak at 0.3·10 − 1
+    assert onecycle[-1] == pytest.approx(2e-3 / 25 / 1e4)
+    cosine = learning_rates(attached(EdgePoseRegressor(model, lr=1e-3, lr_schedule="cosine"), 10), 10)
+    assert cosine[0] == pytest.approx(1e-3) and cosine[5] == pytest.approx(5e-4) and cosine[10] == pytest.approx(0)
+    with pytest.raises(TouchlabError, match="lr_schedule='step' is not one of keras_decay, onecycle, cosine"):
+        EdgePoseRegressor(model, lr_schedule="step")
+
+
+def test_subset_taps_is_a_seeded_part_of_the_training_taps():
+    taps = np.arange(100, 300)
+    part = subset_taps(taps, 0.3, seed=2)
+    assert len(part) == 60 and set(part) <= set(taps) and np.all(np.diff(part) > 0)
+    np.testing.assert_array_equal(part, subset_taps(taps, 0.3, seed=2))
+    assert not np.array_equal(part, subset_taps(taps, 0.3, seed=3))
+    assert len(subset_taps(taps, 0.001)) == 1 and subset_taps(taps, 1.0) is taps
+    for bad in (0.0, 1.5):
+        with pytest.raises(TouchlabError, match="train_fraction"):
+            subset_taps(taps, bad)
+
+
+def surface_dataset(path, n: int = 24, size: int = 32):
+    """Tiny surface_3d taps: noise images labelled with pose_z, pose_Rx, pose_Ry."""
+    rng = np.random.default_rng(0)
+    columns = {"pose_z": np.float64, "pose_Rx": np.float64, "pose_Ry": np.float64}
+    with DatasetWriter(path, (size, size), 1, planned_taps=n, label_columns=columns) as writer:
+        for _ in range(n):
+            writer.write_tap(rng.integers(0, 255, (1, size, size)).astype(np.uint8),
+                             {"pose_z": rng.uniform(1, 5), "pose_Rx": rng.uniform(-25, 25),
+                              "pose_Ry": rng.uniform(-25, 25)})
+    return path
+
+
+def test_init_from_starts_where_the_source_model_ends_and_train_fraction_counts_taps(tmp_path, outputs, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    data = surface_dataset(tmp_path / "surface.h5")
+    small = ["task=surface_3d", "model=cnn_real", "model.conv_channels=[4,4]", "model.dense=[8]",
+             "model.batch_norm=false", "model.dropout=0", "model.image_size=[32,32]", f"path={data}",
+             "max_epochs=1", "batch_size=8", "log_mlflow_model=false", "threads=1"]
+
+    def trained(extra: list[str]) -> tuple[Path, dict[str, float]]:
+        model_path = train.run(job_config("train", small + extra))
+        return model_path, runs(outputs, "train")[0].data.metrics  # newest first
+
+    source, source_metrics = trained(["lr=1e-3", "train_fraction=0.5"])
+    assert source_metrics["train_taps"] == len(subset_taps(split_taps(24, 0.2)[0], 0.5)) == 10
+    # an lr of 1e-12 leaves the weights as they start: the first validation loss is the source model's
+    _, tuned = trained(["lr=1e-12", f"init_from={source}"])
+    assert tuned["train_taps"] == 19
+    assert tuned["best_val_loss"] == pytest.approx(source_metrics["best_val_loss"], rel=1e-5)
+    _, fresh = trained(["lr=1e-12"])
+    assert fresh["best_val_loss"] != pytest.approx(source_metrics["best_val_loss"], rel=1e-3)
+    with pytest.raises(TouchlabError, match="different architecture"):
+        train.run(job_config("train", small + [f"init_from={source}", "model.conv_channels=[4,8]"]))
+    with pytest.raises(TouchlabError, match="predicts task=surface_3d"):
+        train.run(job_config("train", small + [f"init_from={source}", "task=edge_3d"]))

@@ -1,7 +1,8 @@
 """Training any edge-pose torch model with Lightning: loss, metrics, the paper's optimiser and callbacks.
 
 MSE on the model's encoded targets, each target weighing the same (for edge_2d: MSE on normalised
-(r, θ), the paper's loss); validation MAE per target in its units; Adam, lr 1e-4 with Keras-style decay 1e-6 stepped every batch; random
+(r, θ), the paper's loss); validation MAE per target in its units; Adam, lr 1e-4 with Keras-style decay 1e-6 stepped every batch
+(the paper's; ``lr_schedule="onecycle"`` or ``"cosine"`` instead, over all of ``max_epochs``, for real images); random
 integer shifts (0–2 % of the image) as augmentation; early stopping on ``val_loss``; optionally an
 exponential moving average of the weights (Lightning's ``EMAWeightAveraging``), validated and kept.
 """
@@ -33,6 +34,19 @@ def keras_decay(decay: float):
     return lambda step: 1.0 / (1.0 + decay * step)
 
 
+LR_SCHEDULES = ("keras_decay", "onecycle", "cosine")
+
+
+def subset_taps(taps: np.ndarray, fraction: float, seed: int = 0) -> np.ndarray:
+    """A seeded random ``fraction`` of ``taps`` (at least one tap, sorted): training on part of a dataset."""
+    if not 0.0 < fraction <= 1.0:
+        raise TouchlabError(f"train_fraction must be in (0, 1], got {fraction}")
+    if fraction == 1.0:
+        return np.asarray(taps)
+    n = max(1, int(round(fraction * len(taps))))
+    return np.sort(np.random.default_rng(seed).choice(np.asarray(taps), n, replace=False))
+
+
 def random_shift(images: torch.Tensor, max_shift: int, generator: torch.Generator | None = None) -> torch.Tensor:
     """Shift each image of ``[N, C, H, W]`` by its own random integer (dy, dx) in ±max_shift, edge-padded."""
     if max_shift <= 0:
@@ -56,9 +70,14 @@ class EdgePoseRegressor(pl.LightningModule):
         decay: float = 1e-6,
         shift_fraction: float | None = None,
         model_config: Mapping[str, Any] | None = None,
+        lr_schedule: str = "keras_decay",
     ) -> None:
-        """``model_config`` (the model's ``_target_`` config) is saved with checkpoints for :func:`load_checkpoint`."""
+        """``model_config`` (the model's ``_target_`` config) is saved with checkpoints for :func:`load_checkpoint`;
+        ``lr_schedule`` is one of ``LR_SCHEDULES`` (``decay`` applies to ``keras_decay`` only)."""
         super().__init__()
+        if lr_schedule not in LR_SCHEDULES:
+            raise TouchlabError(f"lr_schedule={lr_schedule!r} is not one of {', '.join(LR_SCHEDULES)}")
+        self.lr_schedule = lr_schedule
         if not isinstance(model, TorchEdgePoseModel):
             raise TouchlabError(f"EdgePoseRegressor trains torch models; {type(model).__name__} is not one (fit it directly)")
         self.model = model
@@ -104,8 +123,19 @@ class EdgePoseRegressor(pl.LightningModule):
 
     def configure_optimizers(self) -> dict[str, Any]:
         optimizer = torch.optim.Adam(self.model.parameters(), lr=self.lr)
-        schedule = torch.optim.lr_scheduler.LambdaLR(optimizer, keras_decay(self.decay))
+        if self.lr_schedule == "keras_decay":
+            schedule = torch.optim.lr_scheduler.LambdaLR(optimizer, keras_decay(self.decay))
+        elif self.lr_schedule == "onecycle":  # warm up to lr over 30 % of all steps, then anneal to ~0
+            schedule = torch.optim.lr_scheduler.OneCycleLR(optimizer, max_lr=self.lr,
+                                                           total_steps=self._total_steps())
+        else:
+            schedule = torch.optim.lr_scheduler.CosineAnnealingLR(optimizer, T_max=self._total_steps())
         return {"optimizer": optimizer, "lr_scheduler": {"scheduler": schedule, "interval": "step", "frequency": 1}}
+
+
+    def _total_steps(self) -> int:
+        """Optimiser steps over all of ``max_epochs`` (early stopping may end sooner)."""
+        return max(1, int(self.trainer.estimated_stepping_batches))
 
 
 def split_taps(n_taps: int, val_fraction: float = 0.2, seed: int = 0) -> tuple[np.ndarray, np.ndarray]:

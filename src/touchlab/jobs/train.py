@@ -29,7 +29,7 @@ from touchlab.model.store import save_model
 from touchlab.plugins import build_kind
 from touchlab.task import Task, task_of
 from touchlab.tracking import run_dir, tracked_run
-from touchlab.training import EdgePoseRegressor, make_loader, make_trainer, split_taps
+from touchlab.training import EdgePoseRegressor, make_loader, make_trainer, split_taps, subset_taps
 from touchlab.validate import check_number, check_optional
 
 
@@ -142,8 +142,10 @@ def fit_torch(model: TorchEdgePoseModel, data: TactileDataset, train_taps: np.nd
     shift = cfg.get("shift_augmentation")
     regressor = EdgePoseRegressor(model, lr=float(cfg.lr), decay=float(cfg.decay),
                                   shift_fraction=None if shift is None else float(shift),
-                                  model_config=cfg.model if model_cfg is None else model_cfg)
-    regressor.fit_normalisation(train_frames.targets)
+                                  model_config=cfg.model if model_cfg is None else model_cfg,
+                                  lr_schedule=str(cfg.get("lr_schedule") or "keras_decay"))
+    if not cfg.get("init_from"):  # a fine-tuned model keeps its source's output scaling
+        regressor.fit_normalisation(train_frames.targets)
     logger = False
     if mlrun is not None:
         logger = _RunLogger(experiment_name=str(cfg.tracking.experiment), tracking_uri=str(cfg.tracking.uri),
@@ -186,6 +188,7 @@ def validate(cfg: DictConfig) -> None:
     check_optional("ema_decay", cfg.get("ema_decay"), 0, 1, open_lo=True, open_hi=True)
     check_optional("threads", cfg.threads, 1, integer=True)
     check_number("seed", cfg.seed, 0, integer=True)
+    check_number("train_fraction", cfg.get("train_fraction", 1.0), 0, 1, open_lo=True)
 
 
 def run(cfg: DictConfig) -> Path:
@@ -200,6 +203,8 @@ def run(cfg: DictConfig) -> Path:
     task = task_of(cfg.get("task"))
     model_cfg = model_config(cfg, task)
     model = build_kind("model", model_cfg)
+    if cfg.get("init_from"):
+        init_weights(model, model_cfg, str(cfg.init_from))
     name = str(cfg.model.get("name", type(model).__name__))
     checkpoints = checkpoint_folder(cfg, out)
     resumable = bool(cfg.get("resume")) and isinstance(model, TorchEdgePoseModel)
@@ -216,6 +221,7 @@ def run(cfg: DictConfig) -> Path:
             _record_run_id(checkpoints, mlrun.info.run_id)
         _check_trainable(data, task)
         train_taps, val_taps = split_taps(len(data), float(cfg.val_fraction), seed=int(cfg.seed))
+        train_taps = subset_taps(train_taps, float(cfg.get("train_fraction", 1.0)), seed=int(cfg.seed))
         print(f"[touchlab train] {name} on {path.name}, {task.describe()}: {len(train_taps)} train / "
               f"{len(val_taps)} validation taps × {data.frames} frames")
         began = time.perf_counter()
@@ -224,6 +230,7 @@ def run(cfg: DictConfig) -> Path:
         else:
             model, metrics = _fit_direct(model, data, train_taps, val_taps, task)
         metrics["train_seconds"] = time.perf_counter() - began
+        metrics["train_taps"] = float(len(train_taps))
         model_path = save_model(model, model_cfg, out / "model.pt")
         if mlrun is not None:
             _log_model(model, model_path, metrics, bool(cfg.log_mlflow_model))
@@ -233,6 +240,27 @@ def run(cfg: DictConfig) -> Path:
     if mlrun is not None:
         print(f"[touchlab train] MLflow: runs:/{mlrun.info.run_id}/model/model.pt")
     return model_path
+
+
+def init_weights(model: torch.nn.Module, model_cfg: dict, location: str) -> None:
+    """Start ``model`` from the weights (and output scaling) of a saved model of the same architecture and task."""
+    from touchlab.model.store import load_model
+
+    source = load_model(location)
+    if not isinstance(model, TorchEdgePoseModel) or not isinstance(source, TorchEdgePoseModel):
+        raise TouchlabError(f"init_from={location}: only torch models start from saved weights")
+    if source.task.keys != model.task.keys:
+        raise TouchlabError(f"init_from={location} predicts {source.task.describe()}, but this training is for "
+                            f"{model.task.describe()}; pass the matching task= or another model")
+    theirs, mine = source.state_dict(), model.state_dict()
+    differ = sorted(k for k in set(theirs) | set(mine)
+                    if k not in theirs or k not in mine or theirs[k].shape != mine[k].shape)
+    if differ:
+        raise TouchlabError(f"init_from={location} is a different architecture ({source.name}: weights "
+                            f"{', '.join(differ[:4])} differ from {model_cfg.get('name')}'s); pass the same "
+                            "model= and model.* overrides it was trained with")
+    model.load_state_dict(theirs)
+    print(f"[touchlab train] starting from the weights of {location}")
 
 
 def _fit_direct(model, data: TactileDataset, train_taps: np.ndarray, val_taps: np.ndarray, task: Task):
