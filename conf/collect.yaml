@@ -7,6 +7,7 @@ defaults:
   - robot: sim
   - sensor: tactip_sim
   - motion: tap
+  - task: edge_2d        # what is predicted (conf/task): targets, central band, collection ranges
   - override hydra/launcher: joblib
   - override hydra/sweeper: touchlab   # checks only the first job's config (README: Sweeps)
   - _self_
