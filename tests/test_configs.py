@@ -30,7 +30,7 @@ def test_option_composes_and_instantiates(kind, option):
             assert isinstance(built, base_class(kind))
             if kind == "sensor":
                 frame = built.read()
-                assert frame.shape == built.image_shape and frame.dtype.name == "uint8"
+                assert frame.shape == built.frame_shape and frame.dtype.name == "uint8"
     else:
         built = build_kind(kind, cfg[kind])
         assert isinstance(built, base_class(kind))
