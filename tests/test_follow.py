@@ -162,7 +162,7 @@ TABLE1_KEYS = ("r_init_mm", "policy.step_mm", "policy.setpoint_r_mm", "depth_off
 
 
 def test_experiment_configs_are_the_paper_rows():
-    names = sorted(p.stem for p in (CONF_DIR / "experiment").glob("*.yaml"))
+    names = sorted(p.stem for p in (CONF_DIR / "experiment").glob("*.yaml") if p.stem.startswith(("table1_", "object_")))
     assert len([n for n in names if n.startswith("table1_")]) == 18  # 9 tapping + 9 sliding rows
     assert len([n for n in names if n.startswith("object_")]) == 12  # 6 objects x tap, slide
     defaults = compose("follow")

@@ -8,8 +8,8 @@ defaults:
   - override /task: surface_3d
 lr: 2.0e-3
 lr_schedule: onecycle
-max_epochs: 15
-patience: 15                 # one-cycle: the validation loss is noisy at the peak lr; keep the best epoch
+max_epochs: 25
+patience: 25                 # one-cycle: the validation loss is noisy at the peak lr; keep the best epoch
 batch_size: 32
 shift_augmentation: 0.016    # ±2 px of 128
 val_fraction: 0.1

@@ -191,8 +191,10 @@ def run_dir() -> Path:
 
     if _step_dirs:
         return _step_dirs[-1]
-    if HydraConfig.initialized():
-        return Path(HydraConfig.get().runtime.output_dir)
+    if HydraConfig.initialized():  # a config composed outside a Hydra app has no runtime output_dir
+        output = OmegaConf.select(HydraConfig.get(), "runtime.output_dir", throw_on_missing=False)
+        if output:
+            return Path(output)
     return Path.cwd()
 
 
