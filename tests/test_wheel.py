@@ -60,7 +60,8 @@ def test_the_wheel_runs_every_job_from_an_empty_folder_with_its_packaged_configs
     assert (packaged / "train.yaml").is_file() and (packaged / "sensor" / "tactip_sim.yaml").is_file()
     assert f"configs: {packaged}" in _run([touchlab, "--help"], work, env)  # not the checkout's conf/
     listing = _run([touchlab, "plugins"], work, env)
-    assert "cnn_a, cnn_b, pin_bayes" in listing and "tactip_sim" in listing and "(BROKEN)" not in listing
+    assert "cnn_a, cnn_b, cnn_deep" in listing and "tactip_sim" in listing and "(BROKEN)" not in listing
+    assert "task: edge_2d, edge_3d, edge_5d, surface_3d" in listing  # the packaged task group
 
     _run([touchlab, "collect", "taps=12", "dataset=train"], work, env)
     _run([touchlab, "collect", "taps=4", "dataset=test", "seed=1"], work, env)
