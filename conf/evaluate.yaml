@@ -17,4 +17,6 @@ path: null                   # explicit test .h5 (overrides dataset/datasets_dir
 central_band_mm: ${task.central.max_abs}   # |true central target| <= this is the central band (edge_2d: |r| <= 3 mm, the paper's)
 moving_average_points: 500   # the paper's Fig. 6 red curve
 batch_size: 512
+device: auto                 # auto (cuda if torch sees a GPU, else cpu) | cpu | cuda | cuda:N
+precision: 32                # 32 | bf16-mixed | 16-mixed: the network's forward pass under torch.autocast
 label: null                  # a name for this evaluation in MLflow (default: model + dataset)

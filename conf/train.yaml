@@ -27,6 +27,7 @@ init_from: null            # a model.pt (or runs:/ URI) of the same model and ta
 shift_augmentation: null   # fraction of the image (0.02 = the paper's 0–2 %); null = the model's default (on for cnn_b)
 ema_decay: null            # e.g. 0.999: keep an exponential moving average of the weights (validated, saved)
 accelerator: auto          # CPU here, GPU when present
+precision: 32              # 32 | bf16-mixed | 16-mixed: Lightning's Trainer precision (mixed needs a GPU to pay off)
 threads: null              # torch intra-op threads (null = all cores; 1 with deterministic=true)
 deterministic: false       # true: bit-identical weights for the same data, seed and machine (deterministic
                            # torch algorithms, seeded shuffling, a fixed thread count)

@@ -13,6 +13,7 @@ import numpy as np
 from omegaconf import DictConfig
 
 from touchlab.dataset import open_dataset
+from touchlab.device import check_precision, place_model, resolve_device
 from touchlab.errors import TouchlabError
 from touchlab.files import atomic_open
 from touchlab.model.base import EdgePoseModel
@@ -114,6 +115,8 @@ def validate(cfg: DictConfig) -> None:
     check_number("central_band_mm", cfg.central_band_mm, 0, open_lo=True)
     check_number("moving_average_points", cfg.moving_average_points, 1, integer=True)
     check_number("batch_size", cfg.batch_size, 1, integer=True)
+    resolve_device(cfg.get("device"))
+    check_precision(cfg.get("precision", 32))
 
 
 def test_path(cfg: DictConfig) -> Path:
@@ -160,7 +163,7 @@ def evaluate(model: EdgePoseModel, path: Path, cfg: DictConfig, out: Path) -> di
 
 def run(cfg: DictConfig) -> dict[str, float]:
     validate(cfg)
-    model = load_model(cfg.model_path)
+    model = place_model(load_model(cfg.model_path), cfg.get("device"), cfg.get("precision", 32))
     path = test_path(cfg)
     kind = f"ensemble{len(model.members)}" if isinstance(model, EnsembleModel) else type(model).__name__
     label = cfg.get("label") or f"evaluate-{kind}-{path.stem}"

@@ -58,6 +58,11 @@ def validate(cfg: DictConfig) -> None:
     check_number("arrow_every", cfg.arrow_every, 1, integer=True)
     check_optional("threads", cfg.threads, 1, integer=True)
     check_number("seed", cfg.seed, 0, integer=True)
+    if cfg.perception == "model":
+        from touchlab.device import check_precision, resolve_device
+
+        resolve_device(cfg.get("device"))
+        check_precision(cfg.get("precision", 32))
     if "step_mm" in cfg.policy:
         check_number("policy.step_mm", cfg.policy.step_mm, 0, open_lo=True)
 
@@ -83,7 +88,9 @@ def build_perception(cfg: DictConfig, contour) -> Perception:  # noqa: ANN001 - 
         import torch
 
         torch.set_num_threads(int(cfg.threads))
-    return ModelPerception(load_model(model_location(cfg)))
+    from touchlab.device import place_model
+
+    return ModelPerception(place_model(load_model(model_location(cfg)), cfg.get("device"), cfg.get("precision", 32)))
 
 
 def build_sensing(cfg: DictConfig) -> TapSensing | SlideSensing:

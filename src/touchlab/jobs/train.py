@@ -24,6 +24,7 @@ from omegaconf import DictConfig, OmegaConf
 from pytorch_lightning.loggers import MLFlowLogger
 
 from touchlab.dataset import TactileDataset, open_dataset
+from touchlab.device import check_precision, trainer_precision
 from touchlab.errors import TouchlabError
 from touchlab.files import ExclusiveLock, atomic_write_text
 from touchlab.model.base import EdgePoseModel
@@ -158,7 +159,8 @@ def fit_torch(model: TorchEdgePoseModel, data: TactileDataset, train_taps: np.nd
                             run_id=mlrun.info.run_id)
     trainer = make_trainer(int(cfg.max_epochs), patience=int(cfg.patience), logger=logger,
                            checkpoint_dir=checkpoints, accelerator=str(cfg.accelerator),
-                           ema_decay=cfg.get("ema_decay"), deterministic=bool(cfg.get("deterministic", False)))
+                           ema_decay=cfg.get("ema_decay"), deterministic=bool(cfg.get("deterministic", False)),
+                           precision=trainer_precision(cfg.get("precision", 32)))
     trainer.callbacks.append(_EpochReport(task))
     seed = int(cfg.seed)
     pl.seed_everything(seed, workers=True, verbose=False)
@@ -195,6 +197,7 @@ def validate(cfg: DictConfig) -> None:
     check_optional("threads", cfg.threads, 1, integer=True)
     check_number("seed", cfg.seed, 0, integer=True)
     check_number("train_fraction", cfg.get("train_fraction", 1.0), 0, 1, open_lo=True)
+    check_precision(cfg.get("precision", 32))
 
 
 def run(cfg: DictConfig) -> Path:

@@ -15,6 +15,7 @@ import torch
 import torch.nn.functional as F
 from torch import nn
 
+from touchlab.device import autocast
 from touchlab.errors import TouchlabError
 from touchlab.model.base import EdgePoseModel
 from touchlab.task import Task, task_of
@@ -32,6 +33,8 @@ class TorchEdgePoseModel(nn.Module, EdgePoseModel):
 
     #: Random-shift augmentation the trainer applies by default (fraction of the image size).
     default_shift_fraction: float = 0.0
+    #: The precision ``predict`` runs the network in (``touchlab.device.PRECISIONS``; set by ``place_model``).
+    inference_precision: str = "32"
 
     def __init__(self, image_size: Sequence[int] = (128, 128), task: Mapping[str, Any] | Task | None = None,
                  in_channels: int = 1) -> None:
@@ -92,7 +95,8 @@ class TorchEdgePoseModel(nn.Module, EdgePoseModel):
 
     def predict(self, images: np.ndarray) -> np.ndarray:
         """The task's targets ``[N, targets]`` (edge_2d: r_mm, theta_deg) for uint8 images ``[N, H, W]``
-        (grey) or ``[N, H, W, C]`` (C = ``in_channels``), or one such image without the N axis."""
+        (grey) or ``[N, H, W, C]`` (C = ``in_channels``), or one such image without the N axis; on the
+        device the network is on, in its ``inference_precision`` (:func:`touchlab.device.place_model`)."""
         images = np.asarray(images)
         frame = self.image_size if self.in_channels == 1 else (*self.image_size, self.in_channels)
         if images.ndim == len(frame):
@@ -107,11 +111,14 @@ class TorchEdgePoseModel(nn.Module, EdgePoseModel):
         if was_training:
             self.eval()
         try:
+            device = self.target_mean.device
             with torch.inference_mode():
-                x = torch.from_numpy(np.ascontiguousarray(images))
+                x = torch.from_numpy(np.ascontiguousarray(images)).to(device)
                 x = x.unsqueeze(1) if self.in_channels == 1 else x.permute(0, 3, 1, 2)
                 x = x.to(torch.float32).mul_(1.0 / 255.0)
-                return self.denormalise(self(x)).numpy().astype(np.float64)
+                with autocast(device, self.inference_precision):
+                    outputs = self(x)
+                return self.denormalise(outputs.float()).cpu().numpy().astype(np.float64)
         finally:
             if was_training:
                 self.train()
