@@ -6,9 +6,19 @@ sliding with cnn_b), then report. Collect, train and evaluate get the job's ``ta
 paper's, by default). Each step is the ordinary job (``collect``, ``train``,
 ``evaluate``, ``follow``, ``report``) composed from its own config plus the preset's overrides,
 writing into its own folder under ``workdir``.
+
+The follows do not depend on each other: they run through the follow job's Hydra launcher
+(:mod:`touchlab.launch`; joblib, ``follow_jobs`` at a time, ``auto`` = one per core), each still a
+child run of the parent; one that fails is listed at the end without losing the others. A re-run
+with the same ``workdir`` reuses the datasets, and a trained model whose resolved training config
+and dataset file are those it was trained with (``model.fingerprint.json`` beside ``model.pt``);
+``retrain=true`` trains again.
 """
 from __future__ import annotations
 
+import hashlib
+import json
+import math
 import time
 from collections.abc import Callable
 from pathlib import Path
@@ -17,14 +27,17 @@ from typing import Any
 from hydra import compose
 from omegaconf import DictConfig, OmegaConf
 
+from touchlab import __version__
 from touchlab.config import conf_dirs
 from touchlab.dataset_union import union
 from touchlab.errors import TouchlabError
 from touchlab.files import atomic_write_text
-from touchlab.jobs import collect, evaluate, follow, report, train
+from touchlab.jobs import collect, evaluate, report, train
+from touchlab.launch import Outcome, launch_runs, resolve_jobs
 from touchlab.task import Target, Task, task_of
 from touchlab.tracking import step_dir, tracked_run
 from touchlab.validate import check_number
+from touchlab.device import check_precision, resolve_device
 
 
 def validate(cfg: DictConfig) -> None:
@@ -52,6 +65,9 @@ def validate(cfg: DictConfig) -> None:
     if any(str(p) not in policies for p in preset.get("policies", ["servo"])):
         raise TouchlabError(f"preset.policies={list(preset.policies)}: must list policies from: {', '.join(policies)}")
     check_number("preset.ensemble", preset.get("ensemble", 1), 1, integer=True)
+    resolve_jobs(cfg.get("follow_jobs", "auto"), 1)
+    resolve_device(cfg.get("device"))
+    check_precision(cfg.get("precision", 32))
     if not follow_experiments(list(preset.follow)):
         raise TouchlabError(f"preset.follow={list(preset.follow)}: matches no config in "
                             f"{' or '.join(str(d / 'experiment') for d in conf_dirs())}")
@@ -64,19 +80,84 @@ class Steps:
         self.cfg, self.total, self.done = cfg, total, 0
         self.timings: dict[str, float] = {}
         self.workdir = Path(str(cfg.workdir))
+        self.failed: dict[str, str] = {}
+
+    def overrides(self, job_name: str, overrides: list[str]) -> list[str]:
+        """Every override of one step: the store, the outputs, the task, the device and the step's own."""
+        common = [f"tracking.uri={self.cfg.tracking.uri}", f"paths.outputs={self.cfg.paths.outputs}"]
+        if job_name in ("collect", "train", "evaluate"):
+            common.append(f"task={self.cfg.task.name}")
+        if job_name == "train":
+            common.append(f"precision={self.cfg.get('precision', 32)}")
+        if job_name in ("evaluate", "follow"):
+            common += [f"device={self.cfg.get('device', 'auto')}", f"precision={self.cfg.get('precision', 32)}"]
+        return common + list(self.cfg.overrides) + overrides
 
     def run(self, label: str, job: Callable[[DictConfig], Any], job_name: str, overrides: list[str]) -> Any:
         self.done += 1
         print(f"\n[touchlab reproduce] step {self.done}/{self.total}: {label}", flush=True)
-        common = [f"tracking.uri={self.cfg.tracking.uri}", f"paths.outputs={self.cfg.paths.outputs}"]
-        if job_name in ("collect", "train", "evaluate"):
-            common.append(f"task={self.cfg.task.name}")
-        sub_cfg = compose(job_name, overrides=common + list(self.cfg.overrides) + overrides)
+        sub_cfg = compose(job_name, overrides=self.overrides(job_name, overrides))
         began = time.perf_counter()
         with step_dir(self.workdir / "steps" / label):
             result = job(sub_cfg)
         self.timings[label] = time.perf_counter() - began
         return result
+
+    def train(self, label: str, overrides: list[str]) -> Path:
+        """The trained model.pt of step ``label``: reused when its fingerprint matches, else trained."""
+        sub_cfg = compose("train", overrides=self.overrides("train", overrides))
+        folder = self.workdir / "steps" / label
+        fingerprint = training_fingerprint(sub_cfg)
+        stored = folder / FINGERPRINT
+        if not self.cfg.get("retrain", False) and (folder / MODEL).is_file() and stored.is_file() \
+                and json.loads(stored.read_text()) == fingerprint:
+            self.done += 1
+            self.timings[label] = 0.0
+            print(f"\n[touchlab reproduce] step {self.done}/{self.total}: {label}: reusing {folder / MODEL} (same "
+                  "training config and dataset as when it was trained; retrain=true trains again)", flush=True)
+            return folder / MODEL
+        path = self.run(label, train.run, "train", overrides)
+        atomic_write_text(Path(path).parent / FINGERPRINT, json.dumps(fingerprint, indent=1) + "\n")
+        return path
+
+    def launch(self, job_name: str, runs: list[tuple[str, list[str]]], parent_run_id: str | None) -> list[Outcome]:
+        """``runs`` ((label, overrides) of ``job_name``) through the job's Hydra launcher, ``follow_jobs`` at a time."""
+        n_jobs = resolve_jobs(self.cfg.get("follow_jobs", "auto"), len(runs))
+        first = self.done + 1
+        self.done += len(runs)
+        print(f"\n[touchlab reproduce] steps {first}-{self.done}/{self.total}: {len(runs)} {job_name} runs, "
+              f"{n_jobs} at a time: {', '.join(label for label, _ in runs)}", flush=True)
+        experiment = [f"tracking.experiment={self.cfg.tracking.experiment}"]
+        began = time.perf_counter()
+        outcomes = launch_runs(job_name, [(label, experiment + self.overrides(job_name, o)) for label, o in runs],
+                               self.workdir / "steps", n_jobs, parent_run_id)
+        wall = time.perf_counter() - began
+        for outcome in outcomes:
+            self.timings[outcome.label] = outcome.seconds
+            if outcome.error is not None:
+                self.failed[outcome.label] = outcome.error
+        self.timings[f"{job_name}-all-wall"] = wall
+        print(f"[touchlab reproduce] {len(runs)} {job_name} runs in {wall:.0f} s with {n_jobs} jobs "
+              f"({sum(o.seconds for o in outcomes if o.error is None):.0f} s of runs)"
+              + (f"; failed: {', '.join(self.failed)}" if self.failed else ""), flush=True)
+        return outcomes
+
+
+MODEL, FINGERPRINT = "model.pt", "model.fingerprint.json"
+
+
+def training_fingerprint(train_cfg: DictConfig) -> dict[str, str]:
+    """What a trained model depends on: the resolved training config (less where it is tracked and
+    written) and the training dataset's contents; a model whose stored fingerprint equals this is reused."""
+    config = {k: v for k, v in OmegaConf.to_container(train_cfg, resolve=True).items()
+              if k not in ("hydra", "tracking", "paths")}
+    dataset = train.training_path(train_cfg)
+    digest = "missing"
+    if dataset.is_file():
+        with dataset.open("rb") as fh:
+            digest = hashlib.file_digest(fh, "sha256").hexdigest()
+    return {"touchlab_version": __version__, "dataset": str(dataset), "dataset_sha256": digest,
+            "config_sha256": hashlib.sha256(json.dumps(config, sort_keys=True, default=str).encode()).hexdigest()}
 
 
 def run(cfg: DictConfig) -> dict[str, dict[str, float]]:
@@ -106,16 +187,16 @@ def run(cfg: DictConfig) -> dict[str, dict[str, float]]:
             union([datasets / "train.h5", *(datasets / f"range{k}.h5" for k in range(len(ranges)))],
                   datasets / "ranges.h5")
         for model in models:
-            model_paths[model] = steps.run(f"train-{model}", train.run, "train",
-                                           [f"model={model}", f"datasets_dir={datasets}", "dataset=train",
-                                            *train_settings])
+            model_paths[model] = steps.train(f"train-{model}", [f"model={model}", f"datasets_dir={datasets}",
+                                                                "dataset=train", *train_settings])
             results[model] = steps.run(f"evaluate-{model}", evaluate.run, "evaluate",
                                        [f"model_path={model_paths[model]}", f"datasets_dir={datasets}",
                                         "dataset=test", f"label=evaluate-{model}"])
-        range_paths = {model: [steps.run(f"train-{model}-ranges{m}", train.run, "train",
-                                         [f"model={model}", f"datasets_dir={datasets}", "dataset=ranges",
-                                          f"seed={int(cfg.seed) + m}", *train_settings]) for m in range(members)]
+        range_paths = {model: [steps.train(f"train-{model}-ranges{m}",
+                                           [f"model={model}", f"datasets_dir={datasets}", "dataset=ranges",
+                                            f"seed={int(cfg.seed) + m}", *train_settings]) for m in range(members)]
                        for model in models} if ranges else {}
+        follows: list[tuple[str, list[str]]] = []
         for policy in policies:
             # servo follows with the paper's training; any other policy with the ranges' (an ensemble if several)
             chosen = {m: model_paths[m] for m in models} if policy == "servo" or not ranges else \
@@ -124,9 +205,9 @@ def run(cfg: DictConfig) -> dict[str, dict[str, float]]:
             slide_model = chosen.get(str(preset.slide_model), tap_model)
             for name in experiments:
                 label = name if policy == "servo" else f"{name}-{policy}"
-                steps.run(label, follow.run, "follow",
-                          [f"+experiment={name}", f"model_path_tap={tap_model}", f"model_path_slide={slide_model}",
-                           f"policy={policy}", f"label={label}"])
+                follows.append((label, [f"+experiment={name}", f"model_path_tap={tap_model}",
+                                        f"model_path_slide={slide_model}", f"policy={policy}", f"label={label}"]))
+        steps.launch("follow", follows, None if parent is None else parent.info.run_id)
         if parent is not None:
             table = steps.run("report", report.run, "report",
                               [f"experiments=[{cfg.tracking.experiment}]", f"parent_run={parent.info.run_id}",
@@ -140,9 +221,13 @@ def run(cfg: DictConfig) -> dict[str, dict[str, float]]:
             import mlflow
 
             mlflow.log_text(summary, "summary.md")
-            mlflow.log_metrics({f"seconds_{k}".replace("-", "_"): v for k, v in steps.timings.items()})
+            mlflow.log_metrics({f"seconds_{k}".replace("-", "_"): v for k, v in steps.timings.items()
+                                if not math.isnan(v)})
             mlflow.log_metrics({f"{m}_{k}": v for m, r in results.items() for k, v in r.items()})
             mlflow.log_metric("seconds_total", total)
+        if steps.failed:
+            raise TouchlabError(f"{len(steps.failed)} of {len(follows)} follow runs failed (the others are in the "
+                                f"report): " + "; ".join(f"{label}: {error}" for label, error in steps.failed.items()))
     print(f"\n{summary}\n[touchlab reproduce] everything is in {cfg.workdir}")
     return results
 
@@ -171,6 +256,6 @@ def _summary(results: dict[str, dict[str, float]], timings: dict[str, float], to
         cells = [cell(m, prefix, t) for prefix in ("mae_", "central_mae_") for t in task.targets]
         lines.append(f"| {model} | " + " | ".join(cells) + " |")
     lines += ["", "## Time per step", "", "| step | seconds |", "|---|---|"]
-    lines += [f"| {label} | {seconds:.0f} |" for label, seconds in timings.items()]
+    lines += [f"| {label} | {'failed' if math.isnan(seconds) else f'{seconds:.0f}'} |" for label, seconds in timings.items()]
     lines.append(f"| **total** | **{total:.0f}** |")
     return "\n".join(lines) + "\n"

@@ -1,0 +1,84 @@
+"""``touchlab reproduce``'s follows through the Hydra launcher, and its reuse of trained models on a re-run."""
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+from hydra import initialize_config_dir
+
+from touchlab.config import CONF_DIR, compose
+from touchlab.errors import TouchlabError
+from touchlab.jobs import reproduce
+from touchlab.launch import launch_runs, resolve_jobs
+from touchlab.tracking import run_dir
+
+
+def follow_runs(outputs: Path, uri: str) -> list[tuple[str, list[str]]]:
+    common = [f"tracking.uri={uri}", "tracking.experiment=reproduce", f"paths.outputs={outputs}",
+              "perception=oracle", "max_steps=4"]
+    return [("disk", [*common, "label=disk"]), ("clover", [*common, "label=clover", "object=clover"]),
+            ("bad", [*common, "label=bad", "r_init_mm=99"])]
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("n_jobs", [1, 2])
+def test_launched_follows_are_children_of_the_parent_and_a_failure_keeps_the_others(outputs, n_jobs):
+    import mlflow
+
+    uri = f"sqlite:///{outputs}/mlflow.db"
+    outputs.mkdir(parents=True)
+    mlflow.set_tracking_uri(uri)
+    mlflow.set_experiment("reproduce")
+    with mlflow.start_run(run_name="reproduce-parent") as parent:  # as reproduce's own run, active here
+        outcomes = launch_runs("follow", follow_runs(outputs, uri), outputs / "steps", n_jobs, parent.info.run_id)
+    assert [o.label for o in outcomes] == ["disk", "clover", "bad"]
+    good, bad = outcomes[:2], outcomes[2]
+    assert all(o.error is None and o.result["steps"] == 4 and o.seconds > 0 for o in good)
+    assert good[0].result["contour_length_mm"] != good[1].result["contour_length_mm"]  # each its own object
+    assert bad.result is None and "r_init_mm=99" in bad.error
+    children = mlflow.search_runs(experiment_names=["reproduce"], output_format="list",
+                                  filter_string=f"tags.mlflow.parentRunId = '{parent.info.run_id}'")
+    assert sorted((c.info.run_name, c.info.status) for c in children) == [("clover", "FINISHED"), ("disk", "FINISHED")]
+    assert all((outputs / "steps" / label / "steps.csv").is_file() for label in ("disk", "clover"))
+
+
+def test_follow_jobs_auto_is_the_cores_at_most_the_runs():
+    assert resolve_jobs("auto", 1) == 1 and 1 <= resolve_jobs("auto", 64) <= 64 and resolve_jobs(3, 30) == 3
+    for bad in (0, -1, "two", 1.5, True):
+        with pytest.raises(TouchlabError, match="follow_jobs=.*auto"):
+            resolve_jobs(bad, 5)
+
+
+def test_a_trained_model_is_reused_only_while_its_config_and_dataset_are_unchanged(outputs, tmp_path, capsys,
+                                                                                  monkeypatch, request):
+    cfg = compose("reproduce", ["preset=quick", f"workdir={tmp_path / 'work'}"])
+    retrain = compose("reproduce", ["preset=quick", f"workdir={tmp_path / 'work'}", "retrain=true"])
+    datasets = tmp_path / "work" / "datasets"
+    datasets.mkdir(parents=True)
+    (datasets / "train.h5").write_bytes(b"taps")
+    steps = reproduce.Steps(cfg, total=1)
+    overrides = ["model=cnn_a", f"datasets_dir={datasets}", "dataset=train", "max_epochs=2"]
+    trained: list[str] = []
+
+    def fake_train(sub_cfg):  # stands in for the training (what is tested is the decision to train)
+        trained.append(str(sub_cfg.max_epochs))
+        path = run_dir() / "model.pt"
+        path.write_bytes(b"weights")
+        return path
+
+    monkeypatch.setattr(reproduce.train, "run", fake_train)
+    hydra = initialize_config_dir(config_dir=str(CONF_DIR), version_base="1.3")  # as inside `touchlab reproduce`
+    hydra.__enter__()
+    request.addfinalizer(lambda: hydra.__exit__(None, None, None))
+    model = steps.train("train-cnn_a", overrides)
+    assert steps.train("train-cnn_a", overrides) == model and trained == ["2"]
+    assert "reusing" in capsys.readouterr().out
+    stored = json.loads((model.parent / "model.fingerprint.json").read_text())
+    assert stored["dataset_sha256"] == reproduce.hashlib.sha256(b"taps").hexdigest()
+    steps.train("train-cnn_a", [*overrides[:-1], "max_epochs=3"])  # another config
+    (datasets / "train.h5").write_bytes(b"other taps")             # another dataset
+    steps.train("train-cnn_a", [*overrides[:-1], "max_epochs=3"])
+    assert trained == ["2", "3", "3"]
+    reproduce.Steps(retrain, total=1).train("train-cnn_a", [*overrides[:-1], "max_epochs=3"])
+    assert trained == ["2", "3", "3", "3"]
