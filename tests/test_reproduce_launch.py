@@ -82,3 +82,28 @@ def test_a_trained_model_is_reused_only_while_its_config_and_dataset_are_unchang
     assert trained == ["2", "3", "3"]
     reproduce.Steps(retrain, total=1).train("train-cnn_a", [*overrides[:-1], "max_epochs=3"])
     assert trained == ["2", "3", "3", "3"]
+
+
+def test_reproduces_evaluations_read_a_test_file_once_and_again_once_it_changed(tmp_path):
+    import numpy as np
+
+    from touchlab.dataset import DatasetWriter
+    from touchlab.jobs import evaluate
+
+    def write(path, r_mm):
+        with DatasetWriter(path, (8, 8), 2, planned_taps=2, attrs={"seed": 0, "object": "disk"}) as writer:
+            for k in range(2):
+                writer.write_tap(np.full((2, 8, 8), k, np.uint8),
+                                 dict(r_mm=r_mm + k, theta_deg=5.0, roll_deg=0.0, pitch_deg=0.0, depth_mm=1.5,
+                                      contour_index=k, object="disk"))
+        return path
+
+    path = write(tmp_path / "test.h5", 1.0)
+    with evaluate.sharing_test_sets():
+        first = evaluate.load_test_set(path)
+        assert evaluate.load_test_set(path) is first  # the second model's evaluation: no second read
+        path.unlink()
+        write(path, 4.0)
+        changed = evaluate.load_test_set(path)
+    np.testing.assert_array_equal(changed[0][:, 0], [4.0, 5.0])
+    assert evaluate.load_test_set(path) is not evaluate.load_test_set(path)  # outside reproduce: read each time

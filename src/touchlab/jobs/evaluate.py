@@ -6,6 +6,8 @@ Every number is per target of the task (``task=edge_2d`` by default, the model's
 from __future__ import annotations
 
 import csv
+from collections.abc import Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -70,14 +72,43 @@ class Errors:
         return {f"bias_{key}": err[central].mean(0), f"mae_{key}": np.abs(err[central]).mean(0)}
 
 
+_shared_test_sets: dict[tuple, tuple[np.ndarray, np.ndarray]] | None = None
+
+
+@contextmanager
+def sharing_test_sets() -> Iterator[None]:
+    """Inside the block every test file is read once: ``reproduce`` evaluates each of its models on the
+    same test taps, and reading them (~1 s per 200 taps here) is then done once, not once per model."""
+    global _shared_test_sets
+    previous, _shared_test_sets = _shared_test_sets, {}
+    try:
+        yield
+    finally:
+        _shared_test_sets = previous
+
+
+def load_test_set(path: Path, task: Task | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """The task's targets ``[taps, targets]`` and the images ``[taps, frames, ...]`` of the dataset at ``path``
+    (from memory inside :func:`sharing_test_sets` when this file, unchanged, was read before)."""
+    key = None
+    if _shared_test_sets is not None:
+        stat = Path(path).stat()
+        key = (str(Path(path).resolve()), stat.st_mtime_ns, stat.st_size, tuple(task_of(task).keys))
+        if key in _shared_test_sets:
+            return _shared_test_sets[key]
+    with open_dataset(path) as data:
+        loaded = data.targets(task), data.load_images()
+    if key is not None:
+        _shared_test_sets[key] = loaded
+    return loaded
+
+
 def predict_dataset(model: EdgePoseModel, path: Path, batch_size: int = 512,
                     task: Task | None = None) -> tuple[np.ndarray, np.ndarray, int]:
     """True targets of ``task`` (default edge_2d: r_mm, theta_deg) for every frame of every tap in the dataset
     at ``path``, tap by tap, each member's prediction of them (``[members, frames, targets]``; one member
     unless ``model`` is an ensemble), and the frames per tap."""
-    with open_dataset(path) as data:
-        targets = data.targets(task)
-        images = data.load_images()
+    targets, images = load_test_set(path, task)
     n_taps, n_frames = images.shape[:2]
     flat = images.reshape(n_taps * n_frames, *images.shape[2:])
     preds = np.concatenate([member_predictions(model, flat[i:i + batch_size])

@@ -88,7 +88,9 @@ class Steps:
         if job_name in ("collect", "train", "evaluate"):
             common.append(f"task={self.cfg.task.name}")
         if job_name == "train":
-            common.append(f"precision={self.cfg.get('precision', 32)}")
+            device = str(self.cfg.get("device", "auto"))
+            accelerator = "auto" if device == "auto" else "cpu" if device == "cpu" else "gpu"
+            common += [f"precision={self.cfg.get('precision', 32)}", f"accelerator={accelerator}"]
         if job_name in ("evaluate", "follow"):
             common += [f"device={self.cfg.get('device', 'auto')}", f"precision={self.cfg.get('precision', 32)}"]
         return common + list(self.cfg.overrides) + overrides
@@ -186,12 +188,13 @@ def run(cfg: DictConfig) -> dict[str, dict[str, float]]:
         if ranges and not (datasets / "ranges.h5").exists():
             union([datasets / "train.h5", *(datasets / f"range{k}.h5" for k in range(len(ranges)))],
                   datasets / "ranges.h5")
-        for model in models:
-            model_paths[model] = steps.train(f"train-{model}", [f"model={model}", f"datasets_dir={datasets}",
-                                                                "dataset=train", *train_settings])
-            results[model] = steps.run(f"evaluate-{model}", evaluate.run, "evaluate",
-                                       [f"model_path={model_paths[model]}", f"datasets_dir={datasets}",
-                                        "dataset=test", f"label=evaluate-{model}"])
+        with evaluate.sharing_test_sets():  # the test taps are read once for all the models
+            for model in models:
+                model_paths[model] = steps.train(f"train-{model}", [f"model={model}", f"datasets_dir={datasets}",
+                                                                    "dataset=train", *train_settings])
+                results[model] = steps.run(f"evaluate-{model}", evaluate.run, "evaluate",
+                                           [f"model_path={model_paths[model]}", f"datasets_dir={datasets}",
+                                            "dataset=test", f"label=evaluate-{model}"])
         range_paths = {model: [steps.train(f"train-{model}-ranges{m}",
                                            [f"model={model}", f"datasets_dir={datasets}", "dataset=ranges",
                                             f"seed={int(cfg.seed) + m}", *train_settings]) for m in range(members)]
