@@ -30,6 +30,7 @@ from omegaconf import DictConfig, OmegaConf
 from touchlab import __version__
 from touchlab.config import conf_dirs
 from touchlab.dataset_union import union
+from touchlab.device import check_precision, resolve_device
 from touchlab.errors import TouchlabError
 from touchlab.files import atomic_write_text
 from touchlab.jobs import collect, evaluate, report, train
@@ -37,7 +38,6 @@ from touchlab.launch import Outcome, launch_runs, resolve_jobs
 from touchlab.task import Target, Task, task_of
 from touchlab.tracking import step_dir, tracked_run
 from touchlab.validate import check_number
-from touchlab.device import check_precision, resolve_device
 
 
 def validate(cfg: DictConfig) -> None:
