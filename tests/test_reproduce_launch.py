@@ -107,3 +107,39 @@ def test_reproduces_evaluations_read_a_test_file_once_and_again_once_it_changed(
         changed = evaluate.load_test_set(path)
     np.testing.assert_array_equal(changed[0][:, 0], [4.0, 5.0])
     assert evaluate.load_test_set(path) is not evaluate.load_test_set(path)  # outside reproduce: read each time
+
+
+@pytest.mark.slow
+def test_reproduce_launches_its_follows_and_a_rerun_reuses_the_model_and_gives_the_same_table(outputs, tmp_path):
+    import subprocess
+
+    import mlflow
+
+    from conftest import TOUCHLAB, cli_env
+
+    tiny = ["preset=quick", "preset.train_taps=10", "preset.test_taps=2", "preset.models=[pin_bayes]",
+            "preset.tap_model=pin_bayes", "preset.slide_model=pin_bayes",
+            "preset.follow=[table1_tap_rinit_0,object_tap_clover]", f"workdir={tmp_path / 'work'}"]
+
+    def reproduce_run(*extra: str) -> tuple[str, str]:
+        done = subprocess.run([TOUCHLAB, "reproduce", *tiny, *extra], env=cli_env(outputs), cwd=tmp_path,
+                              capture_output=True, text=True, timeout=600)
+        assert done.returncode == 0, done.stderr[-3000:]
+        summary = (tmp_path / "work" / "summary.md").read_text()
+        return done.stdout, summary[summary.index("# Contour following"):]
+
+    first, table = reproduce_run("follow_jobs=2")
+    assert "2 follow runs, 2 at a time" in first and "reusing" not in first
+    assert "| tapping contact (Fig. 7a) |" in table and "| clover (Fig. 8d) |" in table
+    again, table_again = reproduce_run("follow_jobs=1")  # the same follows one after another, in-process
+    assert "train-pin_bayes: reusing" in again and "2 follow runs, 1 at a time" in again
+    assert table_again == table
+    mlflow.set_tracking_uri(f"sqlite:///{outputs}/mlflow.db")
+    parents = mlflow.search_runs(experiment_names=["reproduce"], output_format="list",
+                                 filter_string="tags.`touchlab.job` = 'reproduce'")
+    assert len(parents) == 2 and all(p.info.status == "FINISHED" for p in parents)
+    for parent in parents:
+        follows = mlflow.search_runs(experiment_names=["reproduce"], output_format="list",
+                                     filter_string=f"tags.mlflow.parentRunId = '{parent.info.run_id}' "
+                                                   "and tags.`touchlab.job` = 'follow'")
+        assert sorted(f.info.run_name for f in follows) == ["object_tap_clover", "table1_tap_rinit_0"]
