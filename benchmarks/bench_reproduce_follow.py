@@ -1,4 +1,4 @@
-"""``touchlab reproduce``'s follow steps, one after another against through the Hydra launcher in parallel.
+"""``touchlab reproduce``'s follow steps: one after another against in parallel through the Hydra launcher.
 
 The same follows as ``reproduce`` runs them (``preset=quick``'s by default: table1_tap_rinit_0,
 table1_slide_rinit_0, object_tap_clover), launched with :func:`touchlab.launch.launch_runs` as
