@@ -6,6 +6,7 @@
 #   touchlab collect sensor=tactip_sim_calibrated   # then uses it (from the same folder, or with --config-dir DIR)
 #   touchlab calibrate install=false        # only writes <run dir>/tactip_sim_calibrated.yaml
 defaults:
+  - schema_calibrate          # the typed keys of the job and their ranges (src/touchlab/schema.py)
   - base
   - object: disk
   - robot: sim

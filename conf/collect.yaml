@@ -2,6 +2,7 @@
 # from the task's collection ranges (conf/task/*.yaml; edge_2d is the paper's protocol).
 # The same dataset path resumes a killed collection where it stopped.
 defaults:
+  - schema_collect          # the typed keys of the job and their ranges (src/touchlab/schema.py)
   - base
   - object: disk
   - robot: sim

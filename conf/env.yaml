@@ -4,6 +4,7 @@
 #   import gymnasium, touchlab.envs
 #   env = gymnasium.make("touchlab/EdgeFollow-v0", overrides=["object=brick", "motion=slide"])
 defaults:
+  - schema_env            # the typed keys of the environment and their ranges (src/touchlab/schema.py)
   - base
   - object: disk
   - robot: sim

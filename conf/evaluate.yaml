@@ -1,5 +1,6 @@
 # touchlab evaluate: a trained model on a separate test dataset (paper §IV-A, Figs 5-6).
 defaults:
+  - schema_evaluate          # the typed keys of the job and their ranges (src/touchlab/schema.py)
   - base
   - task: edge_2d        # what is predicted (conf/task): targets, central band, ranges
   - override hydra/launcher: joblib

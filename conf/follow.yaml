@@ -3,6 +3,7 @@
 #   touchlab follow +experiment=table1_tap_rinit_m6 model_path_tap=.../model.pt
 #   touchlab follow -m '+experiment=glob(table1_*)' model_path_tap=A.pt model_path_slide=B.pt
 defaults:
+  - schema_follow          # the typed keys of the job and their ranges (src/touchlab/schema.py)
   - base
   - object: disk
   - robot: sim

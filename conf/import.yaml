@@ -5,6 +5,7 @@
 # (degrees); every other numeric column (shear_*, object_*) is kept by name; a text column
 # (object_label) becomes the `object` label. A task's targets pick columns by name.
 defaults:
+  - schema_import          # the typed keys of the job and their ranges (src/touchlab/schema.py)
   - base
   - task: null                        # task=NAME: its targets' columns must be in the data
   - override hydra/launcher: joblib

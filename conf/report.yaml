@@ -1,6 +1,7 @@
 # touchlab report: tables and figures from tracked MLflow runs (Table 1 layout for follow runs,
 # or any comparison of runs grouped by config values).
 defaults:
+  - schema_report          # the typed keys of the job and their ranges (src/touchlab/schema.py)
   - base
   - override hydra/launcher: joblib
   - override hydra/sweeper: touchlab   # checks only the first job's config (README: Sweeps)

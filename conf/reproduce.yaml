@@ -1,6 +1,7 @@
 # touchlab reproduce: the paper's whole protocol on the default simulation, every step a child
 # MLflow run under one parent. `preset=quick` is a smaller first try.
 defaults:
+  - schema_reproduce          # the typed keys of the job and their ranges (src/touchlab/schema.py)
   - base
   - preset: paper
   - task: edge_2d        # what is predicted (conf/task): targets, central band, ranges

@@ -1,5 +1,6 @@
 # touchlab show object=NAME: the outline with its normals beside a MuJoCo render.
 defaults:
+  - schema_show          # the typed keys of the job and their ranges (src/touchlab/schema.py)
   - base
   - object: disk
   - robot: sim

@@ -1,5 +1,6 @@
 # touchlab train: an edge-pose model on a collected dataset (paper §III-B), tracked in MLflow.
 defaults:
+  - schema_train          # the typed keys of the job and their ranges (src/touchlab/schema.py)
   - base
   - model: cnn_a
   - task: edge_2d        # what is predicted (conf/task): targets, central band, ranges

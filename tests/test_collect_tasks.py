@@ -237,4 +237,4 @@ def test_the_depth_camera_path_sees_a_tilted_pad_as_the_raster_does(flat):
 def test_a_bad_preprocess_is_one_clear_error(spec, words):
     cfg = compose("collect", [f"preprocess={spec}"])
     with pytest.raises(TouchlabError, match=re.escape(words)):
-        collect.validate(cfg)
+        collect.preprocessing(cfg)

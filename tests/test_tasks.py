@@ -284,8 +284,8 @@ def test_report_compares_every_per_target_metric_the_runs_have():
 
 
 def test_reproduce_takes_any_edge_task_and_refuses_one_it_cannot_follow_contours_with():
-    from touchlab.jobs import reproduce
+    from touchlab.schema import check_config
 
-    reproduce.validate(compose("reproduce", ["task=edge_5d"]))
+    check_config("reproduce", compose("reproduce", ["task=edge_5d"]))
     with pytest.raises(TouchlabError, match=r"needs r \(mm\) and theta \(deg\); task=surface_3d"):
-        reproduce.validate(compose("reproduce", ["task=surface_3d"]))
+        check_config("reproduce", compose("reproduce", ["task=surface_3d"]))

@@ -1,23 +1,20 @@
 """Property-based checks: bad config values and bad object outlines always give one clear TouchlabError."""
+import copy
 import math
 
 import numpy as np
 import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
-from omegaconf import OmegaConf
 from shapely.geometry import Polygon
 
-from touchlab.config import check_overrides, compose
+from touchlab.config import check_overrides, compose, set_value
 from touchlab.errors import TouchlabError
-from touchlab.jobs import calibrate, collect, evaluate, follow, import_data, report, reproduce, show, train
 from touchlab.object.planar import PlanarObject
+from touchlab.schema import SCHEMAS, check_config
 from touchlab.validate import check_number, check_range
 
-VALIDATORS = {"collect": collect.validate, "train": train.validate, "follow": follow.validate,
-              "evaluate": evaluate.validate, "import": import_data.validate, "report": report.validate,
-              "show": show.validate, "reproduce": reproduce.validate, "calibrate": calibrate.validate}
-CONFIGS = {job: compose(job, ["perception=oracle"] if job == "follow" else []) for job in VALIDATORS}
+CONFIGS = {job: compose(job, ["perception=oracle"] if job == "follow" else []) for job in SCHEMAS}
 PROPERTY = settings(max_examples=50, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 
 # (job, key): the allowed values as (lo, hi, integer, lo excluded, hi excluded); null is allowed for optional keys.
@@ -61,7 +58,16 @@ OPTIONAL = {("train", "shift_augmentation"): (0, 0.5, False, False, True),
             ("follow", "threads"): (1, None, True, False, False)}
 RANGES = [("collect", "r_range_mm"), ("collect", "theta_range_deg")]
 
-NOT_A_NUMBER = st.one_of(st.text(max_size=6), st.booleans(), st.just(math.nan), st.just(math.inf),
+def _numeric(text: str) -> bool:
+    """Whether OmegaConf reads this string as a number (a typed number key takes ``'5'`` as 5)."""
+    try:
+        float(text)
+    except ValueError:
+        return False
+    return True
+
+
+NOT_A_NUMBER = st.one_of(st.text(max_size=6).filter(lambda t: not _numeric(t)), st.booleans(), st.just(math.nan), st.just(math.inf),
                          st.just(-math.inf), st.lists(st.integers(), max_size=3))
 
 
@@ -91,15 +97,16 @@ BAD += [(job, key, BAD_RANGE) for job, key in RANGES]
 BAD += [("follow", "r_init_mm", st.floats(15, 1e6) | st.floats(-1e6, -15) | NOT_A_NUMBER)]
 
 
-def configured(job: str, key: str, value: object):
-    cfg = CONFIGS[job].copy()
-    OmegaConf.update(cfg, key, value, merge=False)
-    return cfg
+def checked(job: str, key: str, value: object) -> None:
+    """The job's config with ``key=value`` set as the command line sets it, then checked against its schema."""
+    cfg = copy.deepcopy(CONFIGS[job])
+    set_value(job, cfg, key, value)
+    check_config(job, cfg)
 
 
 def test_the_default_configs_pass():
-    for job, validate in VALIDATORS.items():
-        validate(CONFIGS[job])
+    for job in SCHEMAS:
+        check_config(job, CONFIGS[job])
 
 
 @PROPERTY
@@ -108,20 +115,20 @@ def test_a_bad_config_value_gives_one_clear_error_naming_the_key(data):
     job, key, values = data.draw(st.sampled_from(BAD), label="key")
     value = data.draw(values, label="value")
     with pytest.raises(TouchlabError) as error:
-        VALIDATORS[job](configured(job, key, value))
+        checked(job, key, value)
     assert f"{key.split('.')[-1]}" in str(error.value)
     assert "must" in str(error.value)
 
 
 def test_errors_name_the_value_and_the_allowed_range():
-    with pytest.raises(TouchlabError, match=r"^lr=0: must be a number > 0$"):
-        train.validate(configured("train", "lr", 0))
+    with pytest.raises(TouchlabError, match=r"^lr=0.0: must be a number > 0$"):
+        checked("train", "lr", 0)
     with pytest.raises(TouchlabError, match=r"^val_fraction=1.5: must be a number in \(0, 1\)$"):
-        train.validate(configured("train", "val_fraction", 1.5))
+        checked("train", "val_fraction", 1.5)
     with pytest.raises(TouchlabError, match=r"^taps=-3: must be an integer ≥ 1$"):
-        collect.validate(configured("collect", "taps", -3))
+        checked("collect", "taps", -3)
     with pytest.raises(TouchlabError, match=r"^policy.step_mm=0: must be a number > 0$"):
-        follow.validate(configured("follow", "policy.step_mm", 0))
+        checked("follow", "policy.step_mm", 0)
     assert check_number("k", 3, 1, 5, integer=True) == 3 and check_range("k", [1, 2]) == (1.0, 2.0)
 
 

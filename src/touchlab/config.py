@@ -1,18 +1,25 @@
 """Where the YAML configs live, composing them outside a Hydra app, and checking command-line overrides."""
 from __future__ import annotations
 
+import copy
+import dataclasses
 import difflib
+import itertools
 import json
+import keyword
+import typing
 from fnmatch import fnmatch
 import os
 from functools import lru_cache
 from importlib import resources
 from pathlib import Path
-from typing import Any
+from typing import Any, Dict, List
 
-from omegaconf import DictConfig, OmegaConf
+from omegaconf import MISSING, DictConfig, OmegaConf, open_dict
+from omegaconf.errors import ConfigTypeError, ValidationError
 
 from touchlab.errors import TouchlabError
+from touchlab.schema import check_config, plugin_sections  # importing it stores each job's schema in Hydra's ConfigStore
 
 # ${tl.abspath:outputs} in YAML: make a path absolute against the launch directory, so every
 # job of a sweep (and every joblib worker) writes to the same place.
@@ -76,8 +83,11 @@ def check_group_choices(overrides: list[str]) -> None:
     listing the valid ones."""
     from hydra.core.override_parser.overrides_parser import OverridesParser
 
+    groups = set(_config_groups())
     items = [o for o in overrides if "=" in o and not o.startswith(("~", "hydra"))]
-    _first_choices(OverridesParser.create().parse_overrides(items))
+    for override in OverridesParser.create().parse_overrides(items):
+        if override.key_or_group in groups and not override.is_delete():
+            _group_options(override)
 
 
 def compose(job: str, overrides: list[str] | None = None) -> DictConfig:
@@ -98,52 +108,56 @@ def compose(job: str, overrides: list[str] | None = None) -> DictConfig:
 def check_overrides(job: str, overrides: list[str]) -> None:
     """Check a job's command-line overrides before Hydra runs it: one clear error naming the key.
 
-    Catches what Hydra would accept silently or report as a stack trace: group options that do not
-    exist, keys the job does not have (with the closest names), ``+key`` adding a top-level key no
-    job reads, and values whose type differs from the key's default (``video=abc``, ``taps=1.5``,
-    ``r_init_mm=[1,2]``), every value of a sweep included. Ranges are checked by each job's
-    ``validate`` and each plugin's constructor.
+    Every job of a sweep is checked before any starts: each combination of the swept groups'
+    options is composed once (its schema types every key; a plugin section's keys are typed like
+    their defaults), each combination of the other overrides' values is set on it, and the job's
+    schema checks its ranges (:func:`touchlab.schema.check_config`). Caught: options that do not
+    exist, keys the job (or that group option) does not have, with the closest names, ``+key`` adding
+    a top-level key no job reads, values of the wrong type and values out of range.
     """
     from hydra.core.override_parser.overrides_parser import OverridesParser
     from hydra.errors import HydraException
-
-    from touchlab.plugins import config_groups
 
     items = [o for o in overrides if not o.startswith("-") and ("=" in o or o.startswith("~"))]
     try:
         parsed = OverridesParser.create().parse_overrides(items)
     except HydraException as exc:
         raise TouchlabError(f"could not parse the overrides {items}: {exc}") from None
-    groups = set(config_groups())
-    reference = _reference(job, _first_choices(parsed), str(user_conf_dir()))  # checks every group option, sweeps included
-    for override in parsed:
-        key = override.key_or_group
-        if key.startswith("hydra") or key in groups or override.package or override.is_delete():
-            continue
-        values = list(override.sweep_iterator()) if override.is_sweep_override() else [override.value()]
-        found, default = _lookup(reference, key)
-        if not found:
-            if override.is_add() or override.is_force_add():
-                if "." in key:
-                    continue  # a new key inside a plugin's section: its constructor accepts or names it
-                raise TouchlabError(f"+{key}: the {job} config has no key {key!r} and no job step would read it "
-                                    f"({_suggest(key, reference)})")
-            raise TouchlabError(f"{key}: not a key of the {job} config ({_suggest(key, reference)})")
-        for value in values:
-            _check_type(job, key, value, default)
+    groups = set(_config_groups())
+    group_overrides = [o for o in parsed if o.key_or_group in groups and not o.is_delete()]
+    value_overrides = [o for o in parsed if not o.key_or_group.startswith("hydra") and o.key_or_group not in groups
+                       and not o.package and not o.is_delete()]
+    options = [[_choice(o, name) for name in _group_options(o)] for o in group_overrides]
+    values = [list(o.sweep_iterator()) if o.is_sweep_override() else [o.value()] for o in value_overrides]
+    for choices in itertools.product(*options):
+        cfg = copy.deepcopy(_reference(job, choices, str(user_conf_dir())))
+        swept = [c for c, opts in zip(choices, options) if len(opts) > 1]
+        try:
+            for combination in itertools.product(*values):
+                for override, value in zip(value_overrides, combination):
+                    add = override.is_add() or override.is_force_add()
+                    set_value(job, cfg, override.key_or_group, value, add=add)
+                check_config(job, cfg, resolvable_only=True)
+        except TouchlabError as exc:
+            raise TouchlabError(f"{exc} (in the sweep's job with {' '.join(swept)})" if swept else str(exc)) from None
+
+
+def _config_groups() -> list[str]:
+    from touchlab.plugins import config_groups
+
+    return config_groups()
+
+
+def _choice(override: Any, option: str) -> str:
+    """One option of a group override as an override of its own (``+experiment=x``, ``sensor@reference=y``)."""
+    package = f"@{override.package}" if override.package else ""
+    return f"{'+' if override.is_add() else ''}{override.key_or_group}{package}={option}"
 
 
 def _first_choices(parsed: list[Any]) -> tuple[str, ...]:
-    """The group overrides with each group's first option, every option of a sweep checked to exist."""
-    from touchlab.plugins import config_groups
-
-    groups = set(config_groups())
-    choices = []
-    for override in parsed:
-        if override.key_or_group in groups and not override.is_delete():
-            first = _group_options(override)[0]
-            choices.append(f"{'+' if override.is_add() else ''}{override.key_or_group}={first}")
-    return tuple(choices)
+    """The group overrides with each group's first option."""
+    groups = set(_config_groups())
+    return tuple(_choice(o, _group_options(o)[0]) for o in parsed if o.key_or_group in groups and not o.is_delete())
 
 
 def tracking_uris(job: str, overrides: list[str]) -> list[str]:
@@ -161,16 +175,13 @@ def tracking_uris(job: str, overrides: list[str]) -> list[str]:
         return []
     if "tracking.uri" in given:
         return [str(uri) for uri in given["tracking.uri"]]
-    cfg = OmegaConf.create(_reference(job, _first_choices(parsed), str(user_conf_dir())))  # the composition check_overrides made
+    cfg = _reference(job, _first_choices(parsed), str(user_conf_dir()))  # the composition check_overrides made
     uri = OmegaConf.select(cfg, "tracking.uri")
     return [str(uri)] if uri is not None and cfg.tracking.get("enabled", True) else []
 
 
 def _group_options(override: Any) -> list[str]:
-    """Every option a group override selects, each checked to exist (a glob is matched against the group's options).
-
-    A sweep's later values are checked here too: the sweeper composes only its first job before launching.
-    """
+    """Every option a group override selects, each checked to exist (a glob is matched against the group's options)."""
     from hydra.core.override_parser.types import Glob
 
     from touchlab.plugins import available_options
@@ -184,84 +195,114 @@ def _group_options(override: Any) -> list[str]:
             raise TouchlabError(f"{override.input_line}: the glob matches no option of {override.key_or_group!r}; "
                                 f"options: {', '.join(options)}")
         return matches
-    names = [_option_name(override, v) for v in (override.sweep_iterator() if override.is_sweep_override() else [value])]
+    names = list(override.sweep_iterator()) if override.is_sweep_override() else [value]
     for name in names:
+        if not isinstance(name, str):  # a list, number or mapping there would crash Hydra's composer
+            raise TouchlabError(f"{override.key_or_group}={_yaml(name)}: a config group takes an option name; "
+                                f"options: {', '.join(options)}")
         if name not in options:
             raise TouchlabError(f"{override.key_or_group}={name!r} is not an available option; "
                                 f"valid options for {override.key_or_group!r}: {', '.join(options)}")
     return names
 
 
-def _option_name(override: Any, value: Any) -> str:
-    """A group's option is a name; a list, number or mapping there would crash Hydra's composer."""
-    from touchlab.plugins import available_options
-
-    if not isinstance(value, str):
-        raise TouchlabError(f"{override.key_or_group}={_yaml(value)}: a config group takes an option name; "
-                            f"options: {', '.join(available_options(override.key_or_group))}")
-    return value
-
-
 @lru_cache(maxsize=32)
-def _reference(job: str, choices: tuple[str, ...], user_conf: str) -> dict[str, Any]:
-    """The job's config with only the group choices applied, as plain containers (hydra section dropped).
-
-    ``user_conf`` (the user's config folder) is part of the cache key only."""
+def _reference(job: str, choices: tuple[str, ...], user_conf: str) -> DictConfig:
+    """The job's config with only these group choices applied (hydra section dropped), each plugin
+    section typed like its defaults. ``user_conf`` (the user's config folder) is part of the cache key only."""
     from hydra.errors import HydraException
 
     try:
         cfg = compose(job, list(choices))
     except HydraException as exc:
         raise TouchlabError(f"the {job} config does not compose with {list(choices)}: {exc}") from None
-    container = OmegaConf.to_container(cfg, resolve=False)
-    container.pop("hydra", None)
-    return container
+    with open_dict(cfg):
+        del cfg["hydra"]
+        for key in plugin_sections(job):
+            if isinstance(cfg.get(key), DictConfig):
+                cfg[key] = _typed_like_defaults(cfg[key])
+    return cfg
 
 
-def _lookup(tree: dict[str, Any], dotted: str) -> tuple[bool, Any]:
-    node: Any = tree
-    for part in dotted.split("."):
-        if not isinstance(node, dict) or part not in node:
-            return False, None
+def _typed_like_defaults(section: DictConfig) -> DictConfig:
+    """A plugin's section whose keys take only values of their default's type (null, ${...} and ??? keys: any)."""
+    raw = OmegaConf.to_container(section, resolve=False)
+    kinds = {bool: bool, int: int, float: float, str: str, list: List[Any], dict: Dict[str, Any]}
+
+    def kind(value: Any) -> Any:
+        interpolated = isinstance(value, str) and ("${" in value or value == "???")
+        return Any if value is None or interpolated else kinds.get(type(value), Any)
+
+    if not all(isinstance(k, str) and k.isidentifier() and not keyword.iskeyword(k) for k in raw):
+        return section
+    schema = dataclasses.make_dataclass("PluginSection", [(k, kind(v), dataclasses.field(default=MISSING)) for k, v in raw.items()])
+    typed = OmegaConf.merge(OmegaConf.structured(schema), raw)
+    OmegaConf.set_struct(typed, True)
+    return typed
+
+
+def set_value(job: str, cfg: DictConfig, key: str, value: Any, *, add: bool = False) -> None:
+    """Set ``key`` (``+key`` when ``add``) on a composed ``cfg`` as Hydra would, or raise the clear
+    error: a key the config does not have (with the closest names), or a value of the wrong type."""
+    found = _exists(cfg, key)
+    if not found and not add:
+        raise TouchlabError(f"{key}: not a key of the {job} config ({_suggest(key, cfg)})")
+    if not found and "." not in key:
+        raise TouchlabError(f"+{key}: the {job} config has no key {key!r} and no job step would read it "
+                            f"({_suggest(key, cfg)})")
+    try:
+        if found:  # a mapping merges into a mapping, as in Hydra; anything else replaces the value
+            current = OmegaConf.select(cfg, key, throw_on_missing=False, throw_on_resolution_failure=False)
+            OmegaConf.update(cfg, key, value, merge=isinstance(current, DictConfig))
+        else:  # a new key inside a plugin's section: its constructor accepts or names it
+            with open_dict(cfg):
+                OmegaConf.update(cfg, key, value, merge=True, force_add=True)
+    except (ValidationError, ConfigTypeError):
+        parent, _, leaf = key.rpartition(".")
+        node = OmegaConf.select(cfg, parent) if parent else cfg
+        default = OmegaConf.to_container(node, resolve=False)[leaf]
+        raise TouchlabError(f"{key}={_yaml(value)}: must be {_describe(_hint(OmegaConf.get_type(node), leaf))} "
+                            f"(the {job} default is {_yaml(default)})") from None
+
+
+def _exists(cfg: DictConfig, dotted: str) -> bool:
+    """Whether the dotted key is in ``cfg`` (a ``???`` key too)."""
+    *parents, leaf = dotted.split(".")
+    node: Any = cfg
+    for part in parents:
+        if not isinstance(node, DictConfig) or part not in node.keys() or OmegaConf.is_missing(node, part):
+            return False
         node = node[part]
-    return True, node
+    return isinstance(node, DictConfig) and leaf in node.keys()
 
 
-def _suggest(key: str, reference: dict[str, Any]) -> str:
+def _hint(schema: Any, key: str) -> Any:
+    """The declared type of the dataclass ``schema``'s field ``key``, else Any."""
+    return typing.get_type_hints(schema).get(key, Any) if dataclasses.is_dataclass(schema) else Any
+
+
+def _describe(hint: Any) -> str:
+    """A type as the error says what the value must be."""
+    args = [a for a in typing.get_args(hint) if a is not type(None)]
+    if typing.get_origin(hint) is typing.Union and len(args) == 1:
+        return f"{_describe(args[0])} or null"
+    origin = typing.get_origin(hint) or hint
+    words = {bool: "true or false", int: "an integer", float: "a number", str: "a string",
+             list: "a list, e.g. [1, 2]", dict: "a mapping, e.g. {a: 1}"}
+    return words.get(origin, "a mapping" if dataclasses.is_dataclass(origin) else "another value")
+
+
+def _suggest(key: str, cfg: DictConfig) -> str:
     """'did you mean …' from the keys at the same level, or the list of them."""
     parent, _, leaf = key.rpartition(".")
-    found, node = _lookup(reference, parent) if parent else (True, reference)
-    keys = sorted(node) if found and isinstance(node, dict) else sorted(reference)
+    found = not parent or _exists(cfg, parent)
+    node = OmegaConf.select(cfg, parent) if parent and found else cfg
+    keys = sorted(str(k) for k in node.keys()) if isinstance(node, DictConfig) else sorted(cfg.keys())
     close = difflib.get_close_matches(leaf, keys, n=3, cutoff=0.6)
     prefix = f"{parent}." if parent and found else ""
     if close:
         return "did you mean " + " or ".join(f"{prefix}{c}" for c in close) + "?"
     return f"its keys{' under ' + parent if prefix else ''} are: {', '.join(keys)}"
-
-
-def _check_type(job: str, key: str, value: Any, default: Any) -> None:
-    """``value`` must have the type of ``default`` (ints pass for floats; null and ${...} always pass)."""
-    if value is None or default is None or (isinstance(value, str) and "${" in value):
-        return
-    if isinstance(default, str) and (default.startswith("${") or default == "???"):
-        return  # an interpolation or a mandatory key: no type to compare with
-    if isinstance(default, bool):
-        ok, wanted = isinstance(value, bool), "true or false"
-    elif isinstance(default, int):
-        ok = not isinstance(value, bool) and (isinstance(value, int) or (isinstance(value, float) and value.is_integer()))
-        wanted = "an integer"
-    elif isinstance(default, float):
-        ok, wanted = isinstance(value, (int, float)) and not isinstance(value, bool), "a number"
-    elif isinstance(default, str):
-        ok, wanted = isinstance(value, (str, int, float)) and not isinstance(value, bool), "a string"
-    elif isinstance(default, list):
-        ok, wanted = isinstance(value, list), "a list, e.g. [1, 2]"
-    elif isinstance(default, dict):
-        ok, wanted = isinstance(value, dict), "a mapping, e.g. {a: 1}"
-    else:
-        return
-    if not ok:
-        raise TouchlabError(f"{key}={_yaml(value)}: must be {wanted} (the {job} default is {_yaml(default)})")
 
 
 def _yaml(value: Any) -> str:

@@ -33,7 +33,7 @@ from touchlab.follow import (
 from touchlab.policy.base import Action
 from touchlab.pose import Pose, wrap_angle
 from touchlab.rig import build_rig
-from touchlab.validate import check_number, check_optional
+from touchlab.schema import check_config
 
 MM = 1e-3
 RESET_OPTIONS = ("r_init_mm",)
@@ -47,21 +47,6 @@ def env_config(overrides: Sequence[str] = ()) -> DictConfig:
     with open_dict(cfg):
         del cfg["hydra"]
     return cfg
-
-
-def validate(cfg: DictConfig) -> None:
-    """Every numeric key of the environment in its allowed range, before the rig is built."""
-    max_offset = check_number("max_offset_mm", cfg.max_offset_mm, 0, open_lo=True)
-    check_number("step_mm", cfg.step_mm, 0, open_lo=True)
-    check_number("max_dr_mm", cfg.max_dr_mm, 0, open_lo=True)
-    check_number("max_dtheta_deg", cfg.max_dtheta_deg, 0, 180, open_lo=True)
-    jitter = check_number("r_init_jitter_mm", cfg.r_init_jitter_mm, 0)
-    check_number("r_init_mm", cfg.r_init_mm, -max_offset + jitter, max_offset - jitter, open_lo=True, open_hi=True)
-    check_number("depth_offset_mm", cfg.depth_offset_mm, -10, 10)
-    check_optional("max_steps", cfg.max_steps, 1, integer=True)
-    check_number("end_tolerance_mm", cfg.end_tolerance_mm, 0, open_lo=True)
-    for key in ("progress", "offset", "lost", "completed"):
-        check_number(f"reward.{key}", cfg.reward[key], 0)
 
 
 def plan_in_sensor_frame(pose: Pose, action: Action) -> Pose:
@@ -113,7 +98,7 @@ class EdgeFollowEnv(gym.Env):
         if motion is not None and not any(o.split("=")[0].lstrip("+") == "motion" for o in overrides):
             overrides.insert(0, f"motion={motion}")
         self.cfg = env_config(overrides)
-        validate(self.cfg)
+        check_config("env", self.cfg)
         self.observe_pose, self.render_mode = bool(observe_pose), render_mode
         self.rig = build_rig(self.cfg)
         self.contour = self.rig.object.contour

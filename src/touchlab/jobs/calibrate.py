@@ -31,52 +31,12 @@ from touchlab.files import atomic_open, atomic_write_text
 from touchlab.motion import Tap
 from touchlab.plugins import build
 from touchlab.rig import build_rig
+from touchlab.schema import check_config
 from touchlab.sensor.base import SensorBackend
 from touchlab.tracking import log_figure, run_dir, tracked_run
-from touchlab.validate import check_number, check_range
 
 CALIBRATION_NOTE = "# calibration:"
 KINDS = ("tap", "lift", "slide", "frame", "hysteresis")  # Contact.kind: presses, lifts, slides, tap frames, up − down
-CONTACT_RANGES = {"r_mm": (-15, 15), "theta_deg": (-90, 90), "depth_mm": (0.1, 5)}  # allowed per contact
-
-
-def validate(cfg: DictConfig) -> None:
-    """The contact set, the fitted keys and their bounds, before any simulation."""
-    for key in ("r_mm", "theta_deg", "depth_mm"):
-        values = cfg.taps[key]
-        if isinstance(values, str) or not hasattr(values, "__len__") or not values:
-            raise TouchlabError(f"taps.{key}={values!r}: must be a non-empty list of numbers")
-        for v in values:
-            check_number(f"taps.{key}", v, *CONTACT_RANGES[key])
-    for v in cfg.taps.get("lift_mm") or []:
-        check_number("taps.lift_mm", v, 0, 5)
-    for key in ("r_mm", "theta_deg"):
-        for v in cfg.tap_frames[key] or []:
-            check_number(f"tap_frames.{key}", v, *CONTACT_RANGES[key])
-    check_number("tap_frames.frames_kept", cfg.tap_frames.frames_kept, 1, 100, integer=True)
-    for v in cfg.slides.directions_deg:
-        check_number("slides.directions_deg", v, -360, 360)
-    check_number("slides.r_mm", cfg.slides.r_mm, -15, 15)
-    check_number("slides.depth_mm", cfg.slides.depth_mm, 0.1, 5)
-    check_number("slides.distance_mm", cfg.slides.distance_mm, 0, 50, open_lo=True)
-    check_number("slides.frames", cfg.slides.frames, 1, 200, integer=True)
-    check_number("max_evaluations", cfg.max_evaluations, 1, integer=True)
-    for kind in KINDS:
-        check_number(f"weights.{kind}", cfg.weights[kind], 0)
-    check_number("hold_frames", cfg.hold_frames, 0, 100, integer=True)
-    check_number("quiver_contacts", cfg.quiver_contacts, 0, integer=True)
-    check_number("contour_angle_deg", cfg.contour_angle_deg, -360, 360)
-    if not cfg.fit:
-        raise TouchlabError("fit=[]: name at least one sensor key to fit, e.g. fit=[membrane_sigma_mm]")
-    for key in cfg.fit:
-        if key not in cfg.sensor:
-            raise TouchlabError(f"fit lists {key!r}, which is not a key of sensor={cfg.sensor.name}; "
-                                f"its keys: {', '.join(k for k in cfg.sensor if not k.startswith('_'))}")
-        if key not in cfg.bounds:
-            raise TouchlabError(f"fit lists {key!r} but bounds.{key} is missing: add bounds.{key}=[min,max]")
-        lo, hi = check_range(f"bounds.{key}", cfg.bounds[key])
-        if not lo < hi:
-            raise TouchlabError(f"bounds.{key}=[{lo:g}, {hi:g}]: the minimum must be below the maximum")
 
 
 def contacts_from(cfg: DictConfig, tap: Tap) -> list[Contact]:
@@ -103,7 +63,7 @@ def _require_pins(sensor: SensorBackend, role: str, name: str) -> None:
 
 
 def run(cfg: DictConfig) -> dict[str, float]:
-    validate(cfg)
+    check_config("calibrate", cfg)
     out = run_dir()
     out.mkdir(parents=True, exist_ok=True)
     tap = build(cfg.motion, Tap, kind="motion")

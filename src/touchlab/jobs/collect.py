@@ -28,6 +28,7 @@ from touchlab.motion import Tap, peak_frames, peak_window
 from touchlab.plugins import build
 from touchlab.pose import Pose
 from touchlab.rig import Rig, build_rig
+from touchlab.schema import check_config
 from touchlab.sensor.preprocess import Preprocess
 from touchlab.task import task_of
 from touchlab.tracking import run_dir, tracked_run
@@ -229,17 +230,6 @@ def dataset_path(cfg: DictConfig) -> Path:
     return Path(str(cfg.datasets_dir)) / f"{cfg.dataset}.h5"
 
 
-def validate(cfg: DictConfig) -> None:
-    """Every numeric key of the job in its allowed range, before the rig is built or a file touched."""
-    check_number("taps", cfg.taps, 1, integer=True)
-    kept_frames(cfg)
-    check_number("contour_angle_deg", cfg.contour_angle_deg, -360, 360)
-    check_number("preview_taps", cfg.preview_taps, 0, integer=True)
-    check_number("seed", cfg.seed, 0, integer=True)
-    randomization_ranges(cfg)
-    preprocessing(cfg)
-
-
 def check_reachable(cfg: DictConfig, rig: Rig) -> None:
     """Refuse, before any tap, ranges whose deepest or most tilted tap the robot or sensor cannot make."""
     ranges, shear = collection_ranges(cfg), shear_ranges(cfg)
@@ -263,7 +253,8 @@ def check_reachable(cfg: DictConfig, rig: Rig) -> None:
 
 
 def run(cfg: DictConfig) -> Path:
-    validate(cfg)
+    check_config("collect", cfg)
+    kept_frames(cfg), randomization_ranges(cfg), preprocessing(cfg)  # each parsed once: a bad value stops here
     path = dataset_path(cfg)
     if path.exists() and cfg.overwrite:
         path.unlink()

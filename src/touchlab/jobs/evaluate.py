@@ -18,9 +18,9 @@ from touchlab.files import atomic_open
 from touchlab.model.base import EdgePoseModel
 from touchlab.model.ensemble import EnsembleModel, combine_members, member_predictions
 from touchlab.model.store import load_model
+from touchlab.schema import check_config
 from touchlab.task import Task, task_of
 from touchlab.tracking import log_figure, run_dir, tracked_run
-from touchlab.validate import check_number
 
 
 @dataclass(frozen=True)
@@ -109,13 +109,6 @@ def check_task(model: EdgePoseModel, task: Task) -> None:
                             f"evaluate it with task={model.task.name}")
 
 
-def validate(cfg: DictConfig) -> None:
-    """The job's numeric keys in range, before the model and the dataset are loaded."""
-    check_number("central_band_mm", cfg.central_band_mm, 0, open_lo=True)
-    check_number("moving_average_points", cfg.moving_average_points, 1, integer=True)
-    check_number("batch_size", cfg.batch_size, 1, integer=True)
-
-
 def test_path(cfg: DictConfig) -> Path:
     if cfg.get("path"):
         return Path(str(cfg.path)).expanduser().resolve()
@@ -159,7 +152,7 @@ def evaluate(model: EdgePoseModel, path: Path, cfg: DictConfig, out: Path) -> di
 
 
 def run(cfg: DictConfig) -> dict[str, float]:
-    validate(cfg)
+    check_config("evaluate", cfg)
     model = load_model(cfg.model_path)
     path = test_path(cfg)
     kind = f"ensemble{len(model.members)}" if isinstance(model, EnsembleModel) else type(model).__name__

@@ -34,32 +34,12 @@ from touchlab.follow import (
 from touchlab.motion import Slide, Tap
 from touchlab.plugins import build, build_kind
 from touchlab.rig import build_rig
+from touchlab.schema import check_config
 from touchlab.tracking import log_figure, run_dir, run_name_for, tracked_run
-from touchlab.validate import check_number, check_optional
 
 MM = 1e-3
-PERCEPTIONS = ("model", "oracle")
 STEP_COLUMNS = ("step", "x_mm", "y_mm", "z_mm", "yaw_deg", "true_r_mm", "true_theta_deg", "pred_r_mm",
                 "pred_theta_deg", "dr_mm", "dtheta_deg", "de_mm", "progress_mm", "sense_ms", "think_ms")
-
-
-def validate(cfg: DictConfig) -> None:
-    """Every numeric key of the job in its allowed range, before the rig is built."""
-    if cfg.perception not in PERCEPTIONS:
-        raise TouchlabError(f"perception={cfg.perception!r}: must be one of {', '.join(PERCEPTIONS)}")
-    max_offset = check_number("max_offset_mm", cfg.max_offset_mm, 0, open_lo=True)
-    check_optional("max_steps", cfg.max_steps, 1, integer=True)
-    check_number("r_init_mm", cfg.r_init_mm, -max_offset, max_offset, open_lo=True, open_hi=True)  # ± max_offset_mm
-    check_number("depth_offset_mm", cfg.depth_offset_mm, -10, 10)
-    check_number("frames_kept", cfg.frames_kept, 1, integer=True)
-    check_number("slide_frames_used", cfg.slide_frames_used, 1, integer=True)
-    check_number("end_tolerance_mm", cfg.end_tolerance_mm, 0, open_lo=True)
-    check_number("video_fps", cfg.video_fps, 0, open_lo=True)
-    check_number("arrow_every", cfg.arrow_every, 1, integer=True)
-    check_optional("threads", cfg.threads, 1, integer=True)
-    check_number("seed", cfg.seed, 0, integer=True)
-    if "step_mm" in cfg.policy:
-        check_number("policy.step_mm", cfg.policy.step_mm, 0, open_lo=True)
 
 
 def model_location(cfg: DictConfig) -> str | list[str]:
@@ -103,7 +83,7 @@ def run_label(cfg: DictConfig) -> str:
 
 
 def run(cfg: DictConfig) -> dict[str, float]:
-    validate(cfg)
+    check_config("follow", cfg)
     label = run_label(cfg)
     out = run_dir()
     out.mkdir(parents=True, exist_ok=True)

@@ -5,30 +5,9 @@ from pathlib import Path
 
 from omegaconf import DictConfig, OmegaConf
 
-from touchlab.errors import TouchlabError
-from touchlab.importers.bristol import PREPROCESS_KEYS, ImportSummary, import_bristol
+from touchlab.importers.bristol import ImportSummary, import_bristol
+from touchlab.schema import check_config
 from touchlab.tracking import tracked_run
-from touchlab.validate import check_number
-
-
-def validate(cfg: DictConfig) -> None:
-    """Names, image size and preprocessing keys checked before any file is read."""
-    for key in ("dataset", "image_column"):
-        if not isinstance(cfg[key], str) or not cfg[key].strip():
-            raise TouchlabError(f"{key}={cfg[key]!r}: must be a non-empty name")
-    if "/" in cfg.dataset:
-        raise TouchlabError(f"dataset={cfg.dataset!r}: a dataset name, not a path (it is written to datasets_dir)")
-    if cfg.image_dir is not None and (not isinstance(cfg.image_dir, str) or not cfg.image_dir.strip()):
-        raise TouchlabError(f"image_dir={cfg.image_dir!r}: must be null (find images/ or processed_images/) "
-                            "or the name of the image folder")
-    size = cfg.image_size
-    if not hasattr(size, "__len__") or isinstance(size, str) or len(size) != 2:
-        raise TouchlabError(f"image_size={size!r}: must be [height, width] in pixels")
-    for axis, value in zip(("height", "width"), size):
-        check_number(f"image_size {axis}", value, 8, 4096, integer=True)
-    unknown = sorted(set(cfg.preprocess or {}) - set(PREPROCESS_KEYS))
-    if unknown:
-        raise TouchlabError(f"preprocess.{unknown[0]}: not a preprocessing key; use {', '.join(PREPROCESS_KEYS)}")
 
 
 def task_columns(cfg: DictConfig) -> tuple[list[str], str]:
@@ -41,7 +20,7 @@ def task_columns(cfg: DictConfig) -> tuple[list[str], str]:
 
 
 def run(cfg: DictConfig) -> Path:
-    validate(cfg)
+    check_config("import", cfg)
     out = Path(str(cfg.datasets_dir)) / f"{cfg.dataset}.h5"
     required, required_by = task_columns(cfg)
     preprocess = OmegaConf.to_container(cfg.preprocess, resolve=True) if cfg.preprocess else {}

@@ -7,25 +7,13 @@ from omegaconf import DictConfig
 
 from touchlab.report import (comparison, figure_grid, find_runs, policies_of, table1, table1_by_policy, to_rows,
                              write_tables)
-from touchlab.errors import TouchlabError
 from touchlab.files import atomic_write_text
+from touchlab.schema import check_config
 from touchlab.tracking import configure
 
 
-def validate(cfg: DictConfig) -> None:
-    """Lists of names where lists are expected, a non-empty output folder."""
-    for key in ("experiments", "group_by", "metrics"):
-        value = cfg[key]
-        if isinstance(value, str) or not hasattr(value, "__len__") or not all(isinstance(v, str) for v in value):
-            raise TouchlabError(f"{key}={value!r}: must be a list of names, e.g. {key}=[a,b]")
-    if not cfg.experiments:
-        raise TouchlabError("experiments=[]: name at least one MLflow experiment, e.g. experiments=[follow]")
-    if not str(cfg.out or "").strip():
-        raise TouchlabError("out is empty: give the folder for the tables, e.g. out=outputs/reports/mine")
-
-
 def run(cfg: DictConfig) -> Path:
-    validate(cfg)
+    check_config("report", cfg)
     uri = configure(cfg)
     runs = find_runs(list(cfg.experiments), cfg.get("parent_run"), cfg.get("job"), cfg.get("filter"))
     rows = to_rows(runs, list(cfg.group_by))

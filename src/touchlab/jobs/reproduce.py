@@ -19,42 +19,11 @@ from omegaconf import DictConfig, OmegaConf
 
 from touchlab.config import conf_dirs
 from touchlab.dataset_union import union
-from touchlab.errors import TouchlabError
 from touchlab.files import atomic_write_text
 from touchlab.jobs import collect, evaluate, follow, report, train
+from touchlab.schema import check_config
 from touchlab.task import Target, Task, task_of
 from touchlab.tracking import step_dir, tracked_run
-from touchlab.validate import check_number
-
-
-def validate(cfg: DictConfig) -> None:
-    """The preset's counts, models and follow patterns, before 30 minutes of work start."""
-    from touchlab.plugins import available_options
-
-    preset = cfg.preset
-    check_number("preset.train_taps", preset.train_taps, 10, integer=True)
-    check_number("preset.test_taps", preset.test_taps, 1, integer=True)
-    options = available_options("model")
-    models = list(preset.models)
-    if not models or any(m not in options for m in models):
-        raise TouchlabError(f"preset.models={models}: must list models from: {', '.join(options)}")
-    for key in ("tap_model", "slide_model"):
-        if str(preset[key]) not in models:
-            raise TouchlabError(f"preset.{key}={preset[key]!r}: must be one of preset.models={models}")
-    tasks = available_options("task")
-    if str(cfg.task.name) not in tasks:
-        raise TouchlabError(f"task.name={cfg.task.name!r} must name its conf/task file, one of: {', '.join(tasks)}")
-    task = task_of(cfg.task)
-    if not {"r_mm", "theta_deg"} <= set(task.keys):
-        raise TouchlabError(f"reproduce follows contours, which needs r (mm) and theta (deg); {task.describe()} "
-                            "has no such targets: use task=edge_2d (the paper's), edge_3d or edge_5d")
-    policies = available_options("policy")
-    if any(str(p) not in policies for p in preset.get("policies", ["servo"])):
-        raise TouchlabError(f"preset.policies={list(preset.policies)}: must list policies from: {', '.join(policies)}")
-    check_number("preset.ensemble", preset.get("ensemble", 1), 1, integer=True)
-    if not follow_experiments(list(preset.follow)):
-        raise TouchlabError(f"preset.follow={list(preset.follow)}: matches no config in "
-                            f"{' or '.join(str(d / 'experiment') for d in conf_dirs())}")
 
 
 class Steps:
@@ -80,7 +49,7 @@ class Steps:
 
 
 def run(cfg: DictConfig) -> dict[str, dict[str, float]]:
-    validate(cfg)
+    check_config("reproduce", cfg)
     preset = cfg.preset
     datasets = Path(str(cfg.workdir)) / "datasets"
     models = list(preset.models)

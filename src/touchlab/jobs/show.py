@@ -7,29 +7,14 @@ import mujoco
 import numpy as np
 from omegaconf import DictConfig
 
-from touchlab.errors import TouchlabError
 from touchlab.files import save_figure
 from touchlab.object.base import TactileObject
-from touchlab.validate import check_number
-
-MODES = ("object", "tap")
-
-
-def validate(cfg: DictConfig) -> None:
-    """``what`` one of the modes; sizes positive; the tap pose finite."""
-    what = str(cfg.get("what", "object"))
-    if what not in MODES:
-        raise TouchlabError(f"show what={what!r} is unknown; choose one of: {', '.join(MODES)}")
-    check_number("normals_every_mm", cfg.normals_every_mm, 0, open_lo=True)
-    check_number("render_size_px", cfg.render_size_px, 16, 4096, integer=True)
-    check_number("tap.r_mm", cfg.tap.r_mm, -20, 20)
-    check_number("tap.theta_deg", cfg.tap.theta_deg, -180, 180)
-    check_number("tap.contour_angle_deg", cfg.tap.contour_angle_deg, -360, 360)
+from touchlab.schema import check_config
 
 
 def run(cfg: DictConfig) -> Path:
     """Dispatch on ``cfg.what``; returns the path of the picture written."""
-    validate(cfg)
+    check_config("show", cfg)
     modes = {"object": show_object, "tap": _show_tap}
     path = modes[str(cfg.get("what", "object"))](cfg)
     print(f"touchlab show: wrote {path}")

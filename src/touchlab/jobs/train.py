@@ -30,10 +30,10 @@ from touchlab.model.base import EdgePoseModel
 from touchlab.model.cnn import TorchEdgePoseModel
 from touchlab.model.store import save_model
 from touchlab.plugins import build_kind
+from touchlab.schema import check_config
 from touchlab.task import Task, task_of
 from touchlab.tracking import run_dir, tracked_run
 from touchlab.training import EdgePoseRegressor, make_loader, make_trainer, split_taps, subset_taps
-from touchlab.validate import check_number, check_optional
 
 
 class _RunLogger(MLFlowLogger):
@@ -182,23 +182,8 @@ def fit_torch(model: TorchEdgePoseModel, data: TactileDataset, train_taps: np.nd
 DETERMINISTIC_THREADS = 1  # deterministic=true with threads=null: one intra-op thread, whatever the machine's load
 
 
-def validate(cfg: DictConfig) -> None:
-    """Every numeric key of the job in its allowed range, before the dataset is opened."""
-    check_number("val_fraction", cfg.val_fraction, 0, 1, open_lo=True, open_hi=True)
-    check_number("max_epochs", cfg.max_epochs, 1, integer=True)
-    check_number("patience", cfg.patience, 1, integer=True)
-    check_number("batch_size", cfg.batch_size, 1, integer=True)
-    check_number("lr", cfg.lr, 0, open_lo=True)
-    check_number("decay", cfg.decay, 0)
-    check_optional("shift_augmentation", cfg.shift_augmentation, 0, 0.5, open_hi=True)
-    check_optional("ema_decay", cfg.get("ema_decay"), 0, 1, open_lo=True, open_hi=True)
-    check_optional("threads", cfg.threads, 1, integer=True)
-    check_number("seed", cfg.seed, 0, integer=True)
-    check_number("train_fraction", cfg.get("train_fraction", 1.0), 0, 1, open_lo=True)
-
-
 def run(cfg: DictConfig) -> Path:
-    validate(cfg)
+    check_config("train", cfg)
     threads = cfg.get("threads") or (DETERMINISTIC_THREADS if cfg.get("deterministic") else None)
     if threads:
         torch.set_num_threads(int(threads))

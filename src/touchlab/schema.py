@@ -1,0 +1,536 @@
+"""One typed schema per job: dataclasses in Hydra's ConfigStore, and the one checker of their ranges.
+
+Each job's YAML lists its schema first in its defaults (``- schema_train``), so Hydra composes the
+job's config onto typed nodes: a key the job does not have, or a value of the wrong type, fails at
+composition. Ranges, choices and rules OmegaConf cannot express sit in each field's metadata
+(:func:`number`, :func:`integer`, :func:`one_of`, :func:`rule`) and :func:`check_config` checks them
+all, before any work. Plugin sections (``model``, ``sensor``, ``robot``, …) are open here: their keys
+are their plugin's, checked by its class.
+
+A new key: add a field to its job's dataclass below (with a range if it is a number), then to the YAML.
+"""
+from __future__ import annotations
+
+import dataclasses
+import typing
+from dataclasses import dataclass, field
+from typing import Any, Callable, Dict, List, Optional
+
+from hydra.core.config_store import ConfigStore
+from omegaconf import MISSING, DictConfig, ListConfig, OmegaConf
+from omegaconf.errors import InterpolationResolutionError
+
+from touchlab.errors import TouchlabError
+from touchlab.validate import check_number, check_range
+
+# A mapping that may be null is typed Any: OmegaConf 2.3 cannot merge a mapping into a null Optional[Dict].
+Rule = Callable[[str, Any, DictConfig], None]  # (dotted key, value, the whole config): raises TouchlabError
+PERCEPTIONS = ("model", "oracle")  # follow: a model's predictions, or the exact contour's (no CNN)
+SHOW_MODES = ("object", "tap")
+IMPORT_PREPROCESS_KEYS = ("bbox", "thresh", "circle_mask_radius")
+
+
+@dataclass(frozen=True)
+class Range:
+    """Allowed numbers: ``[lo, hi]`` (either end open or absent); a bound may name another key
+    (``"max_offset_mm"``, ``"-max_offset_mm"``). A list value has each item checked; null passes
+    where the field is Optional."""
+
+    lo: float | str | None = None
+    hi: float | str | None = None
+    integer: bool = False
+    open_lo: bool = False
+    open_hi: bool = False
+
+    def __call__(self, key: str, value: Any, cfg: DictConfig) -> None:
+        if value is None:
+            return
+        lo, hi = _bound(self.lo, cfg), _bound(self.hi, cfg)
+        items = value if isinstance(value, (list, tuple, ListConfig)) else [value]
+        for item in items:
+            check_number(key, item, lo, hi, integer=self.integer, open_lo=self.open_lo, open_hi=self.open_hi)
+
+
+def _bound(bound: float | str | None, cfg: DictConfig) -> float | None:
+    if not isinstance(bound, str):
+        return bound
+    sign = -1.0 if bound.startswith("-") else 1.0
+    return sign * float(OmegaConf.select(cfg, bound.lstrip("-")))
+
+
+def _default(default: Any) -> dict[str, Any]:
+    if isinstance(default, (list, dict)):
+        return {"default_factory": lambda: type(default)(default)}
+    return {"default": default}
+
+
+def number(default: Any, lo: float | str | None = None, hi: float | str | None = None, *,
+           open_lo: bool = False, open_hi: bool = False) -> Any:
+    """A field of finite numbers (a number or a list of them) in ``[lo, hi]``."""
+    return field(**_default(default), metadata={"check": Range(lo, hi, False, open_lo, open_hi)})
+
+
+def integer(default: Any, lo: float | None = None, hi: float | None = None) -> Any:
+    """A field of integers (an integer or a list of them) in ``[lo, hi]``."""
+    return field(**_default(default), metadata={"check": Range(lo, hi, True)})
+
+
+def one_of(default: Any, options: tuple[str, ...]) -> Any:
+    """A field whose value (or each value of a list) is one of ``options``."""
+    def check(key: str, value: Any, cfg: DictConfig) -> None:
+        for item in value if isinstance(value, ListConfig) else [value]:
+            if item not in options:
+                raise TouchlabError(f"{key}={item!r}: must be one of {', '.join(options)}")
+    return field(**_default(default), metadata={"check": check})
+
+
+def rule(default: Any, check: Rule) -> Any:
+    """A field checked by ``check(key, value, cfg)``: what depends on other keys or on the installed options."""
+    return field(**_default(default), metadata={"check": check})
+
+
+def _options_of(group: str) -> Rule:
+    """A non-empty list of options of a config group (``preset.models``: options of ``model``)."""
+    def check(key: str, value: Any, cfg: DictConfig) -> None:
+        from touchlab.plugins import available_options
+
+        options = available_options(group)
+        if not value or any(str(v) not in options for v in value):
+            raise TouchlabError(f"{key}={list(value)}: must list options of {group} from: {', '.join(options)}")
+    return check
+
+
+def _non_empty(example: str) -> Rule:
+    def check(key: str, value: Any, cfg: DictConfig) -> None:
+        if not value or (isinstance(value, str) and not value.strip()):
+            raise TouchlabError(f"{key}={_text(value)}: must not be empty, e.g. {key}={example}")
+    return check
+
+
+def _text(value: Any) -> str:
+    return repr(list(value)) if isinstance(value, ListConfig) else repr(value)
+
+
+# ------------------------------------------------------------------ shared by every job (conf/base.yaml)
+@dataclass
+class Paths:
+    outputs: str = MISSING
+
+
+@dataclass
+class Tracking:
+    uri: str = MISSING
+    experiment: str = "touchlab"
+    enabled: bool = True
+
+
+@dataclass
+class Base:
+    paths: Paths = field(default_factory=Paths)
+    tracking: Tracking = field(default_factory=Tracking)
+    seed: int = integer(0, 0)
+
+
+def plugin(check: Rule | None = None) -> Any:
+    """A plugin group's section (``model``, ``sensor``, …): open here, its keys are its class's."""
+    return field(default=None, metadata={"plugin": True, **({"check": check} if check else {})})
+
+
+def plugin_sections(job: str) -> list[str]:
+    """The job's plugin sections, whose keys the schema leaves open."""
+    return [spec.name for spec in dataclasses.fields(SCHEMAS[job]) if spec.metadata.get("plugin")]
+
+
+# ------------------------------------------------------------------ train
+@dataclass
+class Train(Base):
+    model: Any = plugin()
+    task: Any = plugin()
+    dataset: str = "train"
+    datasets_dir: str = MISSING
+    path: Optional[str] = None
+    val_fraction: float = number(0.2, 0, 1, open_lo=True, open_hi=True)
+    max_epochs: int = integer(60, 1)
+    patience: int = integer(5, 1)
+    batch_size: int = integer(32, 1)
+    lr: float = number(1e-4, 0, open_lo=True)
+    decay: float = number(1e-6, 0)
+    lr_schedule: str = "keras_decay"  # checked by touchlab.training.Trainer against its LR_SCHEDULES
+    train_fraction: float = number(1.0, 0, 1, open_lo=True)
+    init_from: Optional[str] = None
+    shift_augmentation: Optional[float] = number(None, 0, 0.5, open_hi=True)
+    ema_decay: Optional[float] = number(None, 0, 1, open_lo=True, open_hi=True)
+    accelerator: str = "auto"
+    threads: Optional[int] = integer(None, 1)
+    deterministic: bool = False
+    log_mlflow_model: bool = True
+    resume: bool = False
+    checkpoint_dir: str = MISSING
+
+
+# ------------------------------------------------------------------ collect
+def _min_max(lo: float, hi: float) -> Rule:
+    """null, or a [min, max] pair within [lo, hi] with min ≤ max."""
+    def check(key: str, value: Any, cfg: DictConfig) -> None:
+        if value is not None:
+            check_range(key, value, lo, hi)
+    return check
+
+
+@dataclass
+class Collect(Base):
+    object: Any = plugin()
+    robot: Any = plugin()
+    sensor: Any = plugin()
+    motion: Any = plugin()
+    task: Any = plugin()
+    dataset: str = "train"
+    datasets_dir: str = MISSING
+    path: Optional[str] = None
+    taps: int = integer(2000, 1)
+    frames_kept: Optional[int] = integer(None, 1)
+    keep: Optional[str] = None  # checked with the task's depths by jobs.collect.kept_frames
+    r_range_mm: Optional[List[float]] = rule(None, _min_max(-20.0, 20.0))  # jobs.collect.RANGE_OVERRIDES' limits
+    theta_range_deg: Optional[List[float]] = rule(None, _min_max(-90.0, 90.0))
+    tilt_jitter_deg: Optional[float] = number(None, 0, 10)
+    contour_angle_deg: float = number(90.0, -360, 360)
+    resume: bool = True
+    overwrite: bool = False
+    preview_taps: int = integer(8, 0)
+    preprocess: Any = None  # parsed by jobs.collect.preprocessing
+    sensor_randomization: Any = None  # parsed by jobs.collect.randomization_ranges
+
+
+# ------------------------------------------------------------------ follow
+def _policy_step(key: str, value: Any, cfg: DictConfig) -> None:
+    """A policy's ``step_mm`` (the step along the edge every follow row varies) is positive."""
+    if isinstance(value, DictConfig) and "step_mm" in value:
+        Range(0, open_lo=True)(f"{key}.step_mm", value.step_mm, cfg)
+
+
+@dataclass
+class Follow(Base):
+    object: Any = plugin()
+    robot: Any = plugin()
+    sensor: Any = plugin()
+    motion: Any = plugin()
+    policy: Any = plugin(_policy_step)
+    perception: str = one_of("model", PERCEPTIONS)
+    model_path: Optional[Any] = None  # a path, a runs:/ URI or a list of them (their mean)
+    model_path_tap: Optional[str] = None
+    model_path_slide: Optional[str] = None
+    threads: Optional[int] = integer(None, 1)
+    r_init_mm: float = number(0.0, "-max_offset_mm", "max_offset_mm", open_lo=True, open_hi=True)
+    depth_offset_mm: float = number(0.0, -10, 10)
+    frames_kept: int = integer(7, 1)
+    tap_early_stop: bool = True
+    slide_frames_used: int = integer(2, 1)
+    max_offset_mm: float = number(15.0, 0, open_lo=True)
+    max_steps: Optional[int] = integer(None, 1)
+    end_tolerance_mm: float = number(3.0, 0, open_lo=True)
+    video: bool = False
+    video_fps: float = number(10.0, 0, open_lo=True)
+    arrow_every: int = integer(4, 1)
+    label: Optional[str] = None
+    row: Any = None
+    paper: Any = None
+
+
+# ------------------------------------------------------------------ evaluate
+@dataclass
+class Evaluate(Base):
+    task: Any = plugin()
+    model_path: Any = MISSING  # a path, a runs:/ URI or a list of them (their mean)
+    dataset: str = "test"
+    datasets_dir: str = MISSING
+    path: Optional[str] = None
+    central_band_mm: float = number(MISSING, 0, open_lo=True)
+    moving_average_points: int = integer(500, 1)
+    batch_size: int = integer(512, 1)
+    label: Optional[str] = None
+
+
+# ------------------------------------------------------------------ import
+def _dataset_name(key: str, value: Any, cfg: DictConfig) -> None:
+    _non_empty("mine")(key, value, cfg)
+    if "/" in value:
+        raise TouchlabError(f"{key}={value!r}: a dataset name, not a path (it is written to datasets_dir)")
+
+
+def _image_dir(key: str, value: Any, cfg: DictConfig) -> None:
+    if value is not None and not value.strip():
+        raise TouchlabError(f"{key}={value!r}: must be null (find images/ or processed_images/) "
+                            "or the name of the image folder")
+
+
+def _pair(what: str) -> Rule:
+    def check(key: str, value: Any, cfg: DictConfig) -> None:
+        if len(value) != 2:
+            raise TouchlabError(f"{key}={_text(value)}: must be {what}")
+        Range(8, 4096, integer=True)(key, value, cfg)
+    return check
+
+
+def _import_preprocess(key: str, value: Any, cfg: DictConfig) -> None:
+    """null (the dataset's own sensor_image_params.json), false (off) or a mapping of preprocessing keys."""
+    if isinstance(value, DictConfig):
+        unknown = sorted(set(value) - set(IMPORT_PREPROCESS_KEYS))
+        if unknown:
+            raise TouchlabError(f"{key}.{unknown[0]}: not a preprocessing key; use {', '.join(IMPORT_PREPROCESS_KEYS)}")
+    elif value not in (None, False):
+        raise TouchlabError(f"{key}={value!r}: must be null, false or a mapping of {', '.join(IMPORT_PREPROCESS_KEYS)}")
+
+
+@dataclass
+class Import(Base):
+    task: Any = plugin()
+    folder: str = MISSING
+    dataset: str = rule("imported", _dataset_name)
+    datasets_dir: str = MISSING
+    image_dir: Optional[str] = rule(None, _image_dir)
+    image_column: str = rule("sensor_image", _non_empty("sensor_image"))
+    image_size: List[int] = rule([128, 128], _pair("[height, width] in pixels (8 to 4096 each)"))
+    preprocess: Any = rule(dict.fromkeys(IMPORT_PREPROCESS_KEYS), _import_preprocess)
+    object_name: str = "unknown"
+
+
+# ------------------------------------------------------------------ report
+@dataclass
+class Report(Base):
+    experiments: List[str] = rule(["follow"], _non_empty("[follow]"))
+    parent_run: Optional[str] = None
+    job: Optional[str] = "follow"
+    filter: Optional[str] = None
+    group_by: List[str] = field(default_factory=lambda: ["row.label"])
+    metrics: List[str] = field(default_factory=lambda: ["completed", "mae_r_mm", "mae_theta_deg", "steps", "distance_mm"])
+    figure_artifact: Optional[str] = "trajectory.png"
+    out: str = rule(MISSING, _non_empty("outputs/reports/mine"))
+
+
+# ------------------------------------------------------------------ show
+@dataclass
+class ShowTap:
+    r_mm: float = number(0.0, -20, 20)
+    theta_deg: float = number(0.0, -180, 180)
+    contour_angle_deg: float = number(90.0, -360, 360)
+
+
+@dataclass
+class Show(Base):
+    object: Any = plugin()
+    robot: Any = plugin()
+    sensor: Any = plugin()
+    what: str = one_of("object", SHOW_MODES)
+    normals_every_mm: float = number(6.0, 0, open_lo=True)
+    render_size_px: int = integer(480, 16, 4096)
+    tap: ShowTap = field(default_factory=ShowTap)
+
+
+# ------------------------------------------------------------------ reproduce
+def _member_of_models(key: str, value: Any, cfg: DictConfig) -> None:
+    models = [str(m) for m in cfg.preset.models]
+    if str(value) not in models:
+        raise TouchlabError(f"{key}={value!r}: must be one of preset.models={models}")
+
+
+def _follow_patterns(key: str, value: Any, cfg: DictConfig) -> None:
+    from touchlab.config import conf_dirs
+    from touchlab.jobs.reproduce import follow_experiments
+
+    if not follow_experiments(list(value)):
+        raise TouchlabError(f"{key}={list(value)}: matches no config in "
+                            f"{' or '.join(str(d / 'experiment') for d in conf_dirs())}")
+
+
+def _follows_contours(key: str, value: Any, cfg: DictConfig) -> None:
+    """reproduce's task must name its conf/task file and predict r and θ (its follows need them)."""
+    from touchlab.plugins import available_options
+    from touchlab.task import task_of
+
+    tasks = available_options("task")
+    if str(value.name) not in tasks:
+        raise TouchlabError(f"task.name={value.name!r} must name its conf/task file, one of: {', '.join(tasks)}")
+    task = task_of(value)
+    if not {"r_mm", "theta_deg"} <= set(task.keys):
+        raise TouchlabError(f"reproduce follows contours, which needs r (mm) and theta (deg); {task.describe()} "
+                            "has no such targets: use task=edge_2d (the paper's), edge_3d or edge_5d")
+
+
+@dataclass
+class Preset:
+    name: str = MISSING
+    train_taps: int = integer(MISSING, 10)
+    test_taps: int = integer(MISSING, 1)
+    models: List[str] = rule(MISSING, _options_of("model"))
+    train: Dict[str, Any] = field(default_factory=dict)  # overrides of every `touchlab train` step
+    tap_model: str = rule(MISSING, _member_of_models)
+    slide_model: str = rule(MISSING, _member_of_models)
+    follow: List[str] = rule(MISSING, _follow_patterns)
+    policies: List[str] = rule(["servo"], _options_of("policy"))
+    ensemble: int = integer(1, 1)
+    range_taps: Optional[int] = integer(None, 1)  # null: train_taps
+    range_collections: List[str] = field(default_factory=list)
+
+
+@dataclass
+class Reproduce(Base):
+    preset: Preset = field(default_factory=Preset)
+    task: Any = plugin(_follows_contours)
+    workdir: str = MISSING
+    overrides: List[str] = field(default_factory=list)
+
+
+# ------------------------------------------------------------------ calibrate
+CONTACT_RANGES = {"r_mm": (-15, 15), "theta_deg": (-90, 90), "depth_mm": (0.1, 5)}  # allowed per contact
+
+
+def _fitted_keys(key: str, value: Any, cfg: DictConfig) -> None:
+    """Every fitted key is a key of the sensor and has its [min, max] bounds, min < max."""
+    if not value:
+        raise TouchlabError(f"{key}=[]: name at least one sensor key to fit, e.g. {key}=[membrane_sigma_mm]")
+    for name in value:
+        if name not in cfg.sensor:
+            raise TouchlabError(f"{key} lists {name!r}, which is not a key of sensor={cfg.sensor.name}; "
+                                f"its keys: {', '.join(k for k in cfg.sensor if not k.startswith('_'))}")
+        if name not in cfg.bounds:
+            raise TouchlabError(f"{key} lists {name!r} but bounds.{name} is missing: add bounds.{name}=[min,max]")
+        lo, hi = check_range(f"bounds.{name}", cfg.bounds[name])
+        if not lo < hi:
+            raise TouchlabError(f"bounds.{name}=[{lo:g}, {hi:g}]: the minimum must be below the maximum")
+
+
+def _contacts(lo: float, hi: float) -> Rule:
+    def check(key: str, value: Any, cfg: DictConfig) -> None:
+        _non_empty("[0.0]")(key, value, cfg)
+        Range(lo, hi)(key, value, cfg)
+    return check
+
+
+@dataclass
+class CalibrateTaps:
+    r_mm: List[float] = rule([-6.0, -3.0, 0.0, 3.0, 6.0, 9.0], _contacts(*CONTACT_RANGES["r_mm"]))
+    theta_deg: List[float] = rule([-30.0, 0.0, 30.0], _contacts(*CONTACT_RANGES["theta_deg"]))
+    depth_mm: List[float] = rule([1.5, 3.5], _contacts(*CONTACT_RANGES["depth_mm"]))
+    lift_mm: List[float] = number([], 0, 5)
+
+
+@dataclass
+class CalibrateSlides:
+    directions_deg: List[float] = number([0.0, 90.0, 180.0, 270.0], -360, 360)
+    r_mm: float = number(0.0, -15, 15)
+    depth_mm: float = number(1.5, 0.1, 5)
+    distance_mm: float = number(6.0, 0, 50, open_lo=True)
+    frames: int = integer(10, 1, 200)
+
+
+@dataclass
+class CalibrateTapFrames:
+    r_mm: List[float] = number([-4.5, -3.0, -1.5, 0.0, 1.5, 3.0, 4.5], *CONTACT_RANGES["r_mm"])
+    theta_deg: List[float] = number([0.0, 30.0], *CONTACT_RANGES["theta_deg"])
+    frames_kept: int = integer(7, 1, 100)
+    hysteresis: bool = False
+
+
+@dataclass
+class CalibrateWeights:  # how much each contact kind counts in the fit (0: reported, not fitted)
+    tap: float = number(0.0, 0)
+    lift: float = number(1.0, 0)
+    slide: float = number(1.0, 0)
+    frame: float = number(1.0, 0)
+    hysteresis: float = number(1.0, 0)
+
+
+@dataclass
+class Calibrate(Base):
+    object: Any = plugin()
+    robot: Any = plugin()
+    sensor: Any = plugin()
+    reference: Any = plugin()
+    motion: Any = plugin()
+    contour_angle_deg: float = number(90.0, -360, 360)
+    hold_frames: int = integer(2, 0, 100)
+    taps: CalibrateTaps = field(default_factory=CalibrateTaps)
+    slides: CalibrateSlides = field(default_factory=CalibrateSlides)
+    tap_frames: CalibrateTapFrames = field(default_factory=CalibrateTapFrames)
+    fit: List[str] = rule(MISSING, _fitted_keys)
+    weights: CalibrateWeights = field(default_factory=CalibrateWeights)
+    bounds: Dict[str, List[float]] = field(default_factory=dict)
+    max_evaluations: int = integer(500, 1)
+    match_dot_size: bool = False
+    install: bool = True
+    install_dir: Optional[str] = None
+    quiver_contacts: int = integer(8, 0)
+
+
+# ------------------------------------------------------------------ env (touchlab/EdgeFollow-v0, conf/env.yaml)
+def _env_start(key: str, value: Any, cfg: DictConfig) -> None:
+    """An episode starts within ±(max_offset_mm − r_init_jitter_mm) of the edge, jitter included."""
+    margin = float(cfg.max_offset_mm) - float(cfg.r_init_jitter_mm)
+    check_number(key, value, -margin, margin, open_lo=True, open_hi=True)
+
+
+@dataclass
+class EnvRewards:
+    progress: float = number(1.0, 0)
+    offset: float = number(1.0, 0)
+    lost: float = number(10.0, 0)
+    completed: float = number(10.0, 0)
+
+
+@dataclass
+class Env(Base):
+    object: Any = plugin()
+    robot: Any = plugin()
+    sensor: Any = plugin()
+    motion: Any = plugin()
+    step_mm: float = number(3.0, 0, open_lo=True)
+    max_dr_mm: float = number(5.0, 0, open_lo=True)
+    max_dtheta_deg: float = number(30.0, 0, 180, open_lo=True)
+    r_init_jitter_mm: float = number(0.0, 0)
+    r_init_mm: float = rule(0.0, _env_start)
+    random_start: bool = False
+    depth_offset_mm: float = number(0.0, -10, 10)
+    max_offset_mm: float = number(15.0, 0, open_lo=True)
+    max_steps: Optional[int] = integer(None, 1)
+    end_tolerance_mm: float = number(3.0, 0, open_lo=True)
+    reward: EnvRewards = field(default_factory=EnvRewards)
+
+
+SCHEMAS: dict[str, type] = {"train": Train, "collect": Collect, "follow": Follow, "evaluate": Evaluate,
+                            "import": Import, "report": Report, "show": Show, "reproduce": Reproduce,
+                            "calibrate": Calibrate, "env": Env}
+
+for _job, _schema in SCHEMAS.items():
+    ConfigStore.instance().store(name=f"schema_{_job}", node=_schema, provider="touchlab")
+
+
+def check_config(job: str, cfg: DictConfig, *, resolvable_only: bool = False) -> None:
+    """Every ranged, choice and rule field of ``job``'s schema on the composed ``cfg``: one TouchlabError.
+
+    ``resolvable_only``: skip a key whose ``${...}`` needs what only a running job has (``${hydra:...}``)."""
+    _check_fields(SCHEMAS[job], cfg, cfg, "", resolvable_only)
+
+
+def _check_fields(schema: type, node: DictConfig, cfg: DictConfig, prefix: str, resolvable_only: bool) -> None:
+    for spec in dataclasses.fields(schema):
+        if spec.name not in node:
+            continue  # missing (???): cli.check_required names it
+        key = prefix + spec.name
+        try:
+            value = node[spec.name]
+        except InterpolationResolutionError:
+            if resolvable_only:
+                continue
+            raise
+        check = spec.metadata.get("check")
+        if check is not None:
+            check(key, value, cfg)
+        nested = _dataclass_of(spec, schema)
+        if nested is not None and isinstance(value, DictConfig):
+            _check_fields(nested, value, cfg, f"{key}.", resolvable_only)
+
+
+def _dataclass_of(spec: dataclasses.Field, schema: type) -> type | None:
+    """The dataclass a field holds (its type, or the X of ``Optional[X]``), else None."""
+    hint = typing.get_type_hints(schema)[spec.name]
+    return next((t for t in (hint, *typing.get_args(hint)) if dataclasses.is_dataclass(t)), None)
