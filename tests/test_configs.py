@@ -20,9 +20,8 @@ def test_every_kind_has_options():
 
 @pytest.mark.parametrize("kind,option", CASES, ids=[f"{k}={o}" for k, o in CASES])
 def test_option_composes_and_instantiates(kind, option):
-    job = {"model": "train"}.get(kind, "collect")
-    prefix = "+" if kind == "policy" else ""
-    cfg = compose(job, [f"{prefix}{kind}={option}"])
+    job = {"model": "train", "policy": "follow"}.get(kind, "collect")  # a job whose schema has the group
+    cfg = compose(job, [f"{kind}={option}"])
     assert cfg[kind] is not None
     if kind in NEEDS_WORLD:
         with build_rig(cfg) as rig:

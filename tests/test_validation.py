@@ -1,17 +1,20 @@
 """Property-based checks: bad config values and bad object outlines always give one clear TouchlabError."""
 import copy
 import math
+from dataclasses import dataclass
+from typing import List, Optional
 
 import numpy as np
 import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
+from omegaconf import OmegaConf
 from shapely.geometry import Polygon
 
 from touchlab.config import check_overrides, compose, set_value
 from touchlab.errors import TouchlabError
 from touchlab.object.planar import PlanarObject
-from touchlab.schema import SCHEMAS, check_config
+from touchlab.schema import SCHEMAS, check_config, check_schema, integer, number, one_of
 from touchlab.validate import check_number, check_range
 
 CONFIGS = {job: compose(job, ["perception=oracle"] if job == "follow" else []) for job in SCHEMAS}
@@ -130,6 +133,48 @@ def test_errors_name_the_value_and_the_allowed_range():
     with pytest.raises(TouchlabError, match=r"^policy.step_mm=0: must be a number > 0$"):
         checked("follow", "policy.step_mm", 0)
     assert check_number("k", 3, 1, 5, integer=True) == 3 and check_range("k", [1, 2]) == (1.0, 2.0)
+
+
+@dataclass
+class Tiny:
+    """A schema of the shapes the job schemas use."""
+
+    steps: int = integer(3, 1)
+    offset_mm: float = number(0.0, "-limit_mm", "limit_mm", open_lo=True, open_hi=True)
+    limit_mm: float = number(5.0, 0, open_lo=True)
+    gains: List[float] = number([0.5, 1.0], 0, 1)
+    threads: Optional[int] = integer(None, 1)
+    mode: str = one_of("a", ("a", "b"))
+
+
+@pytest.mark.parametrize(("key", "value", "message"), [
+    ("steps", 0, r"^steps=0: must be an integer ≥ 1$"),
+    ("offset_mm", 5, r"^offset_mm=5.0: must be a number in \(-5, 5\)$"),  # a bound naming another key
+    ("offset_mm", -4.99, None),
+    ("limit_mm", 0, r"^limit_mm=0.0: must be a number > 0$"),
+    ("gains", [0.5, 1.5], r"^gains=1.5: must be a number in \[0, 1\]$"),  # each item of a list
+    ("threads", None, None),  # an Optional key may be null
+    ("threads", 0, r"^threads=0: must be an integer ≥ 1$"),
+    ("mode", "c", r"^mode='c': must be one of a, b$"),
+])
+def test_the_range_checker_names_the_key_the_value_and_the_allowed_values(key, value, message):
+    cfg = OmegaConf.structured(Tiny)
+    cfg[key] = value
+    if message is None:
+        check_schema(Tiny, cfg)
+    else:
+        with pytest.raises(TouchlabError, match=message):
+            check_schema(Tiny, cfg)
+
+
+def test_a_value_the_schema_types_otherwise_is_refused_with_the_type_and_the_default():
+    cfg = copy.deepcopy(CONFIGS["train"])
+    with pytest.raises(TouchlabError, match=r"^max_epochs=2.5: must be an integer \(the train default is 60\)$"):
+        set_value("train", cfg, "max_epochs", 2.5)
+    with pytest.raises(TouchlabError, match=r"^threads='x': must be an integer or null \(the train default is null\)$"):
+        set_value("train", cfg, "threads", "x")
+    with pytest.raises(TouchlabError, match=r"^max_epoch: not a key of the train config \(did you mean max_epochs\?\)$"):
+        set_value("train", cfg, "max_epoch", 3)
 
 
 def vertices(min_size=3, max_size=8):

@@ -12,6 +12,7 @@ A new key: add a field to its job's dataclass below (with a range if it is a num
 from __future__ import annotations
 
 import dataclasses
+import functools
 import typing
 from dataclasses import dataclass, field
 from typing import Any, Callable, Dict, List, Optional
@@ -508,29 +509,46 @@ def check_config(job: str, cfg: DictConfig, *, resolvable_only: bool = False) ->
     """Every ranged, choice and rule field of ``job``'s schema on the composed ``cfg``: one TouchlabError.
 
     ``resolvable_only``: skip a key whose ``${...}`` needs what only a running job has (``${hydra:...}``)."""
-    _check_fields(SCHEMAS[job], cfg, cfg, "", resolvable_only)
+    check_schema(SCHEMAS[job], cfg, resolvable_only=resolvable_only)
+
+
+def check_schema(schema: type, cfg: DictConfig, *, resolvable_only: bool = False) -> None:
+    """The checks in the metadata of every field of the dataclass ``schema`` (nested ones too) on ``cfg``."""
+    _check_fields(schema, cfg, cfg, "", resolvable_only)
 
 
 def _check_fields(schema: type, node: DictConfig, cfg: DictConfig, prefix: str, resolvable_only: bool) -> None:
-    for spec in dataclasses.fields(schema):
-        if spec.name not in node:
+    for name, check, nested in _checked_fields(schema):
+        if name not in node.keys() or OmegaConf.is_missing(node, name):
             continue  # missing (???): cli.check_required names it
-        key = prefix + spec.name
+        key = prefix + name
         try:
-            value = node[spec.name]
+            value = node[name]
         except InterpolationResolutionError:
             if resolvable_only:
                 continue
             raise
-        check = spec.metadata.get("check")
         if check is not None:
             check(key, value, cfg)
-        nested = _dataclass_of(spec, schema)
         if nested is not None and isinstance(value, DictConfig):
             _check_fields(nested, value, cfg, f"{key}.", resolvable_only)
 
 
-def _dataclass_of(spec: dataclasses.Field, schema: type) -> type | None:
-    """The dataclass a field holds (its type, or the X of ``Optional[X]``), else None."""
-    hint = typing.get_type_hints(schema)[spec.name]
-    return next((t for t in (hint, *typing.get_args(hint)) if dataclasses.is_dataclass(t)), None)
+@functools.lru_cache(maxsize=None)
+def _checked_fields(schema: type) -> tuple[tuple[str, Rule | None, type | None], ...]:
+    """(name, check, the dataclass it holds) of each field of ``schema`` with a check or a nested dataclass."""
+    hints = typing.get_type_hints(schema)
+    found = []
+    for spec in dataclasses.fields(schema):
+        hint = hints[spec.name]
+        nested = next((t for t in (hint, *typing.get_args(hint)) if dataclasses.is_dataclass(t)), None)
+        if spec.metadata.get("check") is not None or nested is not None:
+            found.append((spec.name, spec.metadata.get("check"), nested))
+    return tuple(sorted(found, key=lambda f: _reads_other_keys(f[1])))  # a key's own range before those naming it
+
+
+def _reads_other_keys(check: Rule | None) -> bool:
+    """Whether a check may read other keys (a rule, a range with a key as a bound): checked after the rest."""
+    if isinstance(check, Range):
+        return isinstance(check.lo, str) or isinstance(check.hi, str)
+    return check is not None
