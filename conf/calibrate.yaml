@@ -14,7 +14,7 @@ defaults:
   - sensor@reference: tactip_flex  # the reference it is fitted to
   - motion: tap                    # the tap of tap_frames (the one datasets are collected with)
   - override hydra/launcher: joblib
-  - override hydra/sweeper: touchlab   # checks only the first job's config (README: Sweeps)
+  - override hydra/sweeper: touchlab   # composes only the first job: the CLI checked them all (docs/design.md)
   - _self_
 hydra:
   job:

@@ -9,7 +9,7 @@ defaults:
   - base
   - task: null                        # task=NAME: its targets' columns must be in the data
   - override hydra/launcher: joblib
-  - override hydra/sweeper: touchlab   # checks only the first job's config (README: Sweeps)
+  - override hydra/sweeper: touchlab   # composes only the first job: the CLI checked them all (docs/design.md)
   - _self_
 hydra:
   job:

@@ -4,7 +4,7 @@ defaults:
   - schema_report          # the typed keys of the job and their ranges (src/touchlab/schema.py)
   - base
   - override hydra/launcher: joblib
-  - override hydra/sweeper: touchlab   # checks only the first job's config (README: Sweeps)
+  - override hydra/sweeper: touchlab   # composes only the first job: the CLI checked them all (docs/design.md)
   - _self_
 hydra:
   job:

@@ -5,7 +5,7 @@ defaults:
   - model: cnn_a
   - task: edge_2d        # what is predicted (conf/task): targets, central band, ranges
   - override hydra/launcher: joblib
-  - override hydra/sweeper: touchlab   # checks only the first job's config (README: Sweeps)
+  - override hydra/sweeper: touchlab   # composes only the first job: the CLI checked them all (docs/design.md)
   - _self_
 hydra:
   job:

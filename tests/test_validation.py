@@ -70,8 +70,8 @@ def _numeric(text: str) -> bool:
     return True
 
 
-NOT_A_NUMBER = st.one_of(st.text(max_size=6).filter(lambda t: not _numeric(t)), st.booleans(), st.just(math.nan), st.just(math.inf),
-                         st.just(-math.inf), st.lists(st.integers(), max_size=3))
+NOT_A_NUMBER = st.one_of(st.text(max_size=6).filter(lambda t: not _numeric(t)), st.booleans(), st.just(math.nan),
+                         st.just(math.inf), st.just(-math.inf), st.lists(st.integers(), max_size=3))
 
 
 def out_of_range(lo, hi, integer, open_lo, open_hi) -> st.SearchStrategy:
@@ -139,12 +139,12 @@ def test_errors_name_the_value_and_the_allowed_range():
 class Tiny:
     """A schema of the shapes the job schemas use."""
 
-    steps: int = integer(3, 1)
-    offset_mm: float = number(0.0, "-limit_mm", "limit_mm", open_lo=True, open_hi=True)
-    limit_mm: float = number(5.0, 0, open_lo=True)
-    gains: List[float] = number([0.5, 1.0], 0, 1)
-    threads: Optional[int] = integer(None, 1)
-    mode: str = one_of("a", ("a", "b"))
+    steps: int = integer(1, default=3)
+    offset_mm: float = number("-limit_mm", "limit_mm", open_lo=True, open_hi=True, default=0.0)
+    limit_mm: float = number(0, open_lo=True, default=5.0)
+    gains: List[float] = number(0, 1, default=[0.5, 1.0])
+    threads: Optional[int] = integer(1, default=None)
+    mode: str = one_of(("a", "b"), default="a")
 
 
 @pytest.mark.parametrize(("key", "value", "message"), [

@@ -19,7 +19,7 @@ from omegaconf import MISSING, DictConfig, OmegaConf, open_dict
 from omegaconf.errors import ConfigTypeError, ValidationError
 
 from touchlab.errors import TouchlabError
-from touchlab.schema import check_config, plugin_sections  # importing it stores each job's schema in Hydra's ConfigStore
+from touchlab.schema import check_config, plugin_sections  # importing it stores the jobs' schemas in the ConfigStore
 
 # ${tl.abspath:outputs} in YAML: make a path absolute against the launch directory, so every
 # job of a sweep (and every joblib worker) writes to the same place.
@@ -215,7 +215,8 @@ def _reference(job: str, choices: tuple[str, ...], user_conf: str) -> DictConfig
     try:
         cfg = compose(job, list(choices))
     except HydraException as exc:
-        raise TouchlabError(f"the {job} config does not compose with {list(choices)}: {exc}") from None
+        hint = " (every key of a job is a field of its dataclass in touchlab/schema.py)" if "not in '" in str(exc) else ""
+        raise TouchlabError(f"the {job} config does not compose with {list(choices)}: {exc}{hint}") from None
     with open_dict(cfg):
         del cfg["hydra"]
         for key in plugin_sections(job):
@@ -235,8 +236,8 @@ def _typed_like_defaults(section: DictConfig) -> DictConfig:
 
     if not all(isinstance(k, str) and k.isidentifier() and not keyword.iskeyword(k) for k in raw):
         return section
-    schema = dataclasses.make_dataclass("PluginSection", [(k, kind(v), dataclasses.field(default=MISSING)) for k, v in raw.items()])
-    typed = OmegaConf.merge(OmegaConf.structured(schema), raw)
+    fields = [(k, kind(v), dataclasses.field(default=MISSING)) for k, v in raw.items()]
+    typed = OmegaConf.merge(OmegaConf.structured(dataclasses.make_dataclass("PluginSection", fields)), raw)
     OmegaConf.set_struct(typed, True)
     return typed
 

@@ -7,7 +7,10 @@ composition. Ranges, choices and rules OmegaConf cannot express sit in each fiel
 all, before any work. Plugin sections (``model``, ``sensor``, ``robot``, …) are open here: their keys
 are their plugin's, checked by its class.
 
-A new key: add a field to its job's dataclass below (with a range if it is a number), then to the YAML.
+The YAML gives every value (a field here defaults to MISSING unless it is optional in the YAML, as
+``preset.policies``). A mapping that may be null is typed ``Any``: OmegaConf 2.3 cannot merge a mapping
+into a null ``Optional[Dict]``. A new key: a field in its job's dataclass below (with its range if it is
+a number), then its line in the YAML.
 """
 from __future__ import annotations
 
@@ -24,7 +27,6 @@ from omegaconf.errors import InterpolationResolutionError
 from touchlab.errors import TouchlabError
 from touchlab.validate import check_number, check_range
 
-# A mapping that may be null is typed Any: OmegaConf 2.3 cannot merge a mapping into a null Optional[Dict].
 Rule = Callable[[str, Any, DictConfig], None]  # (dotted key, value, the whole config): raises TouchlabError
 PERCEPTIONS = ("model", "oracle")  # follow: a model's predictions, or the exact contour's (no CNN)
 SHOW_MODES = ("object", "tap")
@@ -60,23 +62,24 @@ def _bound(bound: float | str | None, cfg: DictConfig) -> float | None:
 
 
 def _default(default: Any) -> dict[str, Any]:
+    """A field's default: MISSING (the job's YAML gives every value), else ``default`` (copied if a list)."""
     if isinstance(default, (list, dict)):
         return {"default_factory": lambda: type(default)(default)}
     return {"default": default}
 
 
-def number(default: Any, lo: float | str | None = None, hi: float | str | None = None, *,
-           open_lo: bool = False, open_hi: bool = False) -> Any:
+def number(lo: float | str | None = None, hi: float | str | None = None, *, open_lo: bool = False,
+           open_hi: bool = False, default: Any = MISSING) -> Any:
     """A field of finite numbers (a number or a list of them) in ``[lo, hi]``."""
     return field(**_default(default), metadata={"check": Range(lo, hi, False, open_lo, open_hi)})
 
 
-def integer(default: Any, lo: float | None = None, hi: float | None = None) -> Any:
+def integer(lo: float | None = None, hi: float | None = None, *, default: Any = MISSING) -> Any:
     """A field of integers (an integer or a list of them) in ``[lo, hi]``."""
     return field(**_default(default), metadata={"check": Range(lo, hi, True)})
 
 
-def one_of(default: Any, options: tuple[str, ...]) -> Any:
+def one_of(options: tuple[str, ...], *, default: Any = MISSING) -> Any:
     """A field whose value (or each value of a list) is one of ``options``."""
     def check(key: str, value: Any, cfg: DictConfig) -> None:
         for item in value if isinstance(value, ListConfig) else [value]:
@@ -85,7 +88,7 @@ def one_of(default: Any, options: tuple[str, ...]) -> Any:
     return field(**_default(default), metadata={"check": check})
 
 
-def rule(default: Any, check: Rule) -> Any:
+def rule(check: Rule, *, default: Any = MISSING) -> Any:
     """A field checked by ``check(key, value, cfg)``: what depends on other keys or on the installed options."""
     return field(**_default(default), metadata={"check": check})
 
@@ -121,15 +124,15 @@ class Paths:
 @dataclass
 class Tracking:
     uri: str = MISSING
-    experiment: str = "touchlab"
-    enabled: bool = True
+    experiment: str = MISSING
+    enabled: bool = MISSING
 
 
 @dataclass
 class Base:
     paths: Paths = field(default_factory=Paths)
     tracking: Tracking = field(default_factory=Tracking)
-    seed: int = integer(0, 0)
+    seed: int = integer(0)
 
 
 def plugin(check: Rule | None = None) -> Any:
@@ -142,30 +145,39 @@ def plugin_sections(job: str) -> list[str]:
     return [spec.name for spec in dataclasses.fields(SCHEMAS[job]) if spec.metadata.get("plugin")]
 
 
+@dataclass
+class Rig(Base):
+    """A job on a rig: the object, the robot and the sensor."""
+
+    object: Any = plugin()
+    robot: Any = plugin()
+    sensor: Any = plugin()
+
+
 # ------------------------------------------------------------------ train
 @dataclass
 class Train(Base):
     model: Any = plugin()
     task: Any = plugin()
-    dataset: str = "train"
+    dataset: str = MISSING
     datasets_dir: str = MISSING
-    path: Optional[str] = None
-    val_fraction: float = number(0.2, 0, 1, open_lo=True, open_hi=True)
-    max_epochs: int = integer(60, 1)
-    patience: int = integer(5, 1)
-    batch_size: int = integer(32, 1)
-    lr: float = number(1e-4, 0, open_lo=True)
-    decay: float = number(1e-6, 0)
-    lr_schedule: str = "keras_decay"  # checked by touchlab.training.Trainer against its LR_SCHEDULES
-    train_fraction: float = number(1.0, 0, 1, open_lo=True)
-    init_from: Optional[str] = None
-    shift_augmentation: Optional[float] = number(None, 0, 0.5, open_hi=True)
-    ema_decay: Optional[float] = number(None, 0, 1, open_lo=True, open_hi=True)
-    accelerator: str = "auto"
-    threads: Optional[int] = integer(None, 1)
-    deterministic: bool = False
-    log_mlflow_model: bool = True
-    resume: bool = False
+    path: Optional[str] = MISSING
+    val_fraction: float = number(0, 1, open_lo=True, open_hi=True)
+    max_epochs: int = integer(1)
+    patience: int = integer(1)
+    batch_size: int = integer(1)
+    lr: float = number(0, open_lo=True)
+    decay: float = number(0)
+    lr_schedule: str = MISSING  # checked by touchlab.training.Trainer against its LR_SCHEDULES
+    train_fraction: float = number(0, 1, open_lo=True)
+    init_from: Optional[str] = MISSING
+    shift_augmentation: Optional[float] = number(0, 0.5, open_hi=True)
+    ema_decay: Optional[float] = number(0, 1, open_lo=True, open_hi=True)
+    accelerator: str = MISSING
+    threads: Optional[int] = integer(1)
+    deterministic: bool = MISSING
+    log_mlflow_model: bool = MISSING
+    resume: bool = MISSING
     checkpoint_dir: str = MISSING
 
 
@@ -179,27 +191,24 @@ def _min_max(lo: float, hi: float) -> Rule:
 
 
 @dataclass
-class Collect(Base):
-    object: Any = plugin()
-    robot: Any = plugin()
-    sensor: Any = plugin()
+class Collect(Rig):
     motion: Any = plugin()
     task: Any = plugin()
-    dataset: str = "train"
+    dataset: str = MISSING
     datasets_dir: str = MISSING
-    path: Optional[str] = None
-    taps: int = integer(2000, 1)
-    frames_kept: Optional[int] = integer(None, 1)
-    keep: Optional[str] = None  # checked with the task's depths by jobs.collect.kept_frames
-    r_range_mm: Optional[List[float]] = rule(None, _min_max(-20.0, 20.0))  # jobs.collect.RANGE_OVERRIDES' limits
-    theta_range_deg: Optional[List[float]] = rule(None, _min_max(-90.0, 90.0))
-    tilt_jitter_deg: Optional[float] = number(None, 0, 10)
-    contour_angle_deg: float = number(90.0, -360, 360)
-    resume: bool = True
-    overwrite: bool = False
-    preview_taps: int = integer(8, 0)
-    preprocess: Any = None  # parsed by jobs.collect.preprocessing
-    sensor_randomization: Any = None  # parsed by jobs.collect.randomization_ranges
+    path: Optional[str] = MISSING
+    taps: int = integer(1)
+    frames_kept: Optional[int] = integer(1)
+    keep: Optional[str] = MISSING  # checked with the task's depths by jobs.collect.kept_frames
+    r_range_mm: Optional[List[float]] = rule(_min_max(-20.0, 20.0))  # jobs.collect.RANGE_OVERRIDES' limits
+    theta_range_deg: Optional[List[float]] = rule(_min_max(-90.0, 90.0))
+    tilt_jitter_deg: Optional[float] = number(0, 10)
+    contour_angle_deg: float = number(-360, 360)
+    resume: bool = MISSING
+    overwrite: bool = MISSING
+    preview_taps: int = integer(0)
+    preprocess: Any = MISSING  # parsed by jobs.collect.preprocessing
+    sensor_randomization: Any = MISSING  # parsed by jobs.collect.randomization_ranges
 
 
 # ------------------------------------------------------------------ follow
@@ -210,31 +219,28 @@ def _policy_step(key: str, value: Any, cfg: DictConfig) -> None:
 
 
 @dataclass
-class Follow(Base):
-    object: Any = plugin()
-    robot: Any = plugin()
-    sensor: Any = plugin()
+class Follow(Rig):
     motion: Any = plugin()
     policy: Any = plugin(_policy_step)
-    perception: str = one_of("model", PERCEPTIONS)
-    model_path: Optional[Any] = None  # a path, a runs:/ URI or a list of them (their mean)
-    model_path_tap: Optional[str] = None
-    model_path_slide: Optional[str] = None
-    threads: Optional[int] = integer(None, 1)
-    r_init_mm: float = number(0.0, "-max_offset_mm", "max_offset_mm", open_lo=True, open_hi=True)
-    depth_offset_mm: float = number(0.0, -10, 10)
-    frames_kept: int = integer(7, 1)
-    tap_early_stop: bool = True
-    slide_frames_used: int = integer(2, 1)
-    max_offset_mm: float = number(15.0, 0, open_lo=True)
-    max_steps: Optional[int] = integer(None, 1)
-    end_tolerance_mm: float = number(3.0, 0, open_lo=True)
-    video: bool = False
-    video_fps: float = number(10.0, 0, open_lo=True)
-    arrow_every: int = integer(4, 1)
-    label: Optional[str] = None
-    row: Any = None
-    paper: Any = None
+    perception: str = one_of(PERCEPTIONS)
+    model_path: Any = MISSING  # a path, a runs:/ URI or a list of them (their mean): the same for the two below
+    model_path_tap: Any = MISSING
+    model_path_slide: Any = MISSING
+    threads: Optional[int] = integer(1)
+    r_init_mm: float = number("-max_offset_mm", "max_offset_mm", open_lo=True, open_hi=True)
+    depth_offset_mm: float = number(-10, 10)
+    frames_kept: int = integer(1)
+    tap_early_stop: bool = MISSING
+    slide_frames_used: int = integer(1)
+    max_offset_mm: float = number(0, open_lo=True)
+    max_steps: Optional[int] = integer(1)
+    end_tolerance_mm: float = number(0, open_lo=True)
+    video: bool = MISSING
+    video_fps: float = number(0, open_lo=True)
+    arrow_every: int = integer(1)
+    label: Optional[str] = MISSING
+    row: Any = MISSING
+    paper: Any = MISSING
 
 
 # ------------------------------------------------------------------ evaluate
@@ -242,13 +248,13 @@ class Follow(Base):
 class Evaluate(Base):
     task: Any = plugin()
     model_path: Any = MISSING  # a path, a runs:/ URI or a list of them (their mean)
-    dataset: str = "test"
+    dataset: str = MISSING
     datasets_dir: str = MISSING
-    path: Optional[str] = None
-    central_band_mm: float = number(MISSING, 0, open_lo=True)
-    moving_average_points: int = integer(500, 1)
-    batch_size: int = integer(512, 1)
-    label: Optional[str] = None
+    path: Optional[str] = MISSING
+    central_band_mm: float = number(0, open_lo=True)
+    moving_average_points: int = integer(1)
+    batch_size: int = integer(1)
+    label: Optional[str] = MISSING
 
 
 # ------------------------------------------------------------------ import
@@ -286,44 +292,41 @@ def _import_preprocess(key: str, value: Any, cfg: DictConfig) -> None:
 class Import(Base):
     task: Any = plugin()
     folder: str = MISSING
-    dataset: str = rule("imported", _dataset_name)
+    dataset: str = rule(_dataset_name)
     datasets_dir: str = MISSING
-    image_dir: Optional[str] = rule(None, _image_dir)
-    image_column: str = rule("sensor_image", _non_empty("sensor_image"))
-    image_size: List[int] = rule([128, 128], _pair("[height, width] in pixels (8 to 4096 each)"))
-    preprocess: Any = rule(dict.fromkeys(IMPORT_PREPROCESS_KEYS), _import_preprocess)
-    object_name: str = "unknown"
+    image_dir: Optional[str] = rule(_image_dir)
+    image_column: str = rule(_non_empty("sensor_image"))
+    image_size: List[int] = rule(_pair("[height, width] in pixels (8 to 4096 each)"))
+    preprocess: Any = rule(_import_preprocess)
+    object_name: str = MISSING
 
 
 # ------------------------------------------------------------------ report
 @dataclass
 class Report(Base):
-    experiments: List[str] = rule(["follow"], _non_empty("[follow]"))
-    parent_run: Optional[str] = None
-    job: Optional[str] = "follow"
-    filter: Optional[str] = None
-    group_by: List[str] = field(default_factory=lambda: ["row.label"])
-    metrics: List[str] = field(default_factory=lambda: ["completed", "mae_r_mm", "mae_theta_deg", "steps", "distance_mm"])
-    figure_artifact: Optional[str] = "trajectory.png"
-    out: str = rule(MISSING, _non_empty("outputs/reports/mine"))
+    experiments: List[str] = rule(_non_empty("[follow]"))
+    parent_run: Optional[str] = MISSING
+    job: Optional[str] = MISSING
+    filter: Optional[str] = MISSING
+    group_by: List[str] = MISSING
+    metrics: List[str] = MISSING
+    figure_artifact: Optional[str] = MISSING
+    out: str = rule(_non_empty("outputs/reports/mine"))
 
 
 # ------------------------------------------------------------------ show
 @dataclass
 class ShowTap:
-    r_mm: float = number(0.0, -20, 20)
-    theta_deg: float = number(0.0, -180, 180)
-    contour_angle_deg: float = number(90.0, -360, 360)
+    r_mm: float = number(-20, 20)
+    theta_deg: float = number(-180, 180)
+    contour_angle_deg: float = number(-360, 360)
 
 
 @dataclass
-class Show(Base):
-    object: Any = plugin()
-    robot: Any = plugin()
-    sensor: Any = plugin()
-    what: str = one_of("object", SHOW_MODES)
-    normals_every_mm: float = number(6.0, 0, open_lo=True)
-    render_size_px: int = integer(480, 16, 4096)
+class Show(Rig):
+    what: str = one_of(SHOW_MODES)
+    normals_every_mm: float = number(0, open_lo=True)
+    render_size_px: int = integer(16, 4096)
     tap: ShowTap = field(default_factory=ShowTap)
 
 
@@ -360,16 +363,16 @@ def _follows_contours(key: str, value: Any, cfg: DictConfig) -> None:
 @dataclass
 class Preset:
     name: str = MISSING
-    train_taps: int = integer(MISSING, 10)
-    test_taps: int = integer(MISSING, 1)
-    models: List[str] = rule(MISSING, _options_of("model"))
+    train_taps: int = integer(10)
+    test_taps: int = integer(1)
+    models: List[str] = rule(_options_of("model"))
     train: Dict[str, Any] = field(default_factory=dict)  # overrides of every `touchlab train` step
-    tap_model: str = rule(MISSING, _member_of_models)
-    slide_model: str = rule(MISSING, _member_of_models)
-    follow: List[str] = rule(MISSING, _follow_patterns)
-    policies: List[str] = rule(["servo"], _options_of("policy"))
-    ensemble: int = integer(1, 1)
-    range_taps: Optional[int] = integer(None, 1)  # null: train_taps
+    tap_model: str = rule(_member_of_models)
+    slide_model: str = rule(_member_of_models)
+    follow: List[str] = rule(_follow_patterns)
+    policies: List[str] = rule(_options_of("policy"), default=["servo"])
+    ensemble: int = integer(1, default=1)
+    range_taps: Optional[int] = integer(1, default=None)  # null: train_taps
     range_collections: List[str] = field(default_factory=list)
 
 
@@ -409,58 +412,55 @@ def _contacts(lo: float, hi: float) -> Rule:
 
 @dataclass
 class CalibrateTaps:
-    r_mm: List[float] = rule([-6.0, -3.0, 0.0, 3.0, 6.0, 9.0], _contacts(*CONTACT_RANGES["r_mm"]))
-    theta_deg: List[float] = rule([-30.0, 0.0, 30.0], _contacts(*CONTACT_RANGES["theta_deg"]))
-    depth_mm: List[float] = rule([1.5, 3.5], _contacts(*CONTACT_RANGES["depth_mm"]))
-    lift_mm: List[float] = number([], 0, 5)
+    r_mm: List[float] = rule(_contacts(*CONTACT_RANGES["r_mm"]))
+    theta_deg: List[float] = rule(_contacts(*CONTACT_RANGES["theta_deg"]))
+    depth_mm: List[float] = rule(_contacts(*CONTACT_RANGES["depth_mm"]))
+    lift_mm: List[float] = number(0, 5)
 
 
 @dataclass
 class CalibrateSlides:
-    directions_deg: List[float] = number([0.0, 90.0, 180.0, 270.0], -360, 360)
-    r_mm: float = number(0.0, -15, 15)
-    depth_mm: float = number(1.5, 0.1, 5)
-    distance_mm: float = number(6.0, 0, 50, open_lo=True)
-    frames: int = integer(10, 1, 200)
+    directions_deg: List[float] = number(-360, 360)
+    r_mm: float = number(-15, 15)
+    depth_mm: float = number(0.1, 5)
+    distance_mm: float = number(0, 50, open_lo=True)
+    frames: int = integer(1, 200)
 
 
 @dataclass
 class CalibrateTapFrames:
-    r_mm: List[float] = number([-4.5, -3.0, -1.5, 0.0, 1.5, 3.0, 4.5], *CONTACT_RANGES["r_mm"])
-    theta_deg: List[float] = number([0.0, 30.0], *CONTACT_RANGES["theta_deg"])
-    frames_kept: int = integer(7, 1, 100)
-    hysteresis: bool = False
+    r_mm: List[float] = number(*CONTACT_RANGES["r_mm"])
+    theta_deg: List[float] = number(*CONTACT_RANGES["theta_deg"])
+    frames_kept: int = integer(1, 100)
+    hysteresis: bool = MISSING
 
 
 @dataclass
 class CalibrateWeights:  # how much each contact kind counts in the fit (0: reported, not fitted)
-    tap: float = number(0.0, 0)
-    lift: float = number(1.0, 0)
-    slide: float = number(1.0, 0)
-    frame: float = number(1.0, 0)
-    hysteresis: float = number(1.0, 0)
+    tap: float = number(0)
+    lift: float = number(0)
+    slide: float = number(0)
+    frame: float = number(0)
+    hysteresis: float = number(0)
 
 
 @dataclass
-class Calibrate(Base):
-    object: Any = plugin()
-    robot: Any = plugin()
-    sensor: Any = plugin()
+class Calibrate(Rig):
     reference: Any = plugin()
     motion: Any = plugin()
-    contour_angle_deg: float = number(90.0, -360, 360)
-    hold_frames: int = integer(2, 0, 100)
+    contour_angle_deg: float = number(-360, 360)
+    hold_frames: int = integer(0, 100)
     taps: CalibrateTaps = field(default_factory=CalibrateTaps)
     slides: CalibrateSlides = field(default_factory=CalibrateSlides)
     tap_frames: CalibrateTapFrames = field(default_factory=CalibrateTapFrames)
-    fit: List[str] = rule(MISSING, _fitted_keys)
+    fit: List[str] = rule(_fitted_keys)
     weights: CalibrateWeights = field(default_factory=CalibrateWeights)
     bounds: Dict[str, List[float]] = field(default_factory=dict)
-    max_evaluations: int = integer(500, 1)
-    match_dot_size: bool = False
-    install: bool = True
-    install_dir: Optional[str] = None
-    quiver_contacts: int = integer(8, 0)
+    max_evaluations: int = integer(1)
+    match_dot_size: bool = MISSING
+    install: bool = MISSING
+    install_dir: Optional[str] = MISSING
+    quiver_contacts: int = integer(0)
 
 
 # ------------------------------------------------------------------ env (touchlab/EdgeFollow-v0, conf/env.yaml)
@@ -472,28 +472,25 @@ def _env_start(key: str, value: Any, cfg: DictConfig) -> None:
 
 @dataclass
 class EnvRewards:
-    progress: float = number(1.0, 0)
-    offset: float = number(1.0, 0)
-    lost: float = number(10.0, 0)
-    completed: float = number(10.0, 0)
+    progress: float = number(0)
+    offset: float = number(0)
+    lost: float = number(0)
+    completed: float = number(0)
 
 
 @dataclass
-class Env(Base):
-    object: Any = plugin()
-    robot: Any = plugin()
-    sensor: Any = plugin()
+class Env(Rig):
     motion: Any = plugin()
-    step_mm: float = number(3.0, 0, open_lo=True)
-    max_dr_mm: float = number(5.0, 0, open_lo=True)
-    max_dtheta_deg: float = number(30.0, 0, 180, open_lo=True)
-    r_init_jitter_mm: float = number(0.0, 0)
-    r_init_mm: float = rule(0.0, _env_start)
-    random_start: bool = False
-    depth_offset_mm: float = number(0.0, -10, 10)
-    max_offset_mm: float = number(15.0, 0, open_lo=True)
-    max_steps: Optional[int] = integer(None, 1)
-    end_tolerance_mm: float = number(3.0, 0, open_lo=True)
+    step_mm: float = number(0, open_lo=True)
+    max_dr_mm: float = number(0, open_lo=True)
+    max_dtheta_deg: float = number(0, 180, open_lo=True)
+    r_init_jitter_mm: float = number(0)
+    r_init_mm: float = rule(_env_start)
+    random_start: bool = MISSING
+    depth_offset_mm: float = number(-10, 10)
+    max_offset_mm: float = number(0, open_lo=True)
+    max_steps: Optional[int] = integer(1)
+    end_tolerance_mm: float = number(0, open_lo=True)
     reward: EnvRewards = field(default_factory=EnvRewards)
 
 

@@ -1,8 +1,8 @@
 """Checks of numeric config keys: one ``TouchlabError`` naming the key, the value and the allowed range.
 
-The jobs call these from their ``validate`` functions before any work starts, so a typo such as
-``taps=-5`` or ``lr=0`` fails at once with the fix in the message instead of deep inside a run
-(or, worse, not at all).
+Every job's schema (:mod:`touchlab.schema`) and every plugin class checks its numbers with these, so a
+typo such as ``taps=-5`` or ``lr=0`` fails at once with the same form of message (the key, the value,
+the allowed range) instead of deep inside a run (or, worse, not at all).
 """
 from __future__ import annotations
 
@@ -42,11 +42,6 @@ def check_number(key: str, value: Any, lo: float | None = None, hi: float | None
     if below or above:
         raise TouchlabError(f"{key}={value!r}: must be {allowed}")
     return int(number) if integer else number
-
-
-def check_optional(key: str, value: Any, lo: float | None = None, hi: float | None = None, **kwargs: Any) -> float | None:
-    """:func:`check_number` for a key that may also be null."""
-    return None if value is None else check_number(key, value, lo, hi, **kwargs)
 
 
 def check_range(key: str, value: Any, lo: float | None = None, hi: float | None = None) -> tuple[float, float]:

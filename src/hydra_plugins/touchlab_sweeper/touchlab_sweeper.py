@@ -1,10 +1,13 @@
 """Hydra's basic sweeper that checks a batch by composing its first job's config only.
 
 Before launching anything, Hydra's ``BasicSweeper`` composes every job's config in the launching
-process to catch composition errors early: ~0.08 s per job here, so a 100-job sweep's workers
-wait ~8 s, and a 4-job sweep ~0.25 s. touchlab's CLI has already checked every value of every sweep
-override (keys, types and every group option) before Hydra starts, so composing the first job
-still catches a config that does not compose at all, and the workers compose each job as before.
+process to catch composition errors early: 0.08 s per job on a quiet host, 0.19 s on a busy one
+(18.8 s before the first of 100 jobs starts). touchlab's CLI has already checked every job of the
+sweep against its schema before Hydra starts (``touchlab.config.check_overrides``: every combination
+of the swept groups' options composed, every value checked; 0.4 s for those 100 jobs), so composing
+the first job still catches a config that does not compose at all, and the workers compose each job
+as before. The one use of Hydra's private ``_internal`` API in touchlab, kept for that measurement
+(docs/design.md, Sweeps).
 """
 
 from collections.abc import Sequence

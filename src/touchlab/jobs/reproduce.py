@@ -69,7 +69,7 @@ def run(cfg: DictConfig) -> dict[str, dict[str, float]]:
                       [f"dataset={name}", f"taps={taps}", f"seed={seed}", f"datasets_dir={datasets}"])
         for k, overrides in enumerate(ranges):
             steps.run(f"collect-range{k}", collect.run, "collect",
-                      [f"dataset=range{k}", f"taps={preset.get('range_taps', preset.train_taps)}",
+                      [f"dataset=range{k}", f"taps={preset.range_taps or preset.train_taps}",
                        f"seed={int(cfg.seed) + 10 + k}", f"datasets_dir={datasets}", *overrides.split()])
         if ranges and not (datasets / "ranges.h5").exists():
             union([datasets / "train.h5", *(datasets / f"range{k}.h5" for k in range(len(ranges)))],
