@@ -215,7 +215,7 @@ class Collect(Rig):
 def _policy_step(key: str, value: Any, cfg: DictConfig) -> None:
     """A policy's ``step_mm`` (the step along the edge every follow row varies) is positive."""
     if isinstance(value, DictConfig) and "step_mm" in value:
-        Range(0, open_lo=True)(f"{key}.step_mm", value.step_mm, cfg)
+        check_number(f"{key}.step_mm", value.step_mm, 0, open_lo=True)
 
 
 @dataclass
