@@ -10,7 +10,6 @@ import keyword
 import typing
 from fnmatch import fnmatch
 import os
-from functools import lru_cache
 from importlib import resources
 from pathlib import Path
 from typing import Any, Dict, List
@@ -129,8 +128,9 @@ def check_overrides(job: str, overrides: list[str]) -> None:
                        and not o.package and not o.is_delete()]
     options = [[_choice(o, name) for name in _group_options(o)] for o in group_overrides]
     values = [list(o.sweep_iterator()) if o.is_sweep_override() else [o.value()] for o in value_overrides]
-    for choices in itertools.product(*options):
-        cfg = copy.deepcopy(_reference(job, choices, str(user_conf_dir())))
+    combinations = list(itertools.product(*options))
+    for choices, reference in zip(combinations, _references(job, combinations)):
+        cfg = copy.deepcopy(reference)
         swept = [c for c, opts in zip(choices, options) if len(opts) > 1]
         try:
             for combination in itertools.product(*values):
@@ -175,7 +175,7 @@ def tracking_uris(job: str, overrides: list[str]) -> list[str]:
         return []
     if "tracking.uri" in given:
         return [str(uri) for uri in given["tracking.uri"]]
-    cfg = _reference(job, _first_choices(parsed), str(user_conf_dir()))  # the composition check_overrides made
+    (cfg,) = _references(job, [_first_choices(parsed)])  # the composition check_overrides made
     uri = OmegaConf.select(cfg, "tracking.uri")
     return [str(uri)] if uri is not None and cfg.tracking.get("enabled", True) else []
 
@@ -206,23 +206,40 @@ def _group_options(override: Any) -> list[str]:
     return names
 
 
-@lru_cache(maxsize=32)
-def _reference(job: str, choices: tuple[str, ...], user_conf: str) -> DictConfig:
-    """The job's config with only these group choices applied (hydra section dropped), each plugin
-    section typed like its defaults. ``user_conf`` (the user's config folder) is part of the cache key only."""
+_REFERENCES: dict[tuple[str, tuple[str, ...], str], DictConfig] = {}
+
+
+def _references(job: str, combinations: list[tuple[str, ...]]) -> list[DictConfig]:
+    """The job's config for each combination of group choices (hydra section dropped, each plugin section
+    typed like its defaults), composed in one Hydra context (a context costs more than a composition)."""
+    from hydra import compose as hydra_compose
+    from hydra import initialize_config_dir
     from hydra.errors import HydraException
 
-    try:
-        cfg = compose(job, list(choices))
-    except HydraException as exc:
-        hint = " (every key of a job is a field of its dataclass in touchlab/schema.py)" if "not in '" in str(exc) else ""
-        raise TouchlabError(f"the {job} config does not compose with {list(choices)}: {exc}{hint}") from None
-    with open_dict(cfg):
-        del cfg["hydra"]
-        for key in plugin_sections(job):
-            if isinstance(cfg.get(key), DictConfig):
-                cfg[key] = _typed_like_defaults(cfg[key])
-    return cfg
+    from touchlab.plugins import load_plugins
+
+    user = str(user_conf_dir())
+    todo = [c for c in combinations if (job, c, user) not in _REFERENCES]
+    if todo:
+        load_plugins()
+        if len(_REFERENCES) > 64:
+            _REFERENCES.clear()
+        with initialize_config_dir(config_dir=str(CONF_DIR), version_base="1.3", job_name=job):
+            for choices in todo:
+                try:
+                    cfg = hydra_compose(config_name=job, overrides=[*choices, *user_searchpath_override(list(choices))],
+                                        return_hydra_config=True)
+                except HydraException as exc:
+                    hint = " (every key of a job is a field of its dataclass in touchlab/schema.py)" \
+                        if "not in '" in str(exc) else ""
+                    raise TouchlabError(f"the {job} config does not compose with {list(choices)}: {exc}{hint}") from None
+                with open_dict(cfg):
+                    del cfg["hydra"]
+                    for key in plugin_sections(job):
+                        if isinstance(cfg.get(key), DictConfig):
+                            cfg[key] = _typed_like_defaults(cfg[key])
+                _REFERENCES[(job, choices, user)] = cfg
+    return [_REFERENCES[(job, c, user)] for c in combinations]
 
 
 def _typed_like_defaults(section: DictConfig) -> DictConfig:
