@@ -6,6 +6,7 @@
 #   touchlab collect sensor=tactip_sim_calibrated   # then uses it (from the same folder, or with --config-dir DIR)
 #   touchlab calibrate install=false        # only writes <run dir>/tactip_sim_calibrated.yaml
 defaults:
+  - schema_calibrate          # the typed keys of the job and their ranges (src/touchlab/schema.py)
   - base
   - object: disk
   - robot: sim
@@ -13,7 +14,7 @@ defaults:
   - sensor@reference: tactip_flex  # the reference it is fitted to
   - motion: tap                    # the tap of tap_frames (the one datasets are collected with)
   - override hydra/launcher: joblib
-  - override hydra/sweeper: touchlab   # checks only the first job's config (README: Sweeps)
+  - override hydra/sweeper: touchlab   # composes only the first job: the CLI checked them all (docs/design.md)
   - _self_
 hydra:
   job:

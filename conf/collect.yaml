@@ -2,6 +2,7 @@
 # from the task's collection ranges (conf/task/*.yaml; edge_2d is the paper's protocol).
 # The same dataset path resumes a killed collection where it stopped.
 defaults:
+  - schema_collect          # the typed keys of the job and their ranges (src/touchlab/schema.py)
   - base
   - object: disk
   - robot: sim
@@ -9,7 +10,7 @@ defaults:
   - motion: tap
   - task: edge_2d        # what is predicted (conf/task): targets, central band, collection ranges
   - override hydra/launcher: joblib
-  - override hydra/sweeper: touchlab   # checks only the first job's config (README: Sweeps)
+  - override hydra/sweeper: touchlab   # composes only the first job: the CLI checked them all (docs/design.md)
   - _self_
 hydra:
   job:

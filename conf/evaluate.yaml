@@ -1,9 +1,10 @@
 # touchlab evaluate: a trained model on a separate test dataset (paper §IV-A, Figs 5-6).
 defaults:
+  - schema_evaluate          # the typed keys of the job and their ranges (src/touchlab/schema.py)
   - base
   - task: edge_2d        # what is predicted (conf/task): targets, central band, ranges
   - override hydra/launcher: joblib
-  - override hydra/sweeper: touchlab   # checks only the first job's config (README: Sweeps)
+  - override hydra/sweeper: touchlab   # composes only the first job: the CLI checked them all (docs/design.md)
   - _self_
 hydra:
   job:

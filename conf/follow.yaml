@@ -3,6 +3,7 @@
 #   touchlab follow +experiment=table1_tap_rinit_m6 model_path_tap=.../model.pt
 #   touchlab follow -m '+experiment=glob(table1_*)' model_path_tap=A.pt model_path_slide=B.pt
 defaults:
+  - schema_follow          # the typed keys of the job and their ranges (src/touchlab/schema.py)
   - base
   - object: disk
   - robot: sim
@@ -10,7 +11,7 @@ defaults:
   - motion: tap
   - policy: servo
   - override hydra/launcher: joblib
-  - override hydra/sweeper: touchlab   # checks only the first job's config (README: Sweeps)
+  - override hydra/sweeper: touchlab   # composes only the first job: the CLI checked them all (docs/design.md)
   - _self_
 hydra:
   job:

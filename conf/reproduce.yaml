@@ -1,11 +1,12 @@
 # touchlab reproduce: the paper's whole protocol on the default simulation, every step a child
 # MLflow run under one parent. `preset=quick` is a smaller first try.
 defaults:
+  - schema_reproduce          # the typed keys of the job and their ranges (src/touchlab/schema.py)
   - base
   - preset: paper
   - task: edge_2d        # what is predicted (conf/task): targets, central band, ranges
   - override hydra/launcher: joblib
-  - override hydra/sweeper: touchlab   # checks only the first job's config (README: Sweeps)
+  - override hydra/sweeper: touchlab   # composes only the first job: the CLI checked them all (docs/design.md)
   - _self_
 hydra:
   job:

@@ -1,11 +1,12 @@
 # touchlab show object=NAME: the outline with its normals beside a MuJoCo render.
 defaults:
+  - schema_show          # the typed keys of the job and their ranges (src/touchlab/schema.py)
   - base
   - object: disk
   - robot: sim
   - sensor: tactip_sim
   - override hydra/launcher: joblib
-  - override hydra/sweeper: touchlab   # checks only the first job's config (README: Sweeps)
+  - override hydra/sweeper: touchlab   # composes only the first job: the CLI checked them all (docs/design.md)
   - _self_
 hydra:
   job:

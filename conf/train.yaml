@@ -1,10 +1,11 @@
 # touchlab train: an edge-pose model on a collected dataset (paper §III-B), tracked in MLflow.
 defaults:
+  - schema_train          # the typed keys of the job and their ranges (src/touchlab/schema.py)
   - base
   - model: cnn_a
   - task: edge_2d        # what is predicted (conf/task): targets, central band, ranges
   - override hydra/launcher: joblib
-  - override hydra/sweeper: touchlab   # checks only the first job's config (README: Sweeps)
+  - override hydra/sweeper: touchlab   # composes only the first job: the CLI checked them all (docs/design.md)
   - _self_
 hydra:
   job:

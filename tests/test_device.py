@@ -8,7 +8,7 @@ import torch
 from touchlab.config import compose
 from touchlab.device import check_precision, place_model, resolve_device, trainer_precision
 from touchlab.errors import TouchlabError
-from touchlab.jobs import evaluate, follow, train
+from touchlab.schema import check_config
 from touchlab.model.cnn import CnnA
 from touchlab.model.ensemble import EnsembleModel
 
@@ -45,15 +45,15 @@ def test_precision_names_and_lightnings():
         check_precision("64")
 
 
-@pytest.mark.parametrize("job, module, extra", [("evaluate", evaluate, ["model_path=m.pt"]),
-                                                ("follow", follow, ["model_path=m.pt"]), ("train", train, [])])
-def test_jobs_check_device_and_precision_before_any_work(no_cuda, job, module, extra):
+@pytest.mark.parametrize("job, extra", [("evaluate", ["model_path=m.pt"]), ("follow", ["model_path=m.pt"]),
+                                        ("train", []), ("reproduce", [])])
+def test_jobs_check_device_and_precision_before_any_work(no_cuda, job, extra):
     if job != "train":
         with pytest.raises(TouchlabError, match="device='cuda'"):
-            module.validate(compose(job, [*extra, "device=cuda"]))
+            check_config(job, compose(job, [*extra, "device=cuda"]))
     with pytest.raises(TouchlabError, match="precision=8: must be one of"):
-        module.validate(compose(job, [*extra, "precision=8"]))
-    module.validate(compose(job, [*extra, "device=auto", "precision=bf16-mixed"] if job != "train" else extra))
+        check_config(job, compose(job, [*extra, "precision=8"]))
+    check_config(job, compose(job, [*extra, "precision=bf16-mixed"] + (["device=auto"] if job != "train" else [])))
 
 
 def small_cnn(seed: int) -> CnnA:

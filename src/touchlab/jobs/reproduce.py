@@ -30,47 +30,13 @@ from omegaconf import DictConfig, OmegaConf
 from touchlab import __version__
 from touchlab.config import conf_dirs
 from touchlab.dataset_union import union
-from touchlab.device import check_precision, resolve_device
 from touchlab.errors import TouchlabError
 from touchlab.files import atomic_write_text
 from touchlab.jobs import collect, evaluate, report, train
 from touchlab.launch import Outcome, launch_runs, resolve_jobs
+from touchlab.schema import check_config
 from touchlab.task import Target, Task, task_of
 from touchlab.tracking import step_dir, tracked_run
-from touchlab.validate import check_number
-
-
-def validate(cfg: DictConfig) -> None:
-    """The preset's counts, models and follow patterns, before 30 minutes of work start."""
-    from touchlab.plugins import available_options
-
-    preset = cfg.preset
-    check_number("preset.train_taps", preset.train_taps, 10, integer=True)
-    check_number("preset.test_taps", preset.test_taps, 1, integer=True)
-    options = available_options("model")
-    models = list(preset.models)
-    if not models or any(m not in options for m in models):
-        raise TouchlabError(f"preset.models={models}: must list models from: {', '.join(options)}")
-    for key in ("tap_model", "slide_model"):
-        if str(preset[key]) not in models:
-            raise TouchlabError(f"preset.{key}={preset[key]!r}: must be one of preset.models={models}")
-    tasks = available_options("task")
-    if str(cfg.task.name) not in tasks:
-        raise TouchlabError(f"task.name={cfg.task.name!r} must name its conf/task file, one of: {', '.join(tasks)}")
-    task = task_of(cfg.task)
-    if not {"r_mm", "theta_deg"} <= set(task.keys):
-        raise TouchlabError(f"reproduce follows contours, which needs r (mm) and theta (deg); {task.describe()} "
-                            "has no such targets: use task=edge_2d (the paper's), edge_3d or edge_5d")
-    policies = available_options("policy")
-    if any(str(p) not in policies for p in preset.get("policies", ["servo"])):
-        raise TouchlabError(f"preset.policies={list(preset.policies)}: must list policies from: {', '.join(policies)}")
-    check_number("preset.ensemble", preset.get("ensemble", 1), 1, integer=True)
-    resolve_jobs(cfg.get("follow_jobs", "auto"), 1)
-    resolve_device(cfg.get("device"))
-    check_precision(cfg.get("precision", 32))
-    if not follow_experiments(list(preset.follow)):
-        raise TouchlabError(f"preset.follow={list(preset.follow)}: matches no config in "
-                            f"{' or '.join(str(d / 'experiment') for d in conf_dirs())}")
 
 
 class Steps:
@@ -163,7 +129,7 @@ def training_fingerprint(train_cfg: DictConfig) -> dict[str, str]:
 
 
 def run(cfg: DictConfig) -> dict[str, dict[str, float]]:
-    validate(cfg)
+    check_config("reproduce", cfg)
     preset = cfg.preset
     datasets = Path(str(cfg.workdir)) / "datasets"
     models = list(preset.models)
@@ -183,7 +149,7 @@ def run(cfg: DictConfig) -> dict[str, dict[str, float]]:
                       [f"dataset={name}", f"taps={taps}", f"seed={seed}", f"datasets_dir={datasets}"])
         for k, overrides in enumerate(ranges):
             steps.run(f"collect-range{k}", collect.run, "collect",
-                      [f"dataset=range{k}", f"taps={preset.get('range_taps', preset.train_taps)}",
+                      [f"dataset=range{k}", f"taps={preset.range_taps or preset.train_taps}",
                        f"seed={int(cfg.seed) + 10 + k}", f"datasets_dir={datasets}", *overrides.split()])
         if ranges and not (datasets / "ranges.h5").exists():
             union([datasets / "train.h5", *(datasets / f"range{k}.h5" for k in range(len(ranges)))],
