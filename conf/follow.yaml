@@ -8,6 +8,7 @@ defaults:
   - robot: sim
   - sensor: tactip_sim
   - motion: tap
+  - perception: model           # model | oracle (ground-truth r, θ from the exact contour: no CNN) | a plugin's
   - policy: servo
   - override hydra/launcher: joblib
   - override hydra/sweeper: touchlab   # checks only the first job's config (README: Sweeps)
@@ -17,16 +18,12 @@ hydra:
     name: follow
 tracking:
   experiment: follow
-perception: model             # model | oracle (ground-truth r, θ from the exact contour: no CNN)
-model_path: null              # explicit model.pt or runs:/RUN_ID/model/model.pt (a list [A.pt,B.pt]: their mean); wins over the two below
+model_path: null              # perception=model: explicit model.pt or runs:/RUN_ID/model/model.pt (a list [A.pt,B.pt]: their mean); wins over the two below
 model_path_tap: null          # used when motion=tap and model_path is null (the paper's cnn_a)
 model_path_slide: null        # used when motion=slide and model_path is null (the paper's cnn_b)
 threads: null                 # torch threads for prediction (null = torch's default: all cores alone, cores/n_jobs in a joblib sweep)
 r_init_mm: 0.0                # start this far off the edge at the contour's start point (+ = off the object)
 depth_offset_mm: 0.0          # contacts this much deeper (+) or shallower (-) than the trained depth (paper's Δ)
-frames_kept: 7                # tap: frames around the peak, each predicted, predictions averaged
-tap_early_stop: true          # tap: stop taking frames once those after the peak are in (same kept frames; the lift is not rendered)
-slide_frames_used: 2          # slide: predictions averaged over the last frames of each move (where the sensor now is)
 max_offset_mm: 15.0           # failure: the true offset from the contour exceeds this (the edge is lost)
 max_steps: null               # failure: step limit (null = 2.5 x the steps of one traversal)
 end_tolerance_mm: 3.0         # open contours complete within this arc length of their end

@@ -34,6 +34,8 @@ KINDS: dict[str, str] = {
     "robot": "touchlab.robot.base:RobotBackend",
     "sensor": "touchlab.sensor.base:SensorBackend",
     "model": "touchlab.model.base:EdgePoseModel",
+    "motion": "touchlab.motion.base:Motion",
+    "perception": "touchlab.perception.base:Perception",
     "policy": "touchlab.policy.base:Policy",
 }
 
@@ -52,19 +54,23 @@ def build(cfg: DictConfig | dict, expect: type[T], kind: str | None = None, **kw
     """Instantiate ``cfg`` (a node with ``_target_``) and check it is an ``expect``.
 
     ``kind`` (e.g. ``"sensor"``) only improves the error message; ``kwargs`` are passed to the
-    constructor (e.g. ``world=...``).
+    constructor as they are (e.g. ``world=...``; Hydra would turn a dataclass into config).
     """
     label = kind or expect.__name__
     name = _option_name(cfg)
     if cfg is None or "_target_" not in cfg:
         raise TouchlabError(f"{label} config {name!r} has no _target_; it must name the class to build")
     try:
-        obj = instantiate(cfg, **kwargs, _convert_="partial")
+        obj = instantiate(cfg, _partial_=True, _convert_="partial")(**kwargs)
     except InstantiationException as exc:
         cause = exc.__cause__ or exc
         if isinstance(cause, TouchlabError):
             raise TouchlabError(f"{label}={name}: {cause}") from None
         raise TouchlabError(f"could not build {label}={name} ({cfg['_target_']}): {cause}") from None
+    except TouchlabError as exc:
+        raise TouchlabError(f"{label}={name}: {exc}") from None
+    except Exception as exc:  # noqa: BLE001 - whatever the constructor raised, named with the option
+        raise TouchlabError(f"could not build {label}={name} ({cfg['_target_']}): {exc}") from None
     if not isinstance(obj, expect):
         raise TouchlabError(
             f"{label}={name} built a {type(obj).__name__}, which is not a {expect.__name__}; "

@@ -13,20 +13,20 @@ import numpy as np
 
 from touchlab.config import compose
 from touchlab.envs.edge_follow import EdgeFollowEnv
-from touchlab.follow import OraclePerception
+from touchlab.perception.oracle import OraclePerception
 from touchlab.plugins import build_kind
-from touchlab.policy.base import Policy
+from touchlab.policy.servo import ServoPolicy
 
 
 class OracleServoAgent:
     """Maps the true (r, θ) at the env's current contact through a policy to the env's action.
 
-    The truth is :class:`~touchlab.follow.OraclePerception`'s (the nearest point of the exact
+    The truth is :class:`~touchlab.perception.oracle.OraclePerception`'s (the nearest point of the exact
     contour), the policy by default ``conf/policy/servo.yaml`` (unit gains, set-point 0); its
     tangential step is the env's ``step_mm``, not the policy's.
     """
 
-    def __init__(self, env: gym.Env, policy: Policy | None = None) -> None:
+    def __init__(self, env: gym.Env, policy: ServoPolicy | None = None) -> None:
         self.env: EdgeFollowEnv = env.unwrapped
         self.policy = policy or build_kind("policy", compose("follow").policy)
         self.perception = OraclePerception(self.env.contour)

@@ -3,7 +3,7 @@
 The task of :mod:`touchlab.follow`, with the perception and the policy handed to an agent: every
 step the sensor contacts the object (a tap, or a slide move) and the agent sees the tactile image
 there; its action turns the sensor and moves it across the edge before the fixed tangential step
-to the next contact. The rig, the motion, the contact (tap/slide sensing), the ground truth along
+to the next contact. The rig, the motion plugin's contacts, the ground truth along
 the contour (:class:`~touchlab.follow.ContourTracker`) and the stop rules
 (:func:`~touchlab.follow.stop_reason`) are the follow loop's own, built from ``conf/env.yaml`` with
 the same config groups as ``touchlab follow`` (Tactile Gym's edge-follow task is the model).
@@ -21,16 +21,12 @@ from omegaconf import DictConfig, OmegaConf, open_dict
 
 from touchlab.config import check_overrides, compose
 from touchlab.errors import SafetyLimitError, TouchlabError
-from touchlab.follow import (
-    ContourTracker,
-    EdgeEstimate,
-    FollowSettings,
-    Sensing,
-    default_max_steps,
-    plan,
-    stop_reason,
-)
+from touchlab.follow import ContourTracker, FollowSettings, default_max_steps, stop_reason
+from touchlab.motion.base import Motion
+from touchlab.perception.base import EdgeEstimate
+from touchlab.plugins import build_kind
 from touchlab.policy.base import Action
+from touchlab.policy.servo import plan
 from touchlab.pose import Pose, wrap_angle
 from touchlab.rig import build_rig
 from touchlab.validate import check_number, check_optional
@@ -67,7 +63,7 @@ def validate(cfg: DictConfig) -> None:
 def plan_in_sensor_frame(pose: Pose, action: Action) -> Pose:
     """The next contact of an action in the sensor's own frame: turn by Δθ, then Δr along the new axis, Δe across it.
 
-    This is Eq. 1's :func:`~touchlab.follow.plan` with the edge estimate (r = 0, θ = −Δθ): the
+    This is Eq. 1's :func:`~touchlab.policy.servo.plan` with the edge estimate (r = 0, θ = −Δθ): the
     servo's action (Δr = −r, Δθ = −θ for the true r, θ) lands exactly where the follow loop's does.
     """
     return plan(pose, EdgeEstimate(0.0, -action.dtheta), action)
@@ -129,7 +125,8 @@ class EdgeFollowEnv(gym.Env):
         self.action_space = spaces.Box(-1.0, 1.0, shape=(2,), dtype=np.float32)
         image = spaces.Box(0, 255, shape=(*self.rig.sensor.image_shape, self.rig.sensor.channels), dtype=np.uint8)
         self.observation_space = spaces.Dict({"image": image, "pose": self._pose_space()}) if self.observe_pose else image
-        self.sensing: Sensing | None = None
+        self.motion = self._build_motion()
+        self.in_run = False
         self.tracker: ContourTracker | None = None
         self.pose: Pose | None = None
         self.image: np.ndarray | None = None
@@ -163,31 +160,31 @@ class EdgeFollowEnv(gym.Env):
         r_init += float(rng.uniform(-1.0, 1.0)) * float(self.cfg.r_init_jitter_mm) * MM
         index = int(self.contour.index_at(float(rng.uniform(0.0, self.contour.length)))) if (
             self.cfg.random_start and self.contour.closed) else 0
-        self.sensing = self._new_sensing(int(rng.integers(2**31 - 1)))
+        self.motion.begin(self.rig.robot, self.rig.sensor, int(rng.integers(2**31 - 1)))
+        self.in_run = True
         self.tracker = ContourTracker(self.contour, self.step_length)
         self.steps = 0
-        frames, self.pose = self.sensing.sense(self.rig.robot, self.rig.sensor,
-                                               self.contour.edge_pose(index, r_init, 0.0), 0)
-        self.image = _with_channels(frames[-1])
+        contact = self.motion.contact(self.rig.robot, self.rig.sensor, self.contour.edge_pose(index, r_init, 0.0), 0)
+        self.pose, self.image = contact.pose, _with_channels(contact.frames[contact.at])
         _, truth = self.tracker.update(self.pose)
         return self._observation(), self._info(truth, completed=False, reason="")
 
     def step(self, action: np.ndarray) -> tuple[Any, float, bool, bool, dict[str, Any]]:
-        if self.sensing is None or self.tracker is None or self.pose is None:
+        if not self.in_run or self.tracker is None or self.pose is None:
             raise TouchlabError("EdgeFollowEnv.step before reset: call env.reset() first")
         a = np.clip(np.asarray(action, dtype=np.float32).reshape(2), -1.0, 1.0).astype(float)  # as the space holds it
         move = Action(dr=a[0] * self.max_dr, dtheta=a[1] * self.max_dtheta, de=self.step_length)
         self.steps += 1
         before = self.tracker.progress
         try:
-            frames, self.pose = self.sensing.sense(self.rig.robot, self.rig.sensor,
-                                                   plan_in_sensor_frame(self.pose, move), self.steps)
+            contact = self.motion.contact(self.rig.robot, self.rig.sensor, plan_in_sensor_frame(self.pose, move),
+                                          self.steps)
         except SafetyLimitError as exc:
             self._finish_contact()
             truth = EdgeEstimate(math.nan, math.nan)
             reason = f"robot refused the move at step {self.steps}: {exc}"
             return self._observation(), -self.weights["lost"], True, False, self._info(truth, False, reason)
-        self.image = _with_channels(frames[-1])
+        self.pose, self.image = contact.pose, _with_channels(contact.frames[contact.at])
         index, truth = self.tracker.update(self.pose)
         outcome = stop_reason(self.contour, index, truth, self.tracker.progress, self.settings, self.steps)
         completed, reason = outcome if outcome is not None else (False, "")
@@ -220,18 +217,18 @@ class EdgeFollowEnv(gym.Env):
             self.rig.close()
             self.rig = None
 
-    def _new_sensing(self, seed: int) -> Sensing:
-        """The follow job's tap/slide sensing with one image per contact (the observation), seeded for this episode."""
-        from touchlab.jobs.follow import build_sensing
-
-        return build_sensing(OmegaConf.create({
-            "motion": self.cfg.motion, "depth_offset_mm": self.cfg.depth_offset_mm, "seed": seed,
-            "frames_kept": 1, "tap_early_stop": True, "slide_frames_used": 1}))
+    def _build_motion(self) -> Motion:
+        """The follow job's motion plugin, ``depth_offset_mm`` deeper, perceiving one image per contact (the
+        observation: a motion's ``contact_frames``, where it has one, is 1)."""
+        motion_cfg = self.cfg.motion.copy()
+        if "contact_frames" in motion_cfg:
+            motion_cfg.contact_frames = 1
+        return build_kind("motion", motion_cfg).deeper(float(self.cfg.depth_offset_mm) * MM)
 
     def _finish_contact(self) -> None:
-        if self.sensing is not None:
-            self.sensing.finish(self.rig.robot, self.rig.sensor)
-            self.sensing = None
+        if self.in_run:
+            self.motion.end(self.rig.robot, self.rig.sensor)
+            self.in_run = False
 
     def _observation(self) -> Any:
         image = self.image.copy()

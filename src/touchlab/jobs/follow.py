@@ -1,6 +1,7 @@
 """``touchlab follow``: a model (or the ground-truth oracle) servoing around an object's contour.
 
-Builds the rig, motion, policy and perception from the config, runs :func:`touchlab.follow.follow`
+Builds the rig and the motion, perception and policy plugins from the config (reading none of
+their own keys), runs :func:`touchlab.follow.follow`
 and records the trajectory: a per-step CSV and step-indexed MLflow metrics (true pose, true and
 predicted r/θ, action), the Table 1 numbers per run (completion, steps, distance, mean absolute
 radial and angle error relative to the true contour), a Figs 7–11 style plot and optionally an MP4
@@ -18,88 +19,48 @@ from omegaconf import DictConfig, OmegaConf
 
 from touchlab.errors import TouchlabError
 from touchlab.files import atomic_open
-from touchlab.follow import (
-    FollowResult,
-    FollowSettings,
-    ModelPerception,
-    OraclePerception,
-    Perception,
-    SlideSensing,
-    TapSensing,
-    default_max_steps,
-    follow,
-    with_depth_offset,
-    wrap_angle,
-)
-from touchlab.motion import Slide, Tap
-from touchlab.plugins import build, build_kind
+from touchlab.contour import Contour
+from touchlab.follow import FollowResult, FollowSettings, default_max_steps, follow
+from touchlab.motion.base import Motion
+from touchlab.perception.base import Perception
+from touchlab.plugins import build_kind
+from touchlab.policy.base import Action
+from touchlab.pose import wrap_angle
 from touchlab.rig import build_rig
 from touchlab.tracking import log_figure, run_dir, run_name_for, tracked_run
 from touchlab.validate import check_number, check_optional
 
 MM = 1e-3
-PERCEPTIONS = ("model", "oracle")
 STEP_COLUMNS = ("step", "x_mm", "y_mm", "z_mm", "yaw_deg", "true_r_mm", "true_theta_deg", "pred_r_mm",
                 "pred_theta_deg", "dr_mm", "dtheta_deg", "de_mm", "progress_mm", "sense_ms", "think_ms")
 
 
 def validate(cfg: DictConfig) -> None:
     """Every numeric key of the job in its allowed range, before the rig is built."""
-    if cfg.perception not in PERCEPTIONS:
-        raise TouchlabError(f"perception={cfg.perception!r}: must be one of {', '.join(PERCEPTIONS)}")
     max_offset = check_number("max_offset_mm", cfg.max_offset_mm, 0, open_lo=True)
     check_optional("max_steps", cfg.max_steps, 1, integer=True)
     check_number("r_init_mm", cfg.r_init_mm, -max_offset, max_offset, open_lo=True, open_hi=True)  # ± max_offset_mm
     check_number("depth_offset_mm", cfg.depth_offset_mm, -10, 10)
-    check_number("frames_kept", cfg.frames_kept, 1, integer=True)
-    check_number("slide_frames_used", cfg.slide_frames_used, 1, integer=True)
     check_number("end_tolerance_mm", cfg.end_tolerance_mm, 0, open_lo=True)
     check_number("video_fps", cfg.video_fps, 0, open_lo=True)
     check_number("arrow_every", cfg.arrow_every, 1, integer=True)
     check_optional("threads", cfg.threads, 1, integer=True)
     check_number("seed", cfg.seed, 0, integer=True)
-    if "step_mm" in cfg.policy:
-        check_number("policy.step_mm", cfg.policy.step_mm, 0, open_lo=True)
 
 
-def model_location(cfg: DictConfig) -> str | list[str]:
-    """``model_path`` if set, else ``model_path_<motion.name>`` (``model_path_tap``: cnn_a, ``model_path_slide``: cnn_b);
-    a list of paths is an ensemble."""
-    key = f"model_path_{cfg.motion.name}"
-    for value in (cfg.get("model_path"), cfg.get(key)):
-        if value:
-            return [str(v) for v in value] if OmegaConf.is_list(value) else str(value)
-    raise TouchlabError(f"perception=model needs a trained model: pass model_path=PATH (or {key}=PATH; "
-                        "the model.pt `touchlab train` printed, or runs:/RUN_ID/model/model.pt), "
-                        "or use perception=oracle")
+def build_perception(cfg: DictConfig, contour: Contour) -> Perception:
+    """The ``perception`` plugin; it is handed the exact ``contour`` (an oracle's truth)."""
+    return build_kind("perception", cfg.perception, contour=contour)
 
 
-def build_perception(cfg: DictConfig, contour) -> Perception:  # noqa: ANN001 - a Contour
-    if cfg.perception == "oracle":
-        return OraclePerception(contour)
-    from touchlab.model.store import load_model
-
-    if cfg.get("threads"):
-        import torch
-
-        torch.set_num_threads(int(cfg.threads))
-    return ModelPerception(load_model(model_location(cfg)))
-
-
-def build_sensing(cfg: DictConfig) -> TapSensing | SlideSensing:
-    motion = build(cfg.motion, object, kind="motion")
-    motion = with_depth_offset(motion, float(cfg.depth_offset_mm) * MM)
-    if isinstance(motion, Tap):
-        return TapSensing(motion, keep=int(cfg.frames_kept), seed=int(cfg.seed),
-                          early_stop=bool(cfg.tap_early_stop))
-    if isinstance(motion, Slide):
-        return SlideSensing(motion, use_frames=int(cfg.slide_frames_used), seed=int(cfg.seed))
-    raise TouchlabError(f"motion={cfg.motion.name} builds a {type(motion).__name__}; follow needs a Tap or a Slide")
+def build_motion(cfg: DictConfig) -> Motion:
+    """The ``motion`` plugin, its contact ``depth_offset_mm`` deeper (the paper's Δ)."""
+    return build_kind("motion", cfg.motion).deeper(float(cfg.depth_offset_mm) * MM)
 
 
 def run_label(cfg: DictConfig) -> str:
     """``label``, else ``follow-<object>-<motion>-<perception>`` and the command line's other overrides."""
-    return run_name_for(cfg, f"follow-{cfg.object.name}-{cfg.motion.name}-{cfg.perception}")
+    return run_name_for(cfg, f"follow-{cfg.object.name}-{cfg.motion.name}-{cfg.perception.name}")
 
 
 def run(cfg: DictConfig) -> dict[str, float]:
@@ -110,9 +71,9 @@ def run(cfg: DictConfig) -> dict[str, float]:
     with build_rig(cfg) as rig:
         contour = rig.object.contour
         perception = build_perception(cfg, contour)
-        sensing = build_sensing(cfg)
+        motion = build_motion(cfg)
         policy = build_kind("policy", cfg.policy)
-        step = float(cfg.policy.step_mm) * MM
+        step = policy.nominal_step
         settings = FollowSettings(
             r_init=float(cfg.r_init_mm) * MM,
             step=step,
@@ -120,10 +81,11 @@ def run(cfg: DictConfig) -> dict[str, float]:
             max_steps=int(cfg.max_steps) if cfg.max_steps is not None else default_max_steps(contour, step),
             end_tolerance=float(cfg.end_tolerance_mm) * MM,
             keep_frames=bool(cfg.video),
+            seed=int(cfg.seed),
         )
         with tracked_run(cfg, "follow", run_name=label) as mlrun:
-            result = follow(rig.robot, rig.sensor, contour, sensing, perception, policy, settings)
-            metrics = result.metrics(setpoint_r=float(cfg.policy.setpoint_r_mm) * MM)
+            result = follow(rig.robot, rig.sensor, contour, motion, perception, policy, settings)
+            metrics = result.metrics(setpoint_r=policy.setpoint_r)
             record(cfg, result, metrics, label, out, tracked=mlrun is not None)
     outcome = "COMPLETED" if result.completed else "FAILED"
     print(f"[touchlab follow] {label}: {outcome} after {int(metrics['steps'])} steps, "
@@ -168,14 +130,16 @@ def record(cfg: DictConfig, result: FollowResult, metrics: dict[str, float], lab
 
 
 def step_rows(result: FollowResult) -> np.ndarray:
-    """One row per contact in ``STEP_COLUMNS`` order (mm, deg, ms)."""
+    """One row per contact in ``STEP_COLUMNS`` order (mm, deg, ms); the action columns are NaN for a policy
+    that gives no edge-frame action."""
     rows = []
     for rec in result.records:
+        action = rec.action or Action(math.nan, math.nan, math.nan)
         rows.append([rec.step, rec.pose.x / MM, rec.pose.y / MM, rec.pose.z / MM,
                      math.degrees(wrap_angle(rec.pose.yaw)),
                      rec.truth.r / MM, math.degrees(rec.truth.theta), rec.estimate.r / MM,
-                     math.degrees(rec.estimate.theta), rec.action.dr / MM, math.degrees(rec.action.dtheta),
-                     rec.action.de / MM, rec.progress / MM, rec.sense_s * 1e3, rec.think_s * 1e3])
+                     math.degrees(rec.estimate.theta), action.dr / MM, math.degrees(action.dtheta),
+                     action.de / MM, rec.progress / MM, rec.sense_s * 1e3, rec.think_s * 1e3])
     return np.array(rows, dtype=float)
 
 
@@ -187,7 +151,7 @@ def run_tags(cfg: DictConfig, result: FollowResult) -> dict[str, str]:
         "touchlab.stop_reason": result.reason,
         "touchlab.object": str(cfg.object.name),
         "touchlab.motion": str(cfg.motion.name),
-        "touchlab.perception": str(cfg.perception),
+        "touchlab.perception": str(cfg.perception.name),
     }
     for block in ("row", "paper"):
         values = cfg.get(block)

@@ -1,8 +1,17 @@
-"""The policy plugin interface: a prediction in, an action relative to the edge out."""
+"""The policy plugin interface: one contact's observation in, the next contact's target pose out.
+
+The follow loop knows nothing of a policy's geometry or keys: it hands :meth:`Policy.decide` an
+:class:`Observation` (the edge estimate with its uncertainty, the pose it is relative to, the run's
+earlier contacts) and makes the next contact where the :class:`Decision` says. What the loop needs to
+size a run comes through :attr:`Policy.nominal_step` and :attr:`Policy.setpoint_r`.
+"""
 from __future__ import annotations
 
 from abc import ABC, abstractmethod
 from dataclasses import dataclass
+
+from touchlab.perception.base import EdgeEstimate
+from touchlab.pose import Pose
 
 
 @dataclass(frozen=True)
@@ -15,26 +24,73 @@ class Action:
 
 
 @dataclass(frozen=True)
-class Observation:
-    """What perception reports at one contact: r (m), θ (rad) and their spread over ensemble members (0 = unknown)."""
+class Decision:
+    """A policy's answer at one contact: where to make the next contact, and for the record the move as an
+    :class:`Action` in the predicted edge frame (None for a policy that does not think in that frame)."""
 
-    r: float
-    theta: float
-    r_spread: float = 0.0
-    theta_spread: float = 0.0
+    target: Pose
+    action: Action | None = None
+
+
+@dataclass(frozen=True)
+class PastStep:
+    """An earlier contact of the run as the policy saw it: the sensor pose, the estimate, the decision taken."""
+
+    pose: Pose
+    estimate: EdgeEstimate
+    decision: Decision
+
+
+@dataclass(frozen=True)
+class Observation:
+    """What a policy sees at contact ``step``: the perceived ``estimate`` (r, θ and their spread: the
+    uncertainty), the ``pose`` the sensor was at (the estimate is relative to it), the ``target`` the
+    contact was aimed at (the previous decision's; None: ``pose``) and the run's earlier contacts,
+    oldest first. ``pose`` may be None for a policy asked only for its action (no target to plan)."""
+
+    estimate: EdgeEstimate
+    pose: Pose | None = None
+    target: Pose | None = None
+    step: int = 0
+    history: tuple[PastStep, ...] = ()
+
+    @property
+    def r(self) -> float:
+        return self.estimate.r
+
+    @property
+    def theta(self) -> float:
+        return self.estimate.theta
+
+    @property
+    def r_spread(self) -> float:
+        return self.estimate.r_spread
+
+    @property
+    def theta_spread(self) -> float:
+        return self.estimate.theta_spread
 
 
 class Policy(ABC):
-    """Plans the next contact from the predicted edge pose (r in metres, θ in radians)."""
+    """Plans the next contact from what perception reported at this one."""
+
+    name: str = "policy"
 
     @abstractmethod
-    def act(self, r: float, theta: float) -> Action:
-        """Action for one prediction."""
+    def decide(self, observation: Observation) -> Decision:
+        """The next contact for this observation; the follow loop calls this once per contact."""
 
-    def decide(self, observation: Observation) -> Action:
-        """Action for one contact's observation; the follow loop calls this. By default only the point
-        estimate counts (:meth:`act`); a policy that weighs uncertainty or keeps a history overrides it."""
-        return self.act(observation.r, observation.theta)
+    @property
+    @abstractmethod
+    def nominal_step(self) -> float:
+        """How far (m) one contact nominally advances along the contour: the follow sizes its default step
+        limit (``max_steps=null``) and the window in which it tracks the followed contour point by it."""
+
+    @property
+    def setpoint_r(self) -> float:
+        """The radial offset (m, + = off the object) the policy holds; the follow reports the mean absolute
+        true offset from it (``mae_r_from_setpoint_mm``). The base: 0, on the edge."""
+        return 0.0
 
     def reset(self) -> None:
         """Forget any state between runs."""

@@ -12,8 +12,8 @@ edge. Two parts, each switchable for an ablation:
   contact after the correction, at a step shortened to ``retap_step_fraction`` of the normal one
   (0: the same place along the contour), at most ``max_retaps`` times in a row.
 
-The action is expressed in the frame of the raw prediction (the one the follow loop plans in,
-:func:`touchlab.follow.plan`), so the move is the one intended in the filtered frame.
+The action is expressed in the frame of the raw prediction (the one :meth:`ServoPolicy.decide` plans
+in, :func:`touchlab.policy.servo.plan`), so the move is the one intended in the filtered frame.
 """
 from __future__ import annotations
 
@@ -21,6 +21,7 @@ import math
 
 from touchlab.errors import TouchlabError
 from touchlab.filters import EdgeFilter, FilterNoise
+from touchlab.perception.base import EdgeEstimate
 from touchlab.policy.base import Action, Observation
 from touchlab.policy.servo import ServoPolicy
 
@@ -62,9 +63,9 @@ class FilteredServoPolicy(ServoPolicy):
         self.last_estimate = None
 
     def act(self, r: float, theta: float) -> Action:
-        return self.decide(Observation(r, theta))
+        return self.action_for(Observation(EdgeEstimate(r, theta)))
 
-    def decide(self, observation: Observation) -> Action:
+    def action_for(self, observation: Observation) -> Action:
         r, theta, surprise = self._estimate(observation)
         self.last_estimate = (r, theta)
         dr = self.gain_r * (self.setpoint_r - r)
@@ -80,7 +81,7 @@ class FilteredServoPolicy(ServoPolicy):
             self.retaps_in_row = 0
         if self.use_filter:
             self.filter.predict(dr, dtheta, de)
-        # the loop plans in the raw prediction's frame: turn (dr, de) by the frames' difference
+        # decide plans in the raw prediction's frame: turn (dr, de) by the frames' difference
         gap = observation.theta - theta
         return Action(dr=dr * math.cos(gap) - de * math.sin(gap), dtheta=dtheta,
                       de=dr * math.sin(gap) + de * math.cos(gap))

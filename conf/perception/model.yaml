@@ -1,0 +1,8 @@
+# A trained model's r, θ averaged over each contact's frames (an ensemble adds its members' spread).
+# Which model: the job's model_path, else model_path_<motion> (model_path_tap, model_path_slide).
+_target_: touchlab.perception.model.ModelPerception.from_paths
+name: model
+model_path: ${model_path}
+motion_model_path: ${oc.select:model_path_${motion.name},null}
+motion: ${motion.name}
+threads: ${threads}           # torch threads for prediction (the job's)

@@ -1,0 +1,81 @@
+"""The motion plugin interface: how the sensor makes one contact at a target pose.
+
+A motion (``conf/motion/*.yaml``, or a plugin package's) is what a follow does at each target the
+policy picks: it moves the robot, reads the sensor and returns the frames perception reads with the
+pose each was taken at. Depths and heights are measured from the object's top surface
+(``robot.surface_z``); a target supplies x, y, roll, pitch and yaw, and its z is the motion's to set.
+"""
+from __future__ import annotations
+
+import copy
+from abc import ABC, abstractmethod
+from dataclasses import dataclass
+
+import numpy as np
+
+from touchlab.errors import TouchlabError
+from touchlab.pose import Pose
+from touchlab.robot.base import RobotBackend
+from touchlab.sensor.base import SensorBackend
+from touchlab.validate import check_number
+
+
+def positive(kind: str, key: str, value: float, allow_zero: bool = False) -> float:
+    """``value`` as a float, positive (or ≥ 0), else an error naming the key."""
+    return check_number(f"{kind} key {key}", value, 0, open_lo=not allow_zero)
+
+
+@dataclass(frozen=True)
+class Contact:
+    """One contact's frames for perception (``[n, H, W]`` or ``[n, H, W, C]``), the sensor pose of each
+    (``robot.frame_pose``) and ``at``: the frame whose pose the contact reports (a tap's deepest, a
+    slide's last), the pose the perceived edge estimate is relative to."""
+
+    frames: np.ndarray
+    poses: list[Pose]
+    at: int
+
+    def __post_init__(self) -> None:
+        if len(self.frames) != len(self.poses) or not 0 <= self.at < len(self.poses):
+            raise TouchlabError(f"a contact needs one pose per frame and `at` among them: {len(self.frames)} "
+                                f"frames, {len(self.poses)} poses, at={self.at}")
+
+    @property
+    def pose(self) -> Pose:
+        """Where the sensor was at the contact (the pose of frame ``at``)."""
+        return self.poses[self.at]
+
+
+class Motion(ABC):
+    """A motion primitive: given the robot, the sensor and a target pose, make contact and return the frames.
+
+    A follow calls :meth:`begin` once, :meth:`contact` at every target, and :meth:`end` when it
+    stops (also after an error), so a motion that stays in contact between targets (a slide) keeps
+    its state between calls and lifts in :meth:`end`.
+    """
+
+    name: str = "motion"
+    seed: int = 0
+
+    def begin(self, robot: RobotBackend, sensor: SensorBackend, seed: int) -> None:
+        """Start a run; ``seed`` is the run's sensor-noise seed. The base only remembers it."""
+        self.seed = int(seed)
+
+    @abstractmethod
+    def contact(self, robot: RobotBackend, sensor: SensorBackend, target: Pose, step: int) -> Contact:
+        """Make contact ``step`` (0, 1, ...) of the run at ``target`` (its z ignored): the frames and their poses.
+
+        Raises :class:`~touchlab.errors.SafetyLimitError` if the robot refuses a move.
+        """
+
+    def end(self, robot: RobotBackend, sensor: SensorBackend) -> None:
+        """Finish the run (e.g. lift out of contact); the base has nothing to do."""
+
+    def deeper(self, offset: float) -> Motion:
+        """A copy whose contact is ``offset`` metres deeper (+) or shallower (−) (the paper's Δ).
+
+        The base supports only 0; a motion with a contact depth overrides this.
+        """
+        if offset == 0:
+            return copy.copy(self)
+        raise TouchlabError(f"motion={self.name} has no contact depth to offset; use depth_offset_mm=0")
