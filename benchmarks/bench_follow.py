@@ -22,8 +22,10 @@ import numpy as np
 import torch
 
 from touchlab.config import compose
-from touchlab.follow import FollowSettings, ModelPerception, OraclePerception, follow
-from touchlab.jobs.follow import build_sensing
+from touchlab.follow import FollowSettings, follow
+from touchlab.jobs.follow import build_motion
+from touchlab.perception.model import ModelPerception
+from touchlab.perception.oracle import OraclePerception
 from touchlab.model.store import load_model
 from touchlab.plugins import build_kind
 from touchlab.rig import build_rig
@@ -45,9 +47,9 @@ def time_steps(motion: str, model_path: str | None, steps: int, policy: str = "s
     with build_rig(cfg) as rig:
         contour = rig.object.contour
         perception = ModelPerception(load_model(model_path)) if model_path else OraclePerception(contour)
-        settings = FollowSettings(step=float(cfg.policy.step_mm) * 1e-3, max_steps=steps + WARMUP)
+        settings = FollowSettings(max_steps=steps + WARMUP)
         while len(records) < steps:
-            result = follow(rig.robot, rig.sensor, contour, build_sensing(cfg), perception,
+            result = follow(rig.robot, rig.sensor, contour, build_motion(cfg), perception,
                             build_kind("policy", cfg.policy), settings)
             if len(result.records) <= WARMUP:
                 raise SystemExit(f"{motion}: the follow stopped after {len(result.records)} steps ({result.reason})")

@@ -22,7 +22,9 @@ from bench_follow import time_steps  # noqa: E402
 
 from touchlab.config import compose  # noqa: E402
 from touchlab.plugins import build_kind  # noqa: E402
+from touchlab.perception.base import EdgeEstimate  # noqa: E402
 from touchlab.policy.base import Observation  # noqa: E402
+from touchlab.pose import Pose  # noqa: E402
 
 POLICIES = ("servo", "filtered")
 
@@ -31,7 +33,7 @@ def decide_us(policy_name: str, n: int = 2000) -> float:
     """Median µs of one ``decide`` on noisy readings of a straight edge."""
     policy = build_kind("policy", compose("follow", [f"policy={policy_name}"]).policy)
     rng = np.random.default_rng(0)
-    readings = [Observation(float(r), float(t), 1e-4, 0.01) for r, t in
+    readings = [Observation(EdgeEstimate(float(r), float(t), 1e-4, 0.01), Pose()) for r, t in
                 zip(rng.normal(0, 5e-4, n), rng.normal(0, math.radians(5), n), strict=True)]
     times = []
     for obs in readings:

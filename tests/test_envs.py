@@ -16,8 +16,11 @@ from touchlab.config import compose
 from touchlab.envs import ENV_IDS, EdgeFollowEnv, plan_in_sensor_frame
 from touchlab.envs.agents import OracleServoAgent
 from touchlab.errors import TouchlabError
-from touchlab.follow import EdgeEstimate, FollowSettings, OraclePerception, follow, plan
-from touchlab.jobs.follow import build_sensing
+from touchlab.follow import FollowSettings, follow
+from touchlab.jobs.follow import build_motion
+from touchlab.perception.base import EdgeEstimate
+from touchlab.perception.oracle import OraclePerception
+from touchlab.policy.servo import plan
 from touchlab.plugins import build_kind
 from touchlab.policy.base import Action
 from touchlab.pose import Pose
@@ -184,7 +187,7 @@ def test_servo_on_the_true_pose_completes_the_disk_as_the_follow_loop_does(motio
 
     cfg = compose("follow", ["perception=oracle", f"motion={motion}"])
     with build_rig(cfg) as rig:  # the follow loop with the same servo: the same contacts
-        loop = follow(rig.robot, rig.sensor, rig.object.contour, build_sensing(cfg), OraclePerception(rig.object.contour),
+        loop = follow(rig.robot, rig.sensor, rig.object.contour, build_motion(cfg), OraclePerception(rig.object.contour),
                       build_kind("policy", cfg.policy), FollowSettings(step=3 * MM, max_steps=300))
     assert loop.completed and len(loop.records) == len(poses)
     assert np.allclose([p.as_array() for p in poses], [r.pose.as_array() for r in loop.records], atol=1e-9)

@@ -8,7 +8,8 @@ from omegaconf import OmegaConf, open_dict
 
 from touchlab.config import compose
 from touchlab.dataset import open_dataset
-from touchlab.follow import FollowSettings, OraclePerception, TapSensing, follow
+from touchlab.follow import FollowSettings, follow
+from touchlab.perception.oracle import OraclePerception
 from touchlab.motion import Tap, peak_frames
 from touchlab.object.disk import Disk
 from touchlab.policy.servo import ServoPolicy
@@ -97,8 +98,7 @@ def test_collect_labels_each_tap_with_the_measured_depth_at_its_peak_frame(outpu
 def test_follow_records_each_step_at_the_pose_its_frames_were_taken(disk: Disk) -> None:
     arm = FakeArm(bench="follow", surface_z_mm=disk.surface_z() / MM, noise_mm=NOISE_MM)
     camera = FakeCamera(bench="follow")
-    sensing = TapSensing(Tap(), keep=7)
-    result = follow(arm, camera, disk.contour, sensing, OraclePerception(disk.contour), ServoPolicy(),
+    result = follow(arm, camera, disk.contour, Tap(), OraclePerception(disk.contour), ServoPolicy(),
                     FollowSettings(max_steps=5))
     groups = taps_in(camera)
     assert len(result.records) == 5

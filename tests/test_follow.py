@@ -15,20 +15,14 @@ from omegaconf import OmegaConf, open_dict
 from conftest import TOUCHLAB, cli_env
 from touchlab.config import CONF_DIR, compose
 from touchlab.errors import TouchlabError
-from touchlab.follow import (
-    ContourTracker,
-    EdgeEstimate,
-    FollowSettings,
-    OraclePerception,
-    TapSensing,
-    follow,
-    plan,
-    start_pose,
-    with_depth_offset,
-)
+from touchlab.follow import ContourTracker, FollowSettings, follow, start_pose
 from touchlab.jobs import follow as follow_job
 from touchlab.motion import Slide, Tap
+from touchlab.perception.base import EdgeEstimate
+from touchlab.perception.model import model_location
+from touchlab.perception.oracle import OraclePerception
 from touchlab.plugins import build_kind
+from touchlab.policy.servo import plan
 from touchlab.pose import Pose
 from touchlab.rig import build_rig
 
@@ -53,9 +47,9 @@ def run_loop(overrides: list[str], perception=None, **settings):  # noqa: ANN001
     cfg = compose("follow", ["perception=oracle", *overrides])
     with build_rig(cfg) as rig:
         contour = rig.object.contour
-        return follow(rig.robot, rig.sensor, contour, follow_job.build_sensing(cfg),
-                      perception or OraclePerception(contour), build_kind("policy", cfg.policy),
-                      FollowSettings(step=cfg.policy.step_mm * MM, **settings))
+        return follow(rig.robot, rig.sensor, contour, follow_job.build_motion(cfg),
+                      perception or follow_job.build_perception(cfg, contour), build_kind("policy", cfg.policy),
+                      FollowSettings(**settings))
 
 
 def test_servo_step_on_a_synthetic_prediction():
@@ -136,26 +130,35 @@ def test_step_limit_is_a_failure_recorded_in_mlflow(outputs, monkeypatch, tmp_pa
 
 def test_depth_offset_moves_the_contact_and_respects_the_robot_limit():
     tap, slide = Tap(1.5, 5.0, 0.7), Slide(1.5, 3.0, 5)
-    assert with_depth_offset(tap, 2.5 * MM).start_above == pytest.approx(-1.0 * MM)
-    assert with_depth_offset(slide, -1.0 * MM).drop == pytest.approx(2.0 * MM)
+    assert tap.deeper(2.5 * MM).start_above == pytest.approx(-1.0 * MM)
+    assert slide.deeper(-1.0 * MM).drop == pytest.approx(2.0 * MM)
     assert tap.start_above == pytest.approx(1.5 * MM)  # the original is untouched
     with pytest.raises(TouchlabError, match="above the surface"):
-        with_depth_offset(tap, -4.0 * MM)
+        tap.deeper(-4.0 * MM)
     cfg = compose("follow", ["perception=oracle", "depth_offset_mm=2.5"])
     with build_rig(cfg) as rig:
-        sensing = follow_job.build_sensing(cfg)
-        assert isinstance(sensing, TapSensing)
-        frames, peak = sensing.sense(rig.robot, rig.sensor, start_pose(rig.object.contour, 0.0), 0)
-    assert frames.shape[0] == 7
-    assert rig.object.surface_z() - peak.z == pytest.approx(6.0 * MM)  # 1.5 − 2.5 above, down 5: the 6 mm limit
+        motion = follow_job.build_motion(cfg)
+        assert isinstance(motion, Tap)
+        motion.begin(rig.robot, rig.sensor, 0)
+        contact = motion.contact(rig.robot, rig.sensor, start_pose(rig.object.contour, 0.0), 0)
+    assert contact.frames.shape[0] == len(contact.poses) == 7
+    assert contact.pose == min(contact.poses, key=lambda p: p.z)  # reported at the peak: the deepest frame
+    assert rig.object.surface_z() - contact.pose.z == pytest.approx(6.0 * MM)  # 1.5 − 2.5 above, down 5: the 6 mm limit
+
+
+def location(overrides: list[str]) -> str | list[str]:
+    """Where ``perception=model`` looks for its model, from the composed follow config."""
+    node = compose("follow", overrides).perception
+    return model_location(node.model_path, node.motion_model_path, node.motion)
 
 
 def test_model_perception_without_a_model_says_how_to_fix_it():
     with pytest.raises(TouchlabError, match="model_path_slide=PATH"):
-        follow_job.model_location(compose("follow", ["motion=slide"]))
-    assert follow_job.model_location(compose("follow", ["model_path_tap=a.pt", "model_path_slide=b.pt"])) == "a.pt"
-    ensemble = compose("follow", ["motion=slide", "model_path_slide=[a.pt,b.pt]"])
-    assert follow_job.model_location(ensemble) == ["a.pt", "b.pt"]
+        location(["motion=slide"])
+    with pytest.raises(TouchlabError, match=r"perception=model: perception=model needs a trained model"):
+        follow_job.build_perception(compose("follow"), None)
+    assert location(["model_path_tap=a.pt", "model_path_slide=b.pt"]) == "a.pt"
+    assert location(["motion=slide", "model_path_slide=[a.pt,b.pt]"]) == ["a.pt", "b.pt"]
 
 
 TABLE1_KEYS = ("r_init_mm", "policy.step_mm", "policy.setpoint_r_mm", "depth_offset_mm")
@@ -207,7 +210,7 @@ def test_tiny_model_follow_runs_end_to_end_into_mlflow(tiny_model, outputs, monk
     assert {"completed", "distance_mm", "mae_r_mm", "mae_theta_deg", "prediction_mae_r_mm"} <= set(m)
     assert run.data.tags["paper.cnn"] == "1 mm, 6°" and run.data.tags["paper.probabilistic"] == "2 mm, 25°"
     assert run.data.tags["row.variation"] == "r_init = 0 mm"
-    assert run.data.params["perception"] == "model"
+    assert run.data.params["perception.name"] == "model"
     client = mlflow.MlflowClient()
     artifacts = {a.path for a in client.list_artifacts(run.info.run_id)}
     assert {"trajectory.png", "steps.csv", "tactile.mp4", "config.yaml"} <= artifacts

@@ -11,19 +11,28 @@ from omegaconf import OmegaConf
 from touchlab.config import compose
 from touchlab.errors import TouchlabError
 from touchlab.filters import EdgeFilter, FilterNoise
-from touchlab.follow import EdgeEstimate, FollowSettings, ModelPerception, OraclePerception, follow, plan
+from touchlab.follow import FollowSettings, follow
 from touchlab.jobs import follow as follow_job
 from touchlab.jobs.follow import step_rows
 from touchlab.model.base import EdgePoseModel
 from touchlab.model.ensemble import EnsembleModel
+from touchlab.perception.base import EdgeEstimate
+from touchlab.perception.model import ModelPerception
+from touchlab.perception.oracle import OraclePerception
 from touchlab.plugins import build_kind
 from touchlab.policy.base import Observation
+from touchlab.policy.servo import plan
 from touchlab.pose import Pose
 from touchlab.rig import build_rig
 from touchlab.task import task_of
 
 MM = 1e-3
 SIGMA_R, SIGMA_THETA = 0.5 * MM, math.radians(5.0)
+
+
+def obs(r: float, theta: float, **spread: float) -> Observation:
+    """A contact's observation of (r, θ) with the given spread, no pose or history."""
+    return Observation(EdgeEstimate(r, theta, **spread))
 
 
 def filtered(**overrides):  # noqa: ANN003, ANN201
@@ -76,24 +85,24 @@ def test_ensemble_spread_makes_a_reading_count_less():
 
 def test_large_member_spread_triggers_a_retap_and_small_does_not():
     step = 3 * MM
-    assert filtered().decide(Observation(1 * MM, 0.05, r_spread=1.0 * MM)).de == pytest.approx(0.0, abs=1e-12)
-    assert filtered().decide(Observation(1 * MM, 0.05, theta_spread=math.radians(8))).de == pytest.approx(0, abs=1e-12)
-    calm = filtered().decide(Observation(1 * MM, 0.05, r_spread=0.1 * MM, theta_spread=math.radians(1)))
+    assert filtered().action_for(obs(1 * MM, 0.05, r_spread=1.0 * MM)).de == pytest.approx(0.0, abs=1e-12)
+    assert filtered().action_for(obs(1 * MM, 0.05, theta_spread=math.radians(8))).de == pytest.approx(0, abs=1e-12)
+    calm = filtered().action_for(obs(1 * MM, 0.05, r_spread=0.1 * MM, theta_spread=math.radians(1)))
     assert math.hypot(calm.dr, calm.de) == pytest.approx(math.hypot(1 * MM, step), rel=1e-9)
     assert calm.de > 0.9 * step
     # re-tap only (no filter): the same trigger
-    assert filtered(filter=False).decide(Observation(0.0, 0.0, r_spread=1.0 * MM)).de == 0.0
-    assert filtered(retap=False).decide(Observation(0.0, 0.0, r_spread=1.0 * MM)).de == pytest.approx(step)
+    assert filtered(filter=False).action_for(obs(0.0, 0.0, r_spread=1.0 * MM)).de == 0.0
+    assert filtered(retap=False).action_for(obs(0.0, 0.0, r_spread=1.0 * MM)).de == pytest.approx(step)
 
 
 def test_a_reading_that_disagrees_with_the_prediction_triggers_a_retap_at_most_max_retaps_in_a_row():
     policy = filtered(max_retaps=2)
     for _ in range(5):
-        assert policy.decide(Observation(0.0, 0.0)).de == pytest.approx(3 * MM)
+        assert policy.action_for(obs(0.0, 0.0)).de == pytest.approx(3 * MM)
     assert policy.retaps == 0
     counts = []
     for _ in range(3):
-        policy.decide(Observation(6 * MM, 0.0))
+        policy.action_for(obs(6 * MM, 0.0))
         counts.append(policy.retaps)
     assert counts == [1, 2, 2]  # re-tapped twice in a row, then stepped on
     policy.reset()
@@ -103,9 +112,9 @@ def test_a_reading_that_disagrees_with_the_prediction_triggers_a_retap_at_most_m
 def test_the_action_moves_as_intended_in_the_filtered_frame():
     policy = filtered(retap=False)
     for _ in range(4):
-        policy.decide(Observation(0.0, 0.0))
+        policy.action_for(obs(0.0, 0.0))
     measured = EdgeEstimate(1.5 * MM, math.radians(12.0))
-    action = policy.decide(Observation(measured.r, measured.theta))
+    action = policy.action_for(obs(measured.r, measured.theta))
     estimate = EdgeEstimate(*policy.last_estimate)
     servo = build_kind("policy", compose("follow").policy).act(estimate.r, estimate.theta)
     pose = Pose(0.01, 0.05, 0.008, 0.0, 0.0, 1.2)
@@ -167,7 +176,7 @@ def test_policy_servo_reproduces_the_pinned_per_step_values():
     cfg = compose("follow", ["perception=oracle", "object=clover", "policy=servo"])
     with build_rig(cfg) as rig:
         contour = rig.object.contour
-        result = follow(rig.robot, rig.sensor, contour, follow_job.build_sensing(cfg), OraclePerception(contour),
+        result = follow(rig.robot, rig.sensor, contour, follow_job.build_motion(cfg), OraclePerception(contour),
                         build_kind("policy", cfg.policy), FollowSettings(r_init=4 * MM, step=3 * MM, max_steps=10))
     rows = step_rows(result)[:, [1, 2, 4, 5, 6, 9, 10, 11]]
     np.testing.assert_allclose(rows, SERVO_CLOVER, atol=2e-4)

@@ -10,7 +10,8 @@ from omegaconf import open_dict
 
 from touchlab.config import compose
 from touchlab.errors import SafetyLimitError
-from touchlab.follow import FollowSettings, OraclePerception, TapSensing, follow
+from touchlab.follow import FollowSettings, follow
+from touchlab.perception.oracle import OraclePerception
 from touchlab.motion import Tap
 from touchlab.object.disk import Disk
 from touchlab.policy.servo import ServoPolicy
@@ -86,7 +87,7 @@ def test_follow_on_the_arm_with_the_oracle() -> None:
     cfg = compose("follow", ["robot=arm", "perception=oracle"])
     with build_rig(cfg) as rig:
         assert isinstance(rig.robot, ArmRobot) and rig.sensor.world is rig.world is rig.robot.world
-        result = follow(rig.robot, rig.sensor, rig.object.contour, TapSensing(Tap(), keep=7),
+        result = follow(rig.robot, rig.sensor, rig.object.contour, Tap(),
                         OraclePerception(rig.object.contour), ServoPolicy(), FollowSettings(max_steps=6))
     assert len(result.records) == 6
     assert np.abs([rec.truth.r for rec in result.records]).max() < 0.5 * MM

@@ -13,7 +13,7 @@ from touchlab import __version__
 from touchlab.config import CONF_DIR, compose
 from touchlab.dataset import DatasetWriter, FrameDataset, label_column, open_dataset
 from touchlab.errors import TouchlabError
-from touchlab.follow import ModelPerception
+from touchlab.perception.model import ModelPerception
 from touchlab.jobs import evaluate as evaluate_job
 from touchlab.jobs.evaluate import Errors, ensemble_metrics
 from touchlab.model.cnn import CnnA, CnnDeep

@@ -34,10 +34,7 @@ NUMERIC = {
     ("train", "lr"): (0, None, False, True, False),
     ("train", "decay"): (0, None, False, False, False),
     ("follow", "max_offset_mm"): (0, None, False, True, False),
-    ("follow", "frames_kept"): (1, None, True, False, False),
-    ("follow", "slide_frames_used"): (1, None, True, False, False),
     ("follow", "end_tolerance_mm"): (0, None, False, True, False),
-    ("follow", "policy.step_mm"): (0, None, False, True, False),
     ("follow", "arrow_every"): (1, None, True, False, False),
     ("evaluate", "central_band_mm"): (0, None, False, True, False),
     ("evaluate", "moving_average_points"): (1, None, True, False, False),
@@ -120,8 +117,8 @@ def test_errors_name_the_value_and_the_allowed_range():
         train.validate(configured("train", "val_fraction", 1.5))
     with pytest.raises(TouchlabError, match=r"^taps=-3: must be an integer ≥ 1$"):
         collect.validate(configured("collect", "taps", -3))
-    with pytest.raises(TouchlabError, match=r"^policy.step_mm=0: must be a number > 0$"):
-        follow.validate(configured("follow", "policy.step_mm", 0))
+    with pytest.raises(TouchlabError, match=r"^max_offset_mm=0: must be a number > 0$"):
+        follow.validate(configured("follow", "max_offset_mm", 0))
     assert check_number("k", 3, 1, 5, integer=True) == 3 and check_range("k", [1, 2]) == (1.0, 2.0)
 
 
@@ -154,11 +151,11 @@ def test_a_vertex_list_is_an_outline():
 
 
 @pytest.mark.parametrize(("job", "override", "message"), [
-    ("follow", "fram_kept=3", r"^fram_kept: not a key of the follow config \(did you mean frames_kept\?\)$"),
+    ("follow", "arow_every=3", r"^arow_every: not a key of the follow config \(did you mean arrow_every\?\)$"),
     ("follow", "sensor.nois_std=1", r"did you mean sensor\.noise_std\?"),
     ("follow", "+fooo=1", r"^\+fooo: the follow config has no key 'fooo'"),
     ("follow", "video=abc", r"^video='abc': must be true or false \(the follow default is false\)$"),
-    ("follow", "frames_kept=1.5", r"^frames_kept=1.5: must be an integer \(the follow default is 7\)$"),
+    ("follow", "arrow_every=1.5", r"^arrow_every=1.5: must be an integer \(the follow default is 4\)$"),
     ("follow", "r_init_mm=[1,2]", r"^r_init_mm=\[1, 2\]: must be a number"),
     ("follow", "r_init_mm=0,2,abc", r"^r_init_mm='abc': must be a number"),  # every value of a sweep
     ("follow", "+experiment=glob(nothing*)", r"the glob matches no option of 'experiment'"),

@@ -7,7 +7,6 @@ pose each was taken at. Depths and heights are measured from the object's top su
 """
 from __future__ import annotations
 
-import copy
 from abc import ABC, abstractmethod
 from dataclasses import dataclass
 
@@ -74,8 +73,8 @@ class Motion(ABC):
     def deeper(self, offset: float) -> Motion:
         """A copy whose contact is ``offset`` metres deeper (+) or shallower (−) (the paper's Δ).
 
-        The base supports only 0; a motion with a contact depth overrides this.
+        The base supports only 0 (and returns itself); a motion with a contact depth overrides this.
         """
         if offset == 0:
-            return copy.copy(self)
+            return self
         raise TouchlabError(f"motion={self.name} has no contact depth to offset; use depth_offset_mm=0")

@@ -1,0 +1,157 @@
+"""Motion, perception and policy as plugins: an outside package's three classes, written only against the
+base-class contracts, follow the disk through ``touchlab follow``'s own config and builders (no touchlab edit)."""
+from __future__ import annotations
+
+import math
+import sys
+
+import numpy as np
+import pytest
+from omegaconf import open_dict
+
+from touchlab.config import compose
+from touchlab.contour import Contour
+from touchlab.errors import TouchlabError
+from touchlab.jobs import follow as follow_job
+from touchlab.jobs.plugins import print_plugins
+from touchlab.motion.base import Contact, Motion
+from touchlab.perception.base import EdgeEstimate, Perception
+from touchlab.perception.oracle import OraclePerception
+from touchlab.plugins import build_kind, register_config_dir
+from touchlab.policy.base import Decision, Observation, Policy
+from touchlab.pose import Pose
+from touchlab.robot.base import RobotBackend
+from touchlab.sensor.base import SensorBackend
+
+MM = 1e-3
+HERE = __name__  # the module the YAMLs' _target_ names, as an outside package's would
+
+
+class HoldPress(Motion):
+    """Lower straight into the object ``depth_mm`` below the surface and hold still for ``frames`` frames."""
+
+    def __init__(self, depth_mm: float = 1.5, frames: int = 3, name: str = "hold_press") -> None:
+        self.depth, self.frames, self.name = depth_mm * MM, int(frames), name
+        self.contacts = 0
+
+    def contact(self, robot: RobotBackend, sensor: SensorBackend, target: Pose, step: int) -> Contact:
+        sensor.reset(seed=self.seed + step)
+        top = target.moved(z=robot.surface_z + 2 * MM)
+        bottom = top.moved(z=robot.surface_z - self.depth)
+        robot.check(bottom)
+        robot.move_to(top)
+        for _ in robot.move_linear(bottom, 0.2):
+            sensor.read()
+        frames, poses = [], []
+        for _ in range(self.frames):
+            frames.append(sensor.read())
+            poses.append(robot.frame_pose(sensor))
+        robot.move_to(top)
+        self.contacts += 1
+        return Contact(np.stack(frames), poses, len(poses) - 1)
+
+
+class SureOracle(Perception):
+    """The oracle's truth with a fixed reported uncertainty, to see it reach the policy."""
+
+    def __init__(self, contour: Contour, r_spread_mm: float = 0.2, name: str = "sure_oracle") -> None:
+        self.truth, self.r_spread, self.name = OraclePerception(contour), r_spread_mm * MM, name
+
+    def __call__(self, frames: np.ndarray, pose: Pose) -> EdgeEstimate:
+        seen = self.truth(frames, pose)
+        return EdgeEstimate(seen.r, seen.theta, r_spread=self.r_spread)
+
+
+class HalfwayPolicy(Policy):
+    """Its own geometry, not Eq. 1's: face the predicted normal, move half the offset back to the edge and
+    ``step_mm`` along the predicted tangent; checks what the follow hands it at every contact."""
+
+    def __init__(self, step_mm: float = 4.0, name: str = "halfway") -> None:
+        self.step, self.name = step_mm * MM, name
+        self.seen: list[Observation] = []
+
+    @property
+    def nominal_step(self) -> float:
+        return self.step
+
+    def reset(self) -> None:
+        self.seen = []
+
+    def decide(self, observation: Observation) -> Decision:
+        self.seen.append(observation)
+        normal_angle = observation.pose.yaw - observation.theta
+        normal = np.array([math.cos(normal_angle), math.sin(normal_angle)])
+        tangent = np.array([-normal[1], normal[0]])
+        x, y = observation.pose.xy - 0.5 * observation.r * normal + self.step * tangent
+        return Decision(Pose(float(x), float(y), observation.pose.z, yaw=normal_angle))
+
+
+@pytest.fixture(scope="module")
+def plugin_options(tmp_path_factory: pytest.TempPathFactory) -> list[str]:
+    """The three options as an outside package registers them (its entry point calls register_config_dir)."""
+    root = tmp_path_factory.mktemp("outside_plugin")
+    for group, option, body in [
+        ("motion", "hold_press", f"_target_: {HERE}.HoldPress\nname: hold_press\ndepth_mm: 1.5\nframes: 3\n"),
+        ("perception", "sure_oracle", f"_target_: {HERE}.SureOracle\nname: sure_oracle\nr_spread_mm: 0.2\n"),
+        ("policy", "halfway", f"_target_: {HERE}.HalfwayPolicy\nname: halfway\nstep_mm: 4.0\n"),
+    ]:
+        (root / group).mkdir()
+        (root / group / f"{option}.yaml").write_text(body)
+    assert sys.modules[HERE].HoldPress is HoldPress
+    return register_config_dir(root, provider="outside-test")
+
+
+def test_outside_motion_perception_and_policy_follow_the_disk(plugin_options, tmp_path, monkeypatch):
+    assert plugin_options == ["motion/hold_press", "perception/sure_oracle", "policy/halfway"]
+    cfg = compose("follow", ["object=disk", "motion=hold_press", "perception=sure_oracle", "policy=halfway",
+                             "tracking.enabled=false"])
+    with open_dict(cfg):
+        del cfg["hydra"]
+    monkeypatch.chdir(tmp_path)
+    seen: dict = {}
+    build = follow_job.build_kind
+
+    def keep(kind, node, **kwargs):  # noqa: ANN001, ANN202 - the job's own builder, remembering what it built
+        seen[kind] = build(kind, node, **kwargs)
+        return seen[kind]
+
+    monkeypatch.setattr(follow_job, "build_kind", keep)
+    metrics = follow_job.run(cfg)
+    motion, policy = seen["motion"], seen["policy"]
+    assert isinstance(motion, HoldPress) and isinstance(policy, HalfwayPolicy)
+    assert metrics["completed"] == 1.0
+    assert metrics["steps"] == pytest.approx(2 * math.pi * 52.5 / 4, abs=3)  # one lap in 4 mm steps
+    assert metrics["mae_r_mm"] < 0.5 and metrics["prediction_mae_r_mm"] < 1e-3
+    assert motion.contacts == metrics["steps"]
+    observations = policy.seen
+    assert [o.step for o in observations] == list(range(len(observations)))
+    assert all(len(o.history) == o.step for o in observations)
+    assert all(o.r_spread == pytest.approx(0.2 * MM) for o in observations)  # the perception's uncertainty
+    for before, now in zip(observations, observations[1:], strict=False):
+        assert now.history[-1].pose == before.pose and now.target == now.history[-1].decision.target
+    heights = np.array([o.pose.z for o in observations])
+    assert np.allclose(heights, 0.01 - 1.5 * MM, atol=1e-9)  # every contact held 1.5 mm into the 10 mm disk
+    rows = np.genfromtxt(tmp_path / "steps.csv", delimiter=",", names=True)
+    assert len(rows) == metrics["steps"] and np.all(np.isnan(rows["dr_mm"]))  # no edge-frame action given
+
+
+def test_plugins_lists_motion_and_perception_as_plugin_kinds(plugin_options, capsys):
+    assert print_plugins() == 0
+    out = capsys.readouterr().out
+    assert "motion (plugin kind): hold_press, slide, tap" in out
+    assert "perception (plugin kind): model, oracle, sure_oracle" in out
+    assert "policy (plugin kind): filtered, halfway, servo" in out
+
+
+def test_a_motion_option_must_build_a_motion():
+    with pytest.raises(TouchlabError, match=r"must subclass touchlab\.motion\.base\.Motion"):
+        build_kind("motion", {"_target_": f"{HERE}.HalfwayPolicy", "name": "wrong"})
+    with pytest.raises(TouchlabError, match=r"motion=hold_press has no contact depth to offset"):
+        HoldPress().deeper(1 * MM)
+
+
+def test_the_servo_checks_its_own_keys():
+    with pytest.raises(TouchlabError, match=r"^policy=servo: policy servo: step_mm=0 must be positive"):
+        build_kind("policy", compose("follow", ["policy.step_mm=0"]).policy)
+    servo = build_kind("policy", compose("follow", ["policy.step_mm=2", "policy.setpoint_r_mm=-3"]).policy)
+    assert servo.nominal_step == pytest.approx(2 * MM) and servo.setpoint_r == pytest.approx(-3 * MM)
