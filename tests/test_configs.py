@@ -8,19 +8,20 @@ from touchlab.rig import build_rig
 load_plugins()
 
 NEEDS_WORLD = {"robot", "sensor"}
-NEEDS_INPUT = {("sensor", "replay"), ("sensor", "camera")}  # need a dataset / a device: built in their own tests
+NEEDS_INPUT = {("sensor", "replay"), ("sensor", "camera"),  # need a dataset / a device / a trained model:
+               ("perception", "model")}                    # built in their own tests
 CASES = [(kind, option) for kind in KINDS for option in available_options(kind)
          if (kind, option) not in NEEDS_INPUT]
 
 
 def test_every_kind_has_options():
-    for kind in ["object", "robot", "sensor", "model", "policy"]:
+    for kind in ["object", "robot", "sensor", "model", "motion", "perception", "policy"]:
         assert available_options(kind), f"no options in conf/{kind}"
 
 
 @pytest.mark.parametrize("kind,option", CASES, ids=[f"{k}={o}" for k, o in CASES])
 def test_option_composes_and_instantiates(kind, option):
-    job = {"model": "train"}.get(kind, "collect")
+    job = {"model": "train", "perception": "follow"}.get(kind, "collect")
     prefix = "+" if kind == "policy" else ""
     cfg = compose(job, [f"{prefix}{kind}={option}"])
     assert cfg[kind] is not None
@@ -32,7 +33,7 @@ def test_option_composes_and_instantiates(kind, option):
                 frame = built.read()
                 assert frame.shape == built.frame_shape and frame.dtype.name == "uint8"
     else:
-        built = build_kind(kind, cfg[kind])
+        built = build_kind(kind, cfg[kind], **({"contour": None} if kind == "perception" else {}))
         assert isinstance(built, base_class(kind))
 
 
