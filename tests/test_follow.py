@@ -20,7 +20,6 @@ from touchlab.jobs import follow as follow_job
 from touchlab.motion import Slide, Tap
 from touchlab.perception.base import EdgeEstimate
 from touchlab.perception.model import model_location
-from touchlab.perception.oracle import OraclePerception
 from touchlab.plugins import build_kind
 from touchlab.policy.servo import plan
 from touchlab.pose import Pose

@@ -12,14 +12,17 @@ from omegaconf import open_dict
 from touchlab.config import compose
 from touchlab.contour import Contour
 from touchlab.errors import TouchlabError
+from touchlab.follow import start_pose
 from touchlab.jobs import follow as follow_job
 from touchlab.jobs.plugins import print_plugins
+from touchlab.motion import Slide, Tap
 from touchlab.motion.base import Contact, Motion
 from touchlab.perception.base import EdgeEstimate, Perception
 from touchlab.perception.oracle import OraclePerception
 from touchlab.plugins import build_kind, register_config_dir
 from touchlab.policy.base import Decision, Observation, Policy
 from touchlab.pose import Pose
+from touchlab.rig import build_rig
 from touchlab.robot.base import RobotBackend
 from touchlab.sensor.base import SensorBackend
 
@@ -155,3 +158,24 @@ def test_the_servo_checks_its_own_keys():
         build_kind("policy", compose("follow", ["policy.step_mm=0"]).policy)
     servo = build_kind("policy", compose("follow", ["policy.step_mm=2", "policy.setpoint_r_mm=-3"]).policy)
     assert servo.nominal_step == pytest.approx(2 * MM) and servo.setpoint_r == pytest.approx(-3 * MM)
+
+
+def test_the_built_in_motions_report_each_frames_pose():
+    with pytest.raises(TouchlabError, match=r"contact_frames=6 must be an integer in \[1, frames_per_move=5\]"):
+        Slide(frames_per_move=5, contact_frames=6)
+    with pytest.raises(TouchlabError, match=r"contact_frames=0"):
+        Tap(contact_frames=0)
+    cfg = compose("follow", ["perception=oracle", "motion=slide"])
+    with build_rig(cfg) as rig:
+        slide = follow_job.build_motion(cfg)
+        start = start_pose(rig.object.contour, 0.0)
+        slide.begin(rig.robot, rig.sensor, 0)
+        first = slide.contact(rig.robot, rig.sensor, start, 0)
+        moved = slide.contact(rig.robot, rig.sensor, start.moved(x=start.x - 3 * MM), 1)
+        now = rig.robot.frame_pose(rig.sensor)
+        slide.end(rig.robot, rig.sensor)
+        lifted = rig.robot.pose
+    assert len(first.frames) == len(first.poses) == 1
+    assert len(moved.frames) == len(moved.poses) == 2 and moved.pose == now  # the last frame: where the sensor is
+    assert moved.poses[0].x > moved.poses[1].x  # the earlier frame lags behind along the move
+    assert lifted.z > rig.object.surface_z()

@@ -53,8 +53,8 @@ def default_max_steps(contour: Contour, step: float, factor: float = 2.5) -> int
 
 @dataclass(frozen=True)
 class StepRecord:
-    """One contact: where the sensor was, the truth and prediction there, the policy's next target and
-    its action in the edge frame (None if the policy gives none), timings (s)."""
+    """One contact: where the sensor was, the truth and prediction there, the policy's action in the edge
+    frame (None if its decision gives none), timings (s)."""
 
     step: int
     pose: Pose
