@@ -125,6 +125,7 @@ def test_outside_motion_perception_and_policy_follow_the_disk(plugin_options, tm
     assert metrics["completed"] == 1.0
     assert metrics["steps"] == pytest.approx(2 * math.pi * 52.5 / 4, abs=3)  # one lap in 4 mm steps
     assert metrics["mae_r_mm"] < 0.5 and metrics["prediction_mae_r_mm"] < 1e-3
+    assert metrics["setpoint_r_mm"] == 0.0 and metrics["mae_r_from_setpoint_mm"] == metrics["mae_r_mm"]  # the base's 0
     assert motion.contacts == metrics["steps"]
     observations = policy.seen
     assert [o.step for o in observations] == list(range(len(observations)))

@@ -6,12 +6,15 @@ from touchlab.jobs import report
 
 
 def _log(label: str, policy: str, completed: float, mae_r: float, from_setpoint: float, setpoint: float) -> None:
+    """A follow run as the job logs it: the policy's set-point as the metric ``setpoint_r_mm`` (servo runs:
+    as the param ``policy.setpoint_r_mm`` only, as runs logged before that metric)."""
+    own = {"policy.setpoint_r_mm": setpoint} if policy == "servo" else {}
     with mlflow.start_run(run_name=label, tags={"touchlab.job": "follow"}):
         mlflow.log_params({"row.label": label, "row.experiment": "tapping contact", "row.variation": label,
-                           "paper.cnn": "3 mm, 7°", "paper.probabilistic": "fail", "policy.name": policy,
-                           "policy.setpoint_r_mm": setpoint})
+                           "paper.cnn": "3 mm, 7°", "paper.probabilistic": "fail", "policy.name": policy, **own})
         mlflow.log_metrics({"completed": completed, "mae_r_mm": mae_r, "mae_theta_deg": 4.0, "steps": 40,
-                            "mae_r_from_setpoint_mm": from_setpoint, "progress_mm": 20, "contour_length_mm": 330})
+                            "mae_r_from_setpoint_mm": from_setpoint, "progress_mm": 20, "contour_length_mm": 330,
+                            **({} if own else {"setpoint_r_mm": setpoint})})
 
 
 def test_report_shows_the_policies_side_by_side_row_by_row(outputs):

@@ -98,6 +98,7 @@ class FollowResult:
             "contour_length_mm": self.contour.length / MM,
             "mae_r_mm": float(np.abs(true[:, 0]).mean() / MM),
             "mae_theta_deg": float(np.degrees(np.abs(true[:, 1]).mean())),
+            "setpoint_r_mm": setpoint_r / MM,
             "mae_r_from_setpoint_mm": float(np.abs(true[:, 0] - setpoint_r).mean() / MM),
             "max_abs_r_mm": float(np.abs(true[:, 0]).max() / MM),
             "prediction_mae_r_mm": float(pred_err[:, 0].mean() / MM),

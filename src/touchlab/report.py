@@ -169,7 +169,8 @@ def _policy_cell(row: RunRow) -> str:
     if m.get("completed", 0.0) < 0.5:
         return f"fail ({_fmt(m.get('progress_mm'), 0)} of {_fmt(m.get('contour_length_mm'), 0)} mm)"
     cell = f"{m.get('mae_r_mm', float('nan')):.1f} mm, {m.get('mae_theta_deg', float('nan')):.0f}°"
-    if abs(float(row.params.get("policy.setpoint_r_mm", 0) or 0)) > 0:
+    setpoint = m.get("setpoint_r_mm", row.params.get("policy.setpoint_r_mm", 0))  # the param: runs before the metric
+    if abs(float(setpoint or 0)) > 0:
         cell += f"; \\|r − r0\\| {m.get('mae_r_from_setpoint_mm', float('nan')):.1f} mm"
     return cell
 
