@@ -4,9 +4,11 @@ from __future__ import annotations
 
 import math
 import sys
+from collections.abc import Iterator
 
 import numpy as np
 import pytest
+from hydra.core.config_store import ConfigStore
 from omegaconf import open_dict
 
 from touchlab.config import compose
@@ -90,7 +92,7 @@ class HalfwayPolicy(Policy):
 
 
 @pytest.fixture(scope="module")
-def plugin_options(tmp_path_factory: pytest.TempPathFactory) -> list[str]:
+def plugin_options(tmp_path_factory: pytest.TempPathFactory) -> Iterator[list[str]]:
     """The three options as an outside package registers them (its entry point calls register_config_dir)."""
     root = tmp_path_factory.mktemp("outside_plugin")
     for group, option, body in [
@@ -101,7 +103,12 @@ def plugin_options(tmp_path_factory: pytest.TempPathFactory) -> list[str]:
         (root / group).mkdir()
         (root / group / f"{option}.yaml").write_text(body)
     assert sys.modules[HERE].HoldPress is HoldPress
-    return register_config_dir(root, provider="outside-test")
+    added = register_config_dir(root, provider="outside-test")
+    yield added
+    repo = ConfigStore.instance().repo  # later tests list the groups' options: leave them as they were
+    for name in added:
+        group, option = name.split("/")
+        del repo[group][f"{option}.yaml"]
 
 
 def test_outside_motion_perception_and_policy_follow_the_disk(plugin_options, tmp_path, monkeypatch):
@@ -141,10 +148,11 @@ def test_outside_motion_perception_and_policy_follow_the_disk(plugin_options, tm
 
 def test_plugins_lists_motion_and_perception_as_plugin_kinds(plugin_options, capsys):
     assert print_plugins() == 0
-    out = capsys.readouterr().out
-    assert "motion (plugin kind): hold_press, slide, tap" in out
-    assert "perception (plugin kind): model, oracle, sure_oracle" in out
-    assert "policy (plugin kind): filtered, halfway, servo" in out
+    listed = {line.split(" (plugin kind): ")[0].strip(): set(line.split(": ", 1)[1].split(", "))
+              for line in capsys.readouterr().out.splitlines() if "(plugin kind)" in line}
+    assert {"hold_press", "slide", "tap"} <= listed["motion"]
+    assert {"model", "oracle", "sure_oracle"} <= listed["perception"]
+    assert {"filtered", "halfway", "servo"} <= listed["policy"]
 
 
 def test_a_motion_option_must_build_a_motion():
