@@ -17,9 +17,9 @@ from pathlib import Path
 import numpy as np
 from omegaconf import DictConfig, OmegaConf
 
+from touchlab.contour import Contour
 from touchlab.errors import TouchlabError
 from touchlab.files import atomic_open
-from touchlab.contour import Contour
 from touchlab.follow import FollowResult, FollowSettings, default_max_steps, follow
 from touchlab.motion.base import Motion
 from touchlab.perception.base import Perception
