@@ -28,7 +28,6 @@ from touchlab.errors import TouchlabError
 from touchlab.validate import check_number, check_range
 
 Rule = Callable[[str, Any, DictConfig], None]  # (dotted key, value, the whole config): raises TouchlabError
-PERCEPTIONS = ("model", "oracle")  # follow: a model's predictions, or the exact contour's (no CNN)
 SHOW_MODES = ("object", "tap")
 IMPORT_PREPROCESS_KEYS = ("bbox", "thresh", "circle_mask_radius")
 
@@ -244,16 +243,13 @@ def _policy_step(key: str, value: Any, cfg: DictConfig) -> None:
 class Follow(Rig):
     motion: Any = plugin()
     policy: Any = plugin(_policy_step)
-    perception: str = one_of(PERCEPTIONS)
+    perception: Any = plugin()
     model_path: Any = MISSING  # a path, a runs:/ URI or a list of them (their mean): the same for the two below
     model_path_tap: Any = MISSING
     model_path_slide: Any = MISSING
     threads: Optional[int] = integer(1)
     r_init_mm: float = number("-max_offset_mm", "max_offset_mm", open_lo=True, open_hi=True)
     depth_offset_mm: float = number(-10, 10)
-    frames_kept: int = integer(1)
-    tap_early_stop: bool = MISSING
-    slide_frames_used: int = integer(1)
     max_offset_mm: float = number(0, open_lo=True)
     max_steps: Optional[int] = integer(1)
     end_tolerance_mm: float = number(0, open_lo=True)
