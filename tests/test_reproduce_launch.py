@@ -131,8 +131,14 @@ def test_reproduce_launches_its_follows_and_a_rerun_reuses_the_model_and_gives_t
     first, table = reproduce_run("follow_jobs=2")
     assert "2 follow runs, 2 at a time" in first and "reusing" not in first
     assert "| tapping contact (Fig. 7a) |" in table and "| clover (Fig. 8d) |" in table
+    import json
+
+    results = json.loads((tmp_path / "work" / "results.json").read_text())
+    assert results["preset"] == "quick" and results["failed"] == [] and results["seconds"]["train-pin_bayes"] > 0
+    assert 0 < results["models"]["pin_bayes"]["central_mae_r_mm"] < 20 and results["seconds_total"] > 0
     again, table_again = reproduce_run("follow_jobs=1")  # the same follows one after another, in-process
     assert "train-pin_bayes: reusing" in again and "2 follow runs, 1 at a time" in again
+    assert json.loads((tmp_path / "work" / "results.json").read_text())["seconds"]["train-pin_bayes"] == 0.0
     assert table_again == table
     mlflow.set_tracking_uri(f"sqlite:///{outputs}/mlflow.db")
     parents = mlflow.search_runs(experiment_names=["reproduce"], output_format="list",

@@ -17,6 +17,8 @@ def run(cfg: DictConfig) -> Path:
     uri = configure(cfg)
     runs = find_runs(list(cfg.experiments), cfg.get("parent_run"), cfg.get("job"), cfg.get("filter"))
     rows = to_rows(runs, list(cfg.group_by))
+    if cfg.get("parent_run"):  # a parent's children ran in parallel, in any order: list them by name
+        rows.sort(key=lambda row: row.label)
     out = Path(str(cfg.out))
     if cfg.get("job") == "follow":
         header, body = table1(rows)

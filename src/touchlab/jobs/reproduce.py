@@ -186,6 +186,9 @@ def run(cfg: DictConfig) -> dict[str, dict[str, float]]:
         if parent is not None:
             summary += "\n" + table.read_text()
         atomic_write_text(Path(str(cfg.workdir)) / "summary.md", summary)
+        atomic_write_text(Path(str(cfg.workdir)) / "results.json",  # the same figures for scripts
+                          json.dumps({"preset": str(preset.name), "seconds_total": total, "seconds": steps.timings,
+                                      "models": results, "failed": sorted(steps.failed)}, indent=1) + "\n")
         if parent is not None:
             import mlflow
 
