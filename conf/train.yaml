@@ -3,6 +3,8 @@ defaults:
   - base
   - model: cnn_a
   - task: edge_2d        # what is predicted (conf/task): targets, central band, ranges
+  - recipe: fast         # conf/recipe: max_epochs, patience, batch_size, lr, decay, lr_schedule
+                         # (fast = the default; paper_2019 = the paper's exact recipe)
   - override hydra/launcher: joblib
   - override hydra/sweeper: touchlab   # checks only the first job's config (README: Sweeps)
   - _self_
@@ -15,12 +17,9 @@ dataset: train
 datasets_dir: ${paths.outputs}/datasets
 path: null                 # explicit training .h5 (overrides dataset/datasets_dir)
 val_fraction: 0.2          # 2000 taps → 1600 train / 400 validation, all frames of a tap on one side
-max_epochs: 60
-patience: 5                # early stopping on validation loss
-batch_size: 32
-lr: 1.0e-4                 # Adam
-decay: 1.0e-6              # Keras semantics: lr / (1 + decay · iterations)
-lr_schedule: keras_decay   # keras_decay (the paper's) | onecycle | cosine (over all of max_epochs; decay unused)
+# max_epochs, patience (early stopping on validation loss), batch_size, lr (Adam), decay (Keras semantics:
+# lr / (1 + decay · iterations)) and lr_schedule (keras_decay | onecycle | cosine, the last two over all
+# of max_epochs) come from the recipe group; any of them can still be overridden (`max_epochs=8`).
 train_fraction: 1.0        # a seeded random part of the training taps (after the val_fraction split)
 init_from: null            # a model.pt (or runs:/ URI) of the same model and task to start from (fine-tuning);
                            # its output scaling is kept

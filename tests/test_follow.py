@@ -191,8 +191,8 @@ def tiny_model(tmp_path_factory: pytest.TempPathFactory) -> Path:
         mp.chdir(folder)
         data = folder / "train.h5"
         collect.run(job_config("collect", ["taps=60", f"path={data}", "tracking.enabled=false"]))
-        return train.run(job_config("train", [f"path={data}", "max_epochs=6", "patience=6", "lr=2e-3",
-                                           "batch_size=16", "threads=1", "tracking.enabled=false"]))
+        return train.run(job_config("train", [f"path={data}", "recipe=paper_2019", "max_epochs=6", "patience=6",
+                                           "lr=2e-3", "batch_size=16", "threads=1", "tracking.enabled=false"]))
 
 
 def test_tiny_model_follow_runs_end_to_end_into_mlflow(tiny_model, outputs, monkeypatch, tmp_path):

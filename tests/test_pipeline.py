@@ -47,7 +47,8 @@ def wait_for_taps(path: Path, taps: int, proc: subprocess.Popen, timeout: float 
 def test_collect_train_evaluate_beats_constant_predictor(outputs):
     touchlab(outputs, "collect", "taps=120", "dataset=train")
     touchlab(outputs, "collect", "taps=40", "dataset=test", "seed=1")
-    train = touchlab(outputs, "train", "dataset=train", "max_epochs=25", "patience=25", "lr=2e-3", "batch_size=16")
+    train = touchlab(outputs, "train", "dataset=train", "recipe=paper_2019", "max_epochs=25", "patience=25",
+                     "lr=2e-3", "batch_size=16")
     model_path = next(line.split("model: ")[1] for line in train.stdout.splitlines() if "model: " in line)
     touchlab(outputs, "evaluate", f"model_path={model_path}", "dataset=test")
 

@@ -7,7 +7,7 @@ train_taps: 2000
 test_taps: 2000
 models: [cnn_a, cnn_b]
 train:
-  max_epochs: 30
+  recipe: paper_2019              # the training docs/results/beyond_paper.md was measured with
 tap_model: cnn_a
 slide_model: cnn_b
 follow: ["table1_*", "object_*"]

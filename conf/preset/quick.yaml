@@ -3,7 +3,8 @@ name: quick
 train_taps: 300
 test_taps: 200
 models: [cnn_a, pin_bayes]
-train:
+train:                            # the paper's schedule, shortened (as measured on 2026-12-13)
+  recipe: paper_2019
   max_epochs: 8
   lr: 1.0e-3
 tap_model: cnn_a
