@@ -26,6 +26,8 @@ init_from: null            # a model.pt (or runs:/ URI) of the same model and ta
 shift_augmentation: null   # fraction of the image (0.02 = the paper's 0–2 %); null = the model's default (on for cnn_b)
 ema_decay: null            # e.g. 0.999: keep an exponential moving average of the weights (validated, saved)
 accelerator: auto          # CPU here, GPU when present
+precision: 32-true         # or bf16-mixed: bfloat16 autocast, ~2× the training steps/s on a CPU with AMX
+                           # (docs/results/training_recipe.md; its accuracy with the fast recipe is unmeasured)
 threads: null              # torch intra-op threads (null = all cores; 1 with deterministic=true)
 deterministic: false       # true: bit-identical weights for the same data, seed and machine (deterministic
                            # torch algorithms, seeded shuffling, a fixed thread count)

@@ -213,3 +213,22 @@ def test_init_from_starts_where_the_source_model_ends_and_train_fraction_counts_
         train.run(job_config("train", small + [f"init_from={source}", "model.conv_channels=[4,8]"]))
     with pytest.raises(TouchlabError, match="predicts task=surface_3d"):
         train.run(job_config("train", small + [f"init_from={source}", "task=edge_3d"]))
+
+
+def test_bf16_mixed_precision_trains_float32_weights_that_predict_and_a_bad_precision_is_refused(tmp_path):
+    torch.manual_seed(0)
+    config = OmegaConf.create({"_target_": "touchlab.model.cnn.CnnA", "name": "tiny", "conv_channels": [4, 4],
+                               "dense": 8, "dropout": 0.0, "image_size": [32, 32]})
+    train, val = bar_frames(128, 0), bar_frames(64, 1)
+    model = build_kind("model", config)
+    before = model.head[-1].weight.detach().clone()
+    regressor = EdgePoseRegressor(model, lr=3e-3, model_config=config)
+    regressor.fit_normalisation(train.targets)
+    trainer = make_trainer(max_epochs=1, checkpoint_dir=tmp_path / "ckpt", accelerator="cpu", precision="bf16-mixed")
+    trainer.fit(regressor, make_loader(train, 32, shuffle=True), make_loader(val, 64))
+    kept = load_checkpoint(trainer.checkpoint_callback.best_model_path)
+    assert kept.head[-1].weight.dtype == torch.float32 and not torch.equal(kept.head[-1].weight, before)
+    predictions = kept.predict(val.images.numpy())
+    assert predictions.shape == (len(val), 2) and np.isfinite(predictions).all()
+    with pytest.raises(TouchlabError, match="precision='16' is not one of 32-true, bf16-mixed"):
+        make_trainer(max_epochs=1, precision="16")

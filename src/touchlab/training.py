@@ -35,6 +35,7 @@ def keras_decay(decay: float):
 
 
 LR_SCHEDULES = ("keras_decay", "onecycle", "cosine")
+PRECISIONS = ("32-true", "bf16-mixed")  # bf16-mixed: bfloat16 autocast (about 2× the steps/s on a CPU with AMX)
 
 
 def subset_taps(taps: np.ndarray, fraction: float, seed: int = 0) -> np.ndarray:
@@ -171,14 +172,18 @@ def make_trainer(
     accelerator: str = "auto",
     ema_decay: float | None = None,
     deterministic: bool = False,
+    precision: str = "32-true",
     **kwargs: Any,
 ) -> pl.Trainer:
     """A Trainer with early stopping and best/last checkpoints on ``val_loss``, written atomically.
 
     With ``ema_decay`` the weights validated, checkpointed and kept are an exponential moving average
     of the trained ones, updated every step. ``deterministic`` makes torch use only deterministic
-    algorithms (Lightning's ``deterministic=True``).
+    algorithms (Lightning's ``deterministic=True``). ``precision`` is one of ``PRECISIONS``: with
+    ``bf16-mixed`` the convolutions run in bfloat16 under autocast, the weights stay float32.
     """
+    if precision not in PRECISIONS:
+        raise TouchlabError(f"precision={precision!r} is not one of {', '.join(PRECISIONS)}")
     callbacks = [
         EarlyStopping(monitor="val_loss", patience=patience, mode="min"),
         ModelCheckpoint(dirpath=checkpoint_dir, monitor="val_loss", mode="min", save_last=True, save_top_k=1),
@@ -188,7 +193,7 @@ def make_trainer(
     options: dict[str, Any] = dict(
         max_epochs=max_epochs, accelerator=accelerator, devices=1, logger=logger, callbacks=callbacks,
         enable_progress_bar=False, enable_model_summary=False, log_every_n_steps=10,
-        plugins=[AtomicCheckpointIO()], deterministic=bool(deterministic),
+        plugins=[AtomicCheckpointIO()], deterministic=bool(deterministic), precision=precision,
     )
     options.update(kwargs)
     return pl.Trainer(**options)

@@ -158,7 +158,8 @@ def fit_torch(model: TorchEdgePoseModel, data: TactileDataset, train_taps: np.nd
                             run_id=mlrun.info.run_id)
     trainer = make_trainer(int(cfg.max_epochs), patience=int(cfg.patience), logger=logger,
                            checkpoint_dir=checkpoints, accelerator=str(cfg.accelerator),
-                           ema_decay=cfg.get("ema_decay"), deterministic=bool(cfg.get("deterministic", False)))
+                           ema_decay=cfg.get("ema_decay"), deterministic=bool(cfg.get("deterministic", False)),
+                           precision=str(cfg.get("precision") or "32-true"))
     trainer.callbacks.append(_EpochReport(task))
     seed = int(cfg.seed)
     pl.seed_everything(seed, workers=True, verbose=False)
