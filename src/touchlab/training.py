@@ -1,8 +1,9 @@
 """Training any edge-pose torch model with Lightning: loss, metrics, the paper's optimiser and callbacks.
 
 MSE on the model's encoded targets, each target weighing the same (for edge_2d: MSE on normalised
-(r, θ), the paper's loss); validation MAE per target in its units; Adam, lr 1e-4 with Keras-style decay 1e-6 stepped every batch
-(the paper's; ``lr_schedule="onecycle"`` or ``"cosine"`` instead, over all of ``max_epochs``, for real images); random
+(r, θ), the paper's loss); validation MAE per target in its units; Adam with ``lr_schedule`` ``keras_decay`` (the
+paper's: lr / (1 + decay·step), stepped every batch), ``onecycle`` (the fast recipe's) or ``cosine``, the last
+two over all of ``max_epochs`` (conf/recipe holds the recipes); random
 integer shifts (0–2 % of the image) as augmentation; early stopping on ``val_loss``; optionally an
 exponential moving average of the weights (Lightning's ``EMAWeightAveraging``), validated and kept.
 """
