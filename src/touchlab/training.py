@@ -1,8 +1,9 @@
 """Training any edge-pose torch model with Lightning: loss, metrics, the paper's optimiser and callbacks.
 
 MSE on the model's encoded targets, each target weighing the same (for edge_2d: MSE on normalised
-(r, θ), the paper's loss); validation MAE per target in its units; Adam, lr 1e-4 with Keras-style decay 1e-6 stepped every batch
-(the paper's; ``lr_schedule="onecycle"`` or ``"cosine"`` instead, over all of ``max_epochs``, for real images); random
+(r, θ), the paper's loss); validation MAE per target in its units; Adam with ``lr_schedule`` ``keras_decay`` (the
+paper's: lr / (1 + decay·step), stepped every batch), ``onecycle`` (the fast recipe's) or ``cosine``, the last
+two over all of ``max_epochs`` (conf/recipe holds the recipes); random
 integer shifts (0–2 % of the image) as augmentation; early stopping on ``val_loss``; optionally an
 exponential moving average of the weights (Lightning's ``EMAWeightAveraging``), validated and kept.
 """
@@ -171,14 +172,20 @@ def make_trainer(
     accelerator: str = "auto",
     ema_decay: float | None = None,
     deterministic: bool = False,
+    precision: str = "32-true",
     **kwargs: Any,
 ) -> pl.Trainer:
     """A Trainer with early stopping and best/last checkpoints on ``val_loss``, written atomically.
 
     With ``ema_decay`` the weights validated, checkpointed and kept are an exponential moving average
     of the trained ones, updated every step. ``deterministic`` makes torch use only deterministic
-    algorithms (Lightning's ``deterministic=True``).
+    algorithms (Lightning's ``deterministic=True``). ``precision`` is one of ``touchlab.device.PRECISIONS``:
+    with ``bf16-mixed`` the convolutions run in bfloat16 under autocast (about 2× the steps/s on a CPU
+    with AMX), the weights stay float32.
     """
+    from touchlab.device import trainer_precision
+
+    precision = trainer_precision(precision)
     callbacks = [
         EarlyStopping(monitor="val_loss", patience=patience, mode="min"),
         ModelCheckpoint(dirpath=checkpoint_dir, monitor="val_loss", mode="min", save_last=True, save_top_k=1),
@@ -188,7 +195,7 @@ def make_trainer(
     options: dict[str, Any] = dict(
         max_epochs=max_epochs, accelerator=accelerator, devices=1, logger=logger, callbacks=callbacks,
         enable_progress_bar=False, enable_model_summary=False, log_every_n_steps=10,
-        plugins=[AtomicCheckpointIO()], deterministic=bool(deterministic),
+        plugins=[AtomicCheckpointIO()], deterministic=bool(deterministic), precision=precision,
     )
     options.update(kwargs)
     return pl.Trainer(**options)
