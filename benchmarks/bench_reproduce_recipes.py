@@ -6,6 +6,8 @@ after another on the same machine, so its collection, training, evaluation and f
 From each run's ``results.json`` and ``report/table1.csv`` it prints one table row (total and training
 seconds, the central-band errors of cnn_a and cnn_b, follows completed) and each preset's time as a
 ratio of the first's. ``--out FILE`` also writes the table with the date, commit and machine.
+``--tabulate`` runs nothing: it tables the presets' finished runs (their wall time is then the run's own
+``seconds_total``, without the process start).
 
     .venv/bin/python benchmarks/bench_reproduce_recipes.py                      # ~35 min on 2 cores
     .venv/bin/python benchmarks/bench_reproduce_recipes.py --out docs/results/reproduce_recipes.md
@@ -91,13 +93,18 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--presets", nargs="+", default=["paper", "paper_2019"])
     parser.add_argument("--out", type=Path, help="also write the table (with date, commit, machine) here")
+    parser.add_argument("--tabulate", action="store_true", help="run nothing: table the presets' finished runs")
     parser.add_argument("overrides", nargs="*", help="extra reproduce overrides for every run")
     args = parser.parse_args()
     base = ROOT / "outputs" / "bench_recipes"
     rows = []
     for preset in args.presets:
         workdir = base / preset
-        rows.append(row_of(preset, workdir, run_preset(preset, workdir, args.overrides)))
+        if args.tabulate:
+            wall = json.loads((workdir / "results.json").read_text())["seconds_total"]
+        else:
+            wall = run_preset(preset, workdir, args.overrides)
+        rows.append(row_of(preset, workdir, wall))
     text = table(rows)
     setup = setup_line()
     print(f"\n{text}\n{setup}")
