@@ -4,7 +4,7 @@ import pytest
 from touchlab.config import compose
 
 RECIPE_KEYS = ("max_epochs", "patience", "batch_size", "lr", "decay", "lr_schedule")
-FAST = dict(max_epochs=7, patience=5, batch_size=32, lr=1.5e-3, decay=1e-6, lr_schedule="onecycle")
+FAST = dict(max_epochs=6, patience=5, batch_size=32, lr=1.5e-3, decay=1e-6, lr_schedule="onecycle")
 PAPER_2019 = dict(max_epochs=30, patience=5, batch_size=32, lr=1e-4, decay=1e-6, lr_schedule="keras_decay")
 
 

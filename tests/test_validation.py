@@ -166,7 +166,7 @@ def test_the_range_checker_names_the_key_the_value_and_the_allowed_values(key, v
 
 def test_a_value_the_schema_types_otherwise_is_refused_with_the_type_and_the_default():
     cfg = copy.deepcopy(CONFIGS["train"])
-    with pytest.raises(TouchlabError, match=r"^max_epochs=2.5: must be an integer \(the train default is 7\)$"):
+    with pytest.raises(TouchlabError, match=r"^max_epochs=2.5: must be an integer \(the train default is 6\)$"):
         set_value("train", cfg, "max_epochs", 2.5)
     with pytest.raises(TouchlabError, match=r"^threads='x': must be an integer or null \(the train default is null\)$"):
         set_value("train", cfg, "threads", "x")
