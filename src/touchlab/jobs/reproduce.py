@@ -61,10 +61,13 @@ class Steps:
             common += [f"device={self.cfg.get('device', 'auto')}", f"precision={self.cfg.get('precision', 32)}"]
         return common + list(self.cfg.overrides) + overrides
 
-    def run(self, label: str, job: Callable[[DictConfig], Any], job_name: str, overrides: list[str]) -> Any:
+    def run(self, label: str, job: Callable[[DictConfig], Any], job_name: str, overrides: list[str],
+            sub_cfg: DictConfig | None = None) -> Any:
+        """Step ``label``: ``job`` on its config (``sub_cfg`` if the caller composed it already)."""
         self.done += 1
         print(f"\n[touchlab reproduce] step {self.done}/{self.total}: {label}", flush=True)
-        sub_cfg = compose(job_name, overrides=self.overrides(job_name, overrides))
+        if sub_cfg is None:
+            sub_cfg = compose(job_name, overrides=self.overrides(job_name, overrides))
         began = time.perf_counter()
         with step_dir(self.workdir / "steps" / label):
             result = job(sub_cfg)
@@ -84,7 +87,7 @@ class Steps:
             print(f"\n[touchlab reproduce] step {self.done}/{self.total}: {label}: reusing {folder / MODEL} (same "
                   "training config and dataset as when it was trained; retrain=true trains again)", flush=True)
             return folder / MODEL
-        path = self.run(label, train.run, "train", overrides)
+        path = self.run(label, train.run, "train", overrides, sub_cfg)
         atomic_write_text(Path(path).parent / FINGERPRINT, json.dumps(fingerprint, indent=1) + "\n")
         return path
 
