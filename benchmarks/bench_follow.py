@@ -16,6 +16,7 @@ from __future__ import annotations
 import argparse
 import os
 import platform
+from collections.abc import Sequence
 from pathlib import Path
 
 import numpy as np
@@ -35,14 +36,16 @@ WARMUP = 3
 TARGET_MS = 10.0
 
 
-def time_steps(motion: str, model_path: str | None, steps: int, policy: str = "servo") -> dict[str, float]:
-    """Median (and p90) ms per step of ``steps`` timed steps around the disk.
+def time_steps(motion: str, model_path: str | list[str] | None, steps: int, policy: str = "servo",
+               overrides: Sequence[str] = ()) -> dict[str, float]:
+    """Median (and p90) ms per step of ``steps`` timed steps around the disk (``model_path`` a list: an
+    ensemble; ``overrides``: more follow overrides, e.g. ``policy.hold_depth=true``).
 
     A run that stops early (a weak model can lose the edge) is followed by another from the start
     until enough steps are timed; each run's first steps are warm-up.
     """
     cfg = compose("follow", [f"motion={motion}", f"perception={'model' if model_path else 'oracle'}",
-                             f"policy={policy}"])
+                             f"policy={policy}", *overrides])
     records = []
     with build_rig(cfg) as rig:
         contour = rig.object.contour

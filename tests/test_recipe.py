@@ -40,6 +40,6 @@ def test_reproduce_trains_with_the_fast_recipe_by_default_and_preset_paper_2019_
     assert (paper.train_taps, paper.test_taps, list(paper.models)) == (2000, 2000, ["cnn_a", "cnn_b", "pin_bayes"])
 
 
-def test_quick_and_beyond_keep_the_recipes_they_were_measured_with():
+def test_quick_keeps_the_recipe_it_was_measured_with_and_beyond_trains_fast():
     assert recipe_of(preset_train("quick")) == pytest.approx(PAPER_2019 | {"max_epochs": 8, "lr": 1e-3})
-    assert recipe_of(preset_train("beyond")) == pytest.approx(PAPER_2019)
+    assert recipe_of(preset_train("beyond")) == pytest.approx(FAST)

@@ -26,8 +26,22 @@ def test_report_shows_the_policies_side_by_side_row_by_row(outputs):
     _log("Δ = -1.5 mm", "filtered", 1.0, 0.3, 0.3, 0.0)
     md = report.run(compose("report", [f"out={outputs}/report", "figure_artifact=null"]))
     side = (outputs / "report" / "table1_policies.md").read_text()
-    assert "| servo | filtered | servo: completed | filtered: completed |" in side
+    assert ("| servo | filtered | servo: completed | filtered: completed | servo: r ≤ paper | "
+            "filtered: r ≤ paper |") in side
     assert ("| tapping contact | r0 = +6 mm | fail | 3 mm, 7° | 5.9 mm, 4°; \\|r − r0\\| 0.4 mm | "
-            "6.0 mm, 4°; \\|r − r0\\| 0.2 mm | yes | yes |") in side
-    assert "| Δ = -1.5 mm | fail | 3 mm, 7° | fail (20 of 330 mm) | 0.3 mm, 4° | no | yes |" in side
+            "6.0 mm, 4°; \\|r − r0\\| 0.2 mm | yes | yes | yes | yes |") in side
+    assert "| Δ = -1.5 mm | fail | 3 mm, 7° | fail (20 of 330 mm) | 0.3 mm, 4° | no | yes | no | yes |" in side
     assert side in md.read_text()
+
+
+def test_within_the_papers_r_compares_at_the_papers_whole_millimetres():
+    from touchlab.report import RunRow, paper_r_mm, within_paper_r
+
+    def row(paper: str, error: float, completed: float = 1.0) -> RunRow:
+        return RunRow("run", "label", {"paper.cnn": paper}, {"completed": completed, "mae_r_from_setpoint_mm": error})
+
+    assert paper_r_mm("1 mm, 18°") == 1.0 and paper_r_mm("0 mm, 8°") == 0.0 and paper_r_mm("completes") is None
+    assert within_paper_r(row("0 mm, 8°", 0.49)) == "yes" and within_paper_r(row("0 mm, 8°", 0.5)) == "no"
+    assert within_paper_r(row("1 mm, 18°", 1.3)) == "yes" and within_paper_r(row("1 mm, 18°", 1.6)) == "no"
+    assert within_paper_r(row("3 mm, 7°", 0.2, completed=0.0)) == "no"
+    assert within_paper_r(row("fails at the tip", 0.2)) == "–"

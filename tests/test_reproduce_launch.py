@@ -149,3 +149,36 @@ def test_reproduce_launches_its_follows_and_a_rerun_reuses_the_model_and_gives_t
                                      filter_string=f"tags.mlflow.parentRunId = '{parent.info.run_id}' "
                                                    "and tags.`touchlab.job` = 'follow'")
         assert sorted(f.info.run_name for f in follows) == ["object_tap_clover", "table1_tap_rinit_0"]
+
+
+@pytest.mark.slow
+def test_preset_beyond_trains_depth_reading_range_models_and_its_stack_holds_the_depth(outputs, tmp_path):
+    """A tiny preset=beyond: the range collection spans depths, its models predict z (range_task), the
+    stack's follow gets stack_follow's overrides and presses the shallow row back towards 3.5 mm."""
+    import csv
+    import subprocess
+
+    from conftest import TOUCHLAB, cli_env
+    from touchlab.dataset import open_dataset
+
+    tiny = ["preset=beyond", "preset.train_taps=12", "preset.test_taps=2", "preset.models=[cnn_a]",
+            "preset.tap_model=cnn_a", "preset.slide_model=cnn_a", "preset.ensemble=1", "preset.range_taps=12",
+            "preset.follow=[table1_tap_depth_m1p5]", "preset.train.max_epochs=1",
+            "preset.stack_follow=[policy.hold_depth=true,motion.contact_frames=1,max_steps=6]",
+            f"workdir={tmp_path / 'work'}"]
+    done = subprocess.run([TOUCHLAB, "reproduce", *tiny], env=cli_env(outputs), cwd=tmp_path,
+                          capture_output=True, text=True, timeout=900)
+    assert done.returncode in (0, 1), done.stderr[-3000:]  # 1: a follow of the 1-epoch models may fail
+    work = tmp_path / "work"
+    with open_dataset(work / "datasets" / "range0.h5") as data:
+        depths = data.labels["pose_z"]
+        assert data.frames == 1 and depths.min() < 2.0 and depths.max() > 4.5  # 0.5-6 mm, one frame a tap
+    results = json.loads((work / "results.json").read_text())
+    assert {"train-cnn_a", "train-cnn_a-ranges0", "table1_tap_depth_m1p5-filtered"} <= set(results["seconds"])
+    from touchlab.model.store import load_model
+
+    assert load_model(work / "steps" / "train-cnn_a-ranges0" / "model.pt").task.keys == ["r_mm", "z_mm", "theta_deg"]
+    with (work / "steps" / "table1_tap_depth_m1p5-filtered" / "steps.csv").open() as fh:
+        rows = list(csv.DictReader(fh))
+    assert float(rows[0]["depth_mm"]) == pytest.approx(2.0)  # Δ = -1.5 mm from the trained 3.5 mm
+    assert all(row["pred_z_mm"] not in ("", "nan") for row in rows) and len(rows) <= 6

@@ -23,3 +23,10 @@ retap_turn_deg: 20.0          # ... or the correction turns the sensor by more t
 retap_step_fraction: 0.0      # the re-tap's step as a share of step_mm (0: same place along the contour)
 max_retaps: 2                 # re-taps in a row before stepping on regardless
 inflate: 4.0                  # widen the filter's r, θ variance by this after an improbable reading
+hold_depth: false              # press the next contact towards the motion's configured depth, from the perceived
+                              # depth (needs a model trained with task=edge_3d: its z target)
+depth_gain: 0.5               # share of the perceived depth's error corrected at each contact
+depth_step_mm: 1.0            # at most this much deeper or shallower per contact
+depth_min_mm: 0.5             # the contact depth stays within [depth_min_mm, depth_max_mm] below the top
+depth_max_mm: 5.5             # (the sim robot's safety limit is max_depth_mm=6)
+depth_gate_r_mm: 4.0          # a contact read further off the edge than this leaves the depth as it is

@@ -1,22 +1,23 @@
-# Beyond the paper (docs/results/beyond_paper.md): the paper's protocol, and beside it the filtered,
-# re-tapping policy on models trained on collections that span the depths and the compliance the
-# Table 1 rows and objects produce. Rows of `servo` (the paper's training) and `filtered` (the
-# ranges' training) side by side in the report's table1_policies.md.
+# Beyond the paper (docs/results/beyond_paper.md): the paper's protocol, and beside it the new stack:
+# the filtered, re-tapping policy holding the contact depth, on an ensemble of edge_3d models (r, depth
+# z, θ) trained on taps at every depth from 0.5 to 6 mm. Rows of `servo` (the paper's training) and
+# `filtered` (the ranges' training) side by side in the report's table1_policies.md.
 name: beyond
 train_taps: 2000
 test_taps: 2000
 models: [cnn_a, cnn_b]
 train:
-  recipe: paper_2019              # the training docs/results/beyond_paper.md was measured with
+  recipe: fast
 tap_model: cnn_a
 slide_model: cnn_b
 follow: ["table1_*", "object_*"]
 policies: [servo, filtered]       # servo: the paper's models; every other policy: the ranges' models
+stack_follow:                     # overrides of every follow of the new stack (a policy other than servo)
+  - policy.hold_depth=true        # press each contact towards the trained depth, read from the model's z
+  - motion.contact_frames=1       # perceive the one frame at the contact's pose, the frame the ranges are labelled at
 ensemble: 2                       # models per kind trained on the ranges (different seeds): their spread drives re-taps
-range_taps: 1000                  # taps per extra collection
-range_collections:                # each: overrides of one extra `touchlab collect`; trained on with train.h5
-  - "motion.depth_mm=2.0 tilt_jitter_deg=3"     # 0.5 mm indentation: sliding at Δ = -1 mm
-  - "motion.depth_mm=3.5 tilt_jitter_deg=3"     # tapping at Δ = -1.5 mm
-  - "motion.depth_mm=7.5 tilt_jitter_deg=3"     # tapping at Δ = +2.5 mm, sliding at Δ = +3 mm
-  - "object=brick motion.depth_mm=5.0 tilt_jitter_deg=3"   # the compliant brick halves the indentation
-  - "object=brick motion.depth_mm=7.0 tilt_jitter_deg=3"
+range_task: edge_3d               # the ranges' models also predict the contact depth z
+range_with_train: false           # train.h5 keeps 7 frames a tap at one depth; the ranges keep the one labelled frame
+range_taps: 6000                  # taps per extra collection
+range_collections:                # each: overrides of one extra `touchlab collect`; the ranges' models train on their union
+  - "task.ranges.pose_z=[0.5,6.0] tilt_jitter_deg=3 frames_kept=1 keep=read"   # every depth a follow meets

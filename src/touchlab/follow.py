@@ -35,7 +35,9 @@ MM = 1e-3
 @dataclass(frozen=True)
 class FollowSettings:
     """Where to start and when to stop (metres); ``step`` sizes the tracking window (None: the policy's
-    :attr:`~touchlab.policy.base.Policy.nominal_step`); ``seed`` is the run's sensor-noise seed."""
+    :attr:`~touchlab.policy.base.Policy.nominal_step`); ``seed`` is the run's sensor-noise seed;
+    ``depth_setpoint``: the motion's contact depth before the run's offset (the paper's Δ), which a
+    policy holding the depth aims at (None: the motion's depth at the start)."""
 
     r_init: float = 0.0
     step: float | None = None
@@ -44,6 +46,7 @@ class FollowSettings:
     end_tolerance: float = 3 * MM
     keep_frames: bool = False
     seed: int = 0
+    depth_setpoint: float | None = None
 
 
 def default_max_steps(contour: Contour, step: float, factor: float = 2.5) -> int:
@@ -54,7 +57,8 @@ def default_max_steps(contour: Contour, step: float, factor: float = 2.5) -> int
 @dataclass(frozen=True)
 class StepRecord:
     """One contact: where the sensor was, the truth and prediction there, the policy's action in the edge
-    frame (None if its decision gives none), timings (s)."""
+    frame (None if its decision gives none), timings (s), and the motion's contact depth below the top
+    (m; None for a motion without one)."""
 
     step: int
     pose: Pose
@@ -64,6 +68,7 @@ class StepRecord:
     progress: float
     sense_s: float
     think_s: float
+    depth: float | None = None
 
 
 @dataclass
@@ -194,9 +199,11 @@ def follow(robot: RobotBackend, sensor: SensorBackend, contour: Contour, motion:
     tracker = ContourTracker(contour, policy.nominal_step if settings.step is None else settings.step)
     completed, reason = False, ""
     motion.begin(robot, sensor, settings.seed)
+    setpoint = motion.contact_depth if settings.depth_setpoint is None else settings.depth_setpoint
     try:
         for step in range(settings.max_steps):
             began = time.perf_counter()
+            depth = motion.contact_depth
             try:
                 contact = motion.contact(robot, sensor, target, step)
             except SafetyLimitError as exc:
@@ -204,15 +211,18 @@ def follow(robot: RobotBackend, sensor: SensorBackend, contour: Contour, motion:
                 break
             sensed_at = time.perf_counter()
             estimate = perception(contact.frames, contact.pose)
-            decision = policy.decide(Observation(estimate, contact.pose, target, step, tuple(history)))
+            decision = policy.decide(Observation(estimate, contact.pose, target, step, tuple(history), depth,
+                                                 setpoint))
             think_s = time.perf_counter() - sensed_at
             history.append(PastStep(contact.pose, estimate, decision))
             target = decision.target
+            if decision.depth is not None:
+                motion.set_contact_depth(decision.depth)
 
             index, truth = tracker.update(contact.pose)
             progress = tracker.progress
             record = StepRecord(step, contact.pose, truth, estimate, decision.action, progress, sensed_at - began,
-                                think_s)
+                                think_s, depth)
             records.append(record)
             if settings.keep_frames:
                 frames_kept.append(contact.frames[contact.at])

@@ -180,12 +180,29 @@ def policies_of(rows: list[RunRow]) -> list[str]:
     return list(dict.fromkeys(r.params.get("policy.name", "servo") for r in rows))
 
 
+def paper_r_mm(cell: str) -> float | None:
+    """The radial error (mm) of a paper cell such as ``'1 mm, 18°'``; None for a cell without one."""
+    found = re.match(r"\s*([0-9.]+)\s*mm\b", str(cell))
+    return float(found.group(1)) if found else None
+
+
+def within_paper_r(row: RunRow) -> str:
+    """'yes' when the run completed with mean |r − r0| at or below the paper's deep-CNN r, compared at the
+    paper's precision (whole mm: ours rounded half up), 'no' otherwise; '–' for a row without a paper r."""
+    paper = paper_r_mm(row.params.get("paper.cnn", ""))
+    if paper is None:
+        return "–"
+    error = row.metrics.get("mae_r_from_setpoint_mm", row.metrics.get("mae_r_mm", float("nan")))
+    done = row.metrics.get("completed", 0.0) >= 0.5
+    return "yes" if done and math.floor(float(error) + 0.5) <= paper else "no"
+
+
 def table1_by_policy(rows: list[RunRow]) -> tuple[list[str], list[list[str]]]:
     """Table 1 with one column per policy side by side (the paper's numbers first), one line per row label;
-    a policy's latest run of a row counts."""
+    a policy's latest run of a row counts. ``<policy>: r ≤ paper`` is :func:`within_paper_r`."""
     policies = policies_of(rows)
     header = ["experiment", "variation", "paper: probabilistic", "paper: deep CNN", *policies,
-              *[f"{p}: completed" for p in policies]]
+              *[f"{p}: completed" for p in policies], *[f"{p}: r ≤ paper" for p in policies]]
     lines: dict[str, dict[str, RunRow]] = {}
     for row in rows:
         lines.setdefault(row.params.get("row.label", row.label), {})[row.params.get("policy.name", "servo")] = row
@@ -195,6 +212,7 @@ def table1_by_policy(rows: list[RunRow]) -> tuple[list[str], list[list[str]]]:
         cells = [_policy_cell(by_policy[p]) if p in by_policy else "–" for p in policies]
         done = [("yes" if by_policy[p].metrics.get("completed", 0) >= 0.5 else "no") if p in by_policy else "–"
                 for p in policies]
+        within = [within_paper_r(by_policy[p]) if p in by_policy else "–" for p in policies]
         body.append([first.get("row.experiment", first.get("motion.name", "")), first.get("row.variation", ""),
-                     first.get("paper.probabilistic", "–"), first.get("paper.cnn", "–"), *cells, *done])
+                     first.get("paper.probabilistic", "–"), first.get("paper.cnn", "–"), *cells, *done, *within])
     return header, body

@@ -382,6 +382,17 @@ def _follows_contours(key: str, value: Any, cfg: DictConfig) -> None:
                             "has no such targets: use task=edge_2d (the paper's), edge_3d or edge_5d")
 
 
+def _task_option(key: str, value: Any, cfg: DictConfig) -> None:
+    """``preset.range_task``, when set, names a conf/task option that predicts r and θ."""
+    from touchlab.plugins import available_options
+
+    if value is None:
+        return
+    tasks = available_options("task")
+    if str(value) not in tasks:
+        raise TouchlabError(f"{key}={value!r} must name a conf/task file, one of: {', '.join(tasks)}")
+
+
 @dataclass
 class Preset:
     name: str = MISSING
@@ -396,6 +407,9 @@ class Preset:
     ensemble: int = integer(1, default=1)
     range_taps: Optional[int] = integer(1, default=None)  # null: train_taps
     range_collections: List[str] = field(default_factory=list)
+    range_task: Optional[str] = rule(_task_option, default=None)  # null: the job's task
+    range_with_train: bool = True  # the ranges' training set includes train.h5 (same frames_kept needed)
+    stack_follow: List[str] = field(default_factory=list)  # overrides of every follow of a policy other than servo
 
 
 @dataclass

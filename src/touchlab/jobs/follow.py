@@ -32,7 +32,8 @@ from touchlab.tracking import log_figure, run_dir, run_name_for, tracked_run
 
 MM = 1e-3
 STEP_COLUMNS = ("step", "x_mm", "y_mm", "z_mm", "yaw_deg", "true_r_mm", "true_theta_deg", "pred_r_mm",
-                "pred_theta_deg", "dr_mm", "dtheta_deg", "de_mm", "progress_mm", "sense_ms", "think_ms")
+                "pred_theta_deg", "dr_mm", "dtheta_deg", "de_mm", "progress_mm", "sense_ms", "think_ms",
+                "depth_mm", "pred_z_mm")
 
 
 def build_perception(cfg: DictConfig, contour: Contour) -> Perception:
@@ -61,7 +62,9 @@ def run(cfg: DictConfig) -> dict[str, float]:
         motion = build_motion(cfg)
         policy = build_kind("policy", cfg.policy)
         step = policy.nominal_step
+        offset = float(cfg.depth_offset_mm) * MM  # the motion's depth before it is the one it was trained at
         settings = FollowSettings(
+            depth_setpoint=None if motion.contact_depth is None else motion.contact_depth - offset,
             r_init=float(cfg.r_init_mm) * MM,
             step=step,
             max_offset=float(cfg.max_offset_mm) * MM,
@@ -118,7 +121,8 @@ def record(cfg: DictConfig, result: FollowResult, metrics: dict[str, float], lab
 
 def step_rows(result: FollowResult) -> np.ndarray:
     """One row per contact in ``STEP_COLUMNS`` order (mm, deg, ms); the action columns are NaN for a policy
-    that gives no edge-frame action."""
+    that gives no edge-frame action, ``depth_mm`` (the motion's contact depth) for a motion without one and
+    ``pred_z_mm`` (the perceived depth) for a perception that does not read it."""
     rows = []
     for rec in result.records:
         action = rec.action or Action(math.nan, math.nan, math.nan)
@@ -126,7 +130,8 @@ def step_rows(result: FollowResult) -> np.ndarray:
                      math.degrees(wrap_angle(rec.pose.yaw)),
                      rec.truth.r / MM, math.degrees(rec.truth.theta), rec.estimate.r / MM,
                      math.degrees(rec.estimate.theta), action.dr / MM, math.degrees(action.dtheta),
-                     action.de / MM, rec.progress / MM, rec.sense_s * 1e3, rec.think_s * 1e3])
+                     action.de / MM, rec.progress / MM, rec.sense_s * 1e3, rec.think_s * 1e3,
+                     math.nan if rec.depth is None else rec.depth / MM, rec.estimate.z / MM])
     return np.array(rows, dtype=float)
 
 

@@ -48,11 +48,12 @@ class Steps:
         self.workdir = Path(str(cfg.workdir))
         self.failed: dict[str, str] = {}
 
-    def overrides(self, job_name: str, overrides: list[str]) -> list[str]:
-        """Every override of one step: the store, the outputs, the task, the device and the step's own."""
+    def overrides(self, job_name: str, overrides: list[str], task: str | None = None) -> list[str]:
+        """Every override of one step: the store, the outputs, the task (``task``, else the job's), the device
+        and the step's own."""
         common = [f"tracking.uri={self.cfg.tracking.uri}", f"paths.outputs={self.cfg.paths.outputs}"]
         if job_name in ("collect", "train", "evaluate"):
-            common.append(f"task={self.cfg.task.name}")
+            common.append(f"task={task or self.cfg.task.name}")
         if job_name == "train":
             device = str(self.cfg.get("device", "auto"))
             accelerator = "auto" if device == "auto" else "cpu" if device == "cpu" else "gpu"
@@ -62,21 +63,21 @@ class Steps:
         return common + list(self.cfg.overrides) + overrides
 
     def run(self, label: str, job: Callable[[DictConfig], Any], job_name: str, overrides: list[str],
-            sub_cfg: DictConfig | None = None) -> Any:
+            sub_cfg: DictConfig | None = None, task: str | None = None) -> Any:
         """Step ``label``: ``job`` on its config (``sub_cfg`` if the caller composed it already)."""
         self.done += 1
         print(f"\n[touchlab reproduce] step {self.done}/{self.total}: {label}", flush=True)
         if sub_cfg is None:
-            sub_cfg = compose(job_name, overrides=self.overrides(job_name, overrides))
+            sub_cfg = compose(job_name, overrides=self.overrides(job_name, overrides, task))
         began = time.perf_counter()
         with step_dir(self.workdir / "steps" / label):
             result = job(sub_cfg)
         self.timings[label] = time.perf_counter() - began
         return result
 
-    def train(self, label: str, overrides: list[str]) -> Path:
+    def train(self, label: str, overrides: list[str], task: str | None = None) -> Path:
         """The trained model.pt of step ``label``: reused when its fingerprint matches, else trained."""
-        sub_cfg = compose("train", overrides=self.overrides("train", overrides))
+        sub_cfg = compose("train", overrides=self.overrides("train", overrides, task))
         folder = self.workdir / "steps" / label
         fingerprint = training_fingerprint(sub_cfg)
         stored = folder / FINGERPRINT
@@ -139,7 +140,12 @@ def run(cfg: DictConfig) -> dict[str, dict[str, float]]:
     train_settings = [f"{key}={value}" for key, value in preset.train.items()]
     experiments = follow_experiments(list(preset.follow))
     ranges = [str(r) for r in preset.get("range_collections", [])]
+    range_task = preset.get("range_task") or None
+    range_sets = [datasets / f"range{k}.h5" for k in range(len(ranges))]
+    if preset.get("range_with_train", True):
+        range_sets.insert(0, datasets / "train.h5")
     policies = [str(p) for p in preset.get("policies", ["servo"])]
+    stack_follow = [str(o) for o in preset.get("stack_follow", [])]
     members = int(preset.get("ensemble", 1)) if ranges else 0
     steps = Steps(cfg, total=2 + len(ranges) + 2 * len(models) + len(models) * members
                   + len(experiments) * len(policies) + 1)
@@ -153,10 +159,11 @@ def run(cfg: DictConfig) -> dict[str, dict[str, float]]:
         for k, overrides in enumerate(ranges):
             steps.run(f"collect-range{k}", collect.run, "collect",
                       [f"dataset=range{k}", f"taps={preset.range_taps or preset.train_taps}",
-                       f"seed={int(cfg.seed) + 10 + k}", f"datasets_dir={datasets}", *overrides.split()])
-        if ranges and not (datasets / "ranges.h5").exists():
-            union([datasets / "train.h5", *(datasets / f"range{k}.h5" for k in range(len(ranges)))],
-                  datasets / "ranges.h5")
+                       f"seed={int(cfg.seed) + 10 + k}", f"datasets_dir={datasets}", *overrides.split()],
+                      task=range_task)
+        ranges_name = "ranges" if len(range_sets) > 1 else range_sets[0].stem if range_sets else None
+        if len(range_sets) > 1 and not (datasets / "ranges.h5").exists():
+            union(range_sets, datasets / "ranges.h5")
         with evaluate.sharing_test_sets():  # the test taps are read once for all the models
             for model in models:
                 model_paths[model] = steps.train(f"train-{model}", [f"model={model}", f"datasets_dir={datasets}",
@@ -165,8 +172,9 @@ def run(cfg: DictConfig) -> dict[str, dict[str, float]]:
                                            [f"model_path={model_paths[model]}", f"datasets_dir={datasets}",
                                             "dataset=test", f"label=evaluate-{model}"])
         range_paths = {model: [steps.train(f"train-{model}-ranges{m}",
-                                           [f"model={model}", f"datasets_dir={datasets}", "dataset=ranges",
-                                            f"seed={int(cfg.seed) + m}", *train_settings]) for m in range(members)]
+                                           [f"model={model}", f"datasets_dir={datasets}", f"dataset={ranges_name}",
+                                            f"seed={int(cfg.seed) + m}", *train_settings], task=range_task)
+                               for m in range(members)]
                        for model in models} if ranges else {}
         follows: list[tuple[str, list[str]]] = []
         for policy in policies:
@@ -178,7 +186,8 @@ def run(cfg: DictConfig) -> dict[str, dict[str, float]]:
             for name in experiments:
                 label = name if policy == "servo" else f"{name}-{policy}"
                 follows.append((label, [f"+experiment={name}", f"model_path_tap={tap_model}",
-                                        f"model_path_slide={slide_model}", f"policy={policy}", f"label={label}"]))
+                                        f"model_path_slide={slide_model}", f"policy={policy}", f"label={label}",
+                                        *([] if policy == "servo" else stack_follow)]))
         steps.launch("follow", follows, None if parent is None else parent.info.run_id)
         if parent is not None:
             table = steps.run("report", report.run, "report",

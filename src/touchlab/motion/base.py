@@ -70,6 +70,18 @@ class Motion(ABC):
     def end(self, robot: RobotBackend, sensor: SensorBackend) -> None:
         """Finish the run (e.g. lift out of contact); the base has nothing to do."""
 
+    @property
+    def contact_depth(self) -> float | None:
+        """How deep (m) below the object's top the next contact presses the pad tip, None for a motion
+        without a contact depth (the base)."""
+        return None
+
+    def set_contact_depth(self, depth: float) -> None:
+        """Press the following contacts ``depth`` metres below the top (a policy holding the contact depth,
+        :attr:`~touchlab.policy.base.Decision.depth`); the base has no depth to set."""
+        raise TouchlabError(f"motion={self.name} has no contact depth to set; use a policy that does not "
+                            "hold the depth (e.g. policy.hold_depth=false)")
+
     def deeper(self, offset: float) -> Motion:
         """A copy whose contact is ``offset`` metres deeper (+) or shallower (−) (the paper's Δ).
 

@@ -56,6 +56,15 @@ class Slide(Motion):
             self.lift(robot, sensor)
             self.in_contact = False
 
+    @property
+    def contact_depth(self) -> float:
+        """The pad tip's depth below the top while sliding (m)."""
+        return self.drop - self.start_above
+
+    def set_contact_depth(self, depth: float) -> None:
+        """Slide ``depth`` below the top from the next move on (the move goes there on its way)."""
+        self.drop = self.start_above + positive("motion", "contact depth (m)", depth)
+
     def deeper(self, offset: float) -> Slide:
         """A slide that drops ``offset`` further (the paper's Δ); the robot's depth limit still applies."""
         deeper = copy.copy(self)
@@ -77,12 +86,12 @@ class Slide(Motion):
         return frame
 
     def move(self, robot: RobotBackend, sensor: SensorBackend, target: Pose) -> np.ndarray:
-        """Slide to ``target`` at the current depth (its z is ignored): ``frames_per_move`` frames."""
+        """Slide to ``target`` at the contact depth (its z is ignored): ``frames_per_move`` frames."""
         return self._move(robot, sensor, target)[0]
 
     def _move(self, robot: RobotBackend, sensor: SensorBackend, target: Pose) -> tuple[np.ndarray, list[Pose]]:
         """:meth:`move`'s frames and the pose each was taken at."""
-        goal = target.moved(z=robot.commanded_pose.z)
+        goal = target.moved(z=(robot.surface_z + self.start_above) - self.drop)
         frames, poses = [], []
         for _ in robot.move_linear(goal, self.frames_per_move / robot.frame_rate):
             frames.append(sensor.read())

@@ -64,6 +64,19 @@ class Tap(Motion):
         window = peak_window(peak, keep, len(result.frames))
         return Contact(result.frames[window], result.poses[window], peak - window.start)
 
+    @property
+    def contact_depth(self) -> float:
+        """The pad tip's depth below the top at the bottom of each tap (m)."""
+        return self.depth - self.start_above
+
+    def set_contact_depth(self, depth: float) -> None:
+        """Tap ``depth`` below the top from now on, starting where the taps start (``start_above_mm``)."""
+        travel = self.start_above + positive("motion", "contact depth (m)", depth)
+        if travel <= 0:
+            raise TouchlabError(f"a contact depth of {depth / MM:g} mm is above where the tap starts "
+                                f"({-self.start_above / MM:g} mm below the top)")
+        self.depth = travel
+
     def deeper(self, offset: float) -> Tap:
         """A tap starting ``offset`` lower (the paper's Δ: it may start below the surface); the robot's depth
         limit still applies."""

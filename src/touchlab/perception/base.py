@@ -8,6 +8,7 @@ oracle or a test double). An option takes job-wide settings by interpolation
 from __future__ import annotations
 
 from abc import ABC, abstractmethod
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -19,12 +20,14 @@ from touchlab.pose import Pose
 class EdgeEstimate:
     """An edge pose relative to the sensor: r (m, + = sensor off the object), θ = yaw − normal angle (rad);
     ``r_spread``, ``theta_spread``: the estimate's uncertainty as a standard deviation (m, rad; an
-    ensemble's member spread), 0 when not known."""
+    ensemble's member spread), 0 when not known; ``z``: the perceived contact depth below the object's
+    top (m, + = pressed in), NaN when the perception does not read it (a model without a ``z`` target)."""
 
     r: float
     theta: float
     r_spread: float = 0.0
     theta_spread: float = 0.0
+    z: float = math.nan
 
 
 class Perception(ABC):

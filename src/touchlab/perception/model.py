@@ -32,8 +32,9 @@ class ModelPerception(Perception):
     """A trained model's prediction of r and θ, averaged over the frames of one contact.
 
     Any model whose task predicts ``r`` (mm) and ``theta`` (deg) serves (edge_2d, edge_3d, edge_5d);
-    its other targets are ignored. An ensemble also reports its members' spread of the contact's
-    r and θ (each member averaged over the frames first), the uncertainty a policy may weigh.
+    a ``z`` target (mm, edge_3d) is reported as the contact depth, other targets are ignored. An
+    ensemble also reports its members' spread of the contact's r and θ (each member averaged over the
+    frames first), the uncertainty a policy may weigh.
     """
 
     def __init__(self, model: EdgePoseModel, name: str = "model") -> None:
@@ -46,6 +47,7 @@ class ModelPerception(Perception):
                                 f"predicts {task.describe()}; train one with task=edge_2d (or edge_3d, edge_5d)")
         self.model, self.name = model, name
         self._columns = [task.keys.index("r_mm"), task.keys.index("theta_deg")]
+        self._z_column = task.keys.index("z_mm") if units.get("z") == "mm" else None
         self._mean = lambda pred: combine_members(pred[:, None, :], task)[0]
 
     @classmethod
@@ -69,11 +71,17 @@ class ModelPerception(Perception):
         from touchlab.model.ensemble import EnsembleModel
 
         if not isinstance(self.model, EnsembleModel):
-            r_mm, theta_deg = self._mean(np.asarray(self.model.predict(frames), dtype=float))[self._columns]
-            return EdgeEstimate(r_mm * MM, math.radians(theta_deg))
+            mean = self._mean(np.asarray(self.model.predict(frames), dtype=float))
+            r_mm, theta_deg = mean[self._columns]
+            return EdgeEstimate(r_mm * MM, math.radians(theta_deg), z=self._depth(mean))
         members = self.model.predict_members(frames)
-        r_mm, theta_deg = self._mean(self.model.combine(members))[self._columns]
+        mean = self._mean(self.model.combine(members))
+        r_mm, theta_deg = mean[self._columns]
         per_member = np.array([self._mean(m) for m in members])[:, self._columns]
         theta_gap = np.angle(np.exp(1j * np.radians(per_member[:, 1] - theta_deg)))
         return EdgeEstimate(r_mm * MM, math.radians(theta_deg), float(per_member[:, 0].std() * MM),
-                            float(np.sqrt(np.mean(theta_gap ** 2))))
+                            float(np.sqrt(np.mean(theta_gap ** 2))), z=self._depth(mean))
+
+    def _depth(self, mean: np.ndarray) -> float:
+        """The contact depth (m) from a contact's mean prediction, NaN for a model without a ``z`` target."""
+        return math.nan if self._z_column is None else float(mean[self._z_column]) * MM

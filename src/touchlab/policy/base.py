@@ -26,10 +26,13 @@ class Action:
 @dataclass(frozen=True)
 class Decision:
     """A policy's answer at one contact: where to make the next contact, and for the record the move as an
-    :class:`Action` in the predicted edge frame (None for a policy that does not think in that frame)."""
+    :class:`Action` in the predicted edge frame (None for a policy that does not think in that frame);
+    ``depth``: how deep below the object's top (m) to press from the next contact on (None: the motion's
+    depth stays as it is; a motion without a contact depth refuses any other value)."""
 
     target: Pose
     action: Action | None = None
+    depth: float | None = None
 
 
 @dataclass(frozen=True)
@@ -46,13 +49,18 @@ class Observation:
     """What a policy sees at contact ``step``: the perceived ``estimate`` (r, θ and their spread: the
     uncertainty), the ``pose`` the sensor was at (the estimate is relative to it), the ``target`` the
     contact was aimed at (the previous decision's; None: ``pose``) and the run's earlier contacts,
-    oldest first. ``pose`` may be None for a policy asked only for its action (no target to plan)."""
+    oldest first. ``pose`` may be None for a policy asked only for its action (no target to plan).
+    ``depth``: how deep below the top (m) the motion pressed for this contact, and ``depth_setpoint``
+    the depth it was configured with before any offset (the depth its model was trained at); both None
+    for a motion without a contact depth."""
 
     estimate: EdgeEstimate
     pose: Pose | None = None
     target: Pose | None = None
     step: int = 0
     history: tuple[PastStep, ...] = ()
+    depth: float | None = None
+    depth_setpoint: float | None = None
 
     @property
     def r(self) -> float:

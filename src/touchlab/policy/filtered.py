@@ -12,6 +12,14 @@ edge. Two parts, each switchable for an ablation:
   contact after the correction, at a step shortened to ``retap_step_fraction`` of the normal one
   (0: the same place along the contour), at most ``max_retaps`` times in a row.
 
+* ``hold_depth`` (off by default): with a perception that reads the contact depth (a model trained
+  with ``task=edge_3d``), the next contact's depth is corrected towards the depth the motion was
+  configured with (``depth_gain`` of the error, at most ``depth_step_mm`` a contact, within
+  [``depth_min_mm``, ``depth_max_mm``]), so an object whose top is lower or higher than assumed, a
+  compliant one, or a contact offset from the trained depth is pressed as deep as the model was
+  trained at; a contact read further than ``depth_gate_r_mm`` off the edge (mostly off the object)
+  leaves the depth as it is.
+
 The action is expressed in the frame of the raw prediction (the one :meth:`ServoPolicy.decide` plans
 in, :func:`touchlab.policy.servo.plan`), so the move is the one intended in the filtered frame.
 """
@@ -22,7 +30,7 @@ import math
 from touchlab.errors import TouchlabError
 from touchlab.filters import EdgeFilter, FilterNoise
 from touchlab.perception.base import EdgeEstimate
-from touchlab.policy.base import Action, Observation
+from touchlab.policy.base import Action, Decision, Observation
 from touchlab.policy.servo import ServoPolicy
 
 
@@ -35,7 +43,9 @@ class FilteredServoPolicy(ServoPolicy):
                  process_theta_deg: float = 2.0, process_curvature_per_m: float = 5.0,
                  retap_spread_r_mm: float = 0.5, retap_spread_theta_deg: float = 5.0, retap_gate: float = 9.21,
                  retap_turn_deg: float = 20.0, retap_step_fraction: float = 0.0, max_retaps: int = 2,
-                 inflate: float = 4.0, name: str = "filtered") -> None:
+                 inflate: float = 4.0, hold_depth: bool = False, depth_gain: float = 0.5,
+                 depth_step_mm: float = 1.0, depth_min_mm: float = 0.5, depth_max_mm: float = 5.5,
+                 depth_gate_r_mm: float = 4.0, name: str = "filtered") -> None:
         super().__init__(gain_r, gain_theta, setpoint_r_mm, setpoint_theta_deg, step_mm, name)
         if not 0 <= retap_step_fraction < 1:
             raise TouchlabError(f"policy {name}: retap_step_fraction={retap_step_fraction!r} must be in [0, 1)")
@@ -52,6 +62,17 @@ class FilteredServoPolicy(ServoPolicy):
         self.gate, self.turn_limit = float(retap_gate), math.radians(retap_turn_deg)
         self.retap_fraction, self.max_retaps = float(retap_step_fraction), int(max_retaps)
         self.inflate_by = float(inflate)
+        if not 0 < depth_gain <= 1:
+            raise TouchlabError(f"policy {name}: depth_gain={depth_gain!r} must be in (0, 1]")
+        if not 0 < depth_min_mm < depth_max_mm:
+            raise TouchlabError(f"policy {name}: depth_min_mm={depth_min_mm!r} and depth_max_mm={depth_max_mm!r} "
+                                "must satisfy 0 < depth_min_mm < depth_max_mm")
+        for key, value in {"depth_step_mm": depth_step_mm, "depth_gate_r_mm": depth_gate_r_mm}.items():
+            if not math.isfinite(value) or value <= 0:
+                raise TouchlabError(f"policy {name}: {key}={value!r} must be a positive number")
+        self.hold_depth, self.depth_gain = bool(hold_depth), float(depth_gain)
+        self.depth_step, self.depth_gate_r = depth_step_mm * 1e-3, depth_gate_r_mm * 1e-3
+        self.depth_limits = (depth_min_mm * 1e-3, depth_max_mm * 1e-3)
         self.filter = EdgeFilter(self.noise)
         self.retaps_in_row = 0
         self.retaps = 0
@@ -64,6 +85,29 @@ class FilteredServoPolicy(ServoPolicy):
 
     def act(self, r: float, theta: float) -> Action:
         return self.action_for(Observation(EdgeEstimate(r, theta)))
+
+    def decide(self, observation: Observation) -> Decision:
+        """The servo's decision on the filtered estimate, with the next contact's depth when holding it."""
+        decision = super().decide(observation)
+        if not self.hold_depth:
+            return decision
+        return Decision(decision.target, decision.action, self.next_depth(observation))
+
+    def next_depth(self, obs: Observation) -> float | None:
+        """The depth of the next contact: the set-point error of the perceived depth, ``depth_gain`` of it
+        corrected (at most ``depth_step_mm``, within the limits); None keeps the depth."""
+        if obs.depth is None or obs.depth_setpoint is None:
+            raise TouchlabError(f"policy {self.name}: hold_depth=true needs a motion with a contact depth "
+                                "(motion=tap or slide); set policy.hold_depth=false")
+        if not math.isfinite(obs.estimate.z):
+            raise TouchlabError(f"policy {self.name}: hold_depth=true needs a perception that reads the contact "
+                                "depth: a model trained with task=edge_3d (its z target); set "
+                                "policy.hold_depth=false for an edge_2d model")
+        if abs(obs.r) > self.depth_gate_r:
+            return None
+        change = self.depth_gain * (obs.depth_setpoint - obs.estimate.z)
+        change = min(max(change, -self.depth_step), self.depth_step)
+        return min(max(obs.depth + change, self.depth_limits[0]), self.depth_limits[1])
 
     def action_for(self, observation: Observation) -> Action:
         r, theta, surprise = self._estimate(observation)
