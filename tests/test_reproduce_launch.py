@@ -164,7 +164,7 @@ def test_preset_beyond_trains_depth_reading_range_models_and_its_stack_holds_the
     tiny = ["preset=beyond", "preset.train_taps=12", "preset.test_taps=2", "preset.models=[cnn_a]",
             "preset.tap_model=cnn_a", "preset.slide_model=cnn_a", "preset.ensemble=1", "preset.range_taps=12",
             "preset.follow=[table1_tap_depth_m1p5]", "preset.train.max_epochs=1",
-            "preset.stack_follow=[policy.hold_depth=true,motion.contact_frames=1,max_steps=6]",
+            "preset.stack_follow=[policy.hold_depth=true,max_steps=6]",
             f"workdir={tmp_path / 'work'}"]
     done = subprocess.run([TOUCHLAB, "reproduce", *tiny], env=cli_env(outputs), cwd=tmp_path,
                           capture_output=True, text=True, timeout=900)

@@ -14,10 +14,12 @@ follow: ["table1_*", "object_*"]
 policies: [servo, filtered]       # servo: the paper's models; every other policy: the ranges' models
 stack_follow:                     # overrides of every follow of the new stack (a policy other than servo)
   - policy.hold_depth=true        # press each contact towards the trained depth, read from the model's z
-  - motion.contact_frames=1       # perceive the one frame at the contact's pose, the frame the ranges are labelled at
+  - policy.retap_spread_r_mm=1.0  # these members disagree more than the small models the 0.5 default was set with:
+                                  # at 0.5 sliding at r0 = +2 mm re-tapped into the step limit (275 steps, 264 of 330 mm)
 ensemble: 2                       # models per kind trained on the ranges (different seeds): their spread drives re-taps
 range_task: edge_3d               # the ranges' models also predict the contact depth z
-range_with_train: false           # train.h5 keeps 7 frames a tap at one depth; the ranges keep the one labelled frame
+range_with_train: false           # train.h5 keeps 7 frames a tap at one depth, labelled with its depth; the ranges
+                                  # keep the one frame at the labelled depth (read), so z is that frame's
 range_taps: 6000                  # taps per extra collection
 range_collections:                # each: overrides of one extra `touchlab collect`; the ranges' models train on their union
   - "task.ranges.pose_z=[0.5,6.0] tilt_jitter_deg=3 frames_kept=1 keep=read"   # every depth a follow meets
