@@ -180,3 +180,44 @@ def test_policy_servo_reproduces_the_pinned_per_step_values():
                         build_kind("policy", cfg.policy), FollowSettings(r_init=4 * MM, step=3 * MM, max_steps=10))
     rows = step_rows(result)[:, [1, 2, 4, 5, 6, 9, 10, 11]]
     np.testing.assert_allclose(rows, SERVO_CLOVER, atol=2e-4)
+
+
+class _ImageMoments(EdgePoseModel):
+    """A fixed model: r and θ from the intensity centroid of each frame (no training, so no drift between
+    runs), standing in for a trained CNN so the whole chain (sensor frames, tap, perception, servo) is pinned."""
+
+    @property
+    def task(self):  # noqa: ANN201
+        return task_of(None)
+
+    def predict(self, images: np.ndarray) -> np.ndarray:
+        x = np.asarray(images, dtype=float)
+        mass = x.sum(axis=(1, 2)) + 1e-9
+        cx = (x.sum(axis=1) * np.linspace(-1, 1, x.shape[2])).sum(axis=1) / mass
+        cy = (x.sum(axis=2) * np.linspace(-1, 1, x.shape[1])).sum(axis=1) / mass
+        return np.column_stack([1500 * cx, 10000 * cy])
+
+
+# Per-step values (x, y mm; yaw°; true r mm, θ°; predicted r mm, θ°) of 8 taps on the disk by policy=servo
+# with _ImageMoments and sensor seed 3, computed at commit 512f67e.
+SERVO_FIXED_MODEL = [
+    [0.0, 52.5, 90.0, 0.0, 0.0, -1.2027, 1.7243],
+    [-2.9625, 53.7924, 88.2757, 1.3741, -4.997, -1.55, 2.9819],
+    [-5.8252, 55.5834, 85.2938, 3.3878, -10.7062, -1.3473, 0.9935],
+    [-8.6765, 57.222, 84.3003, 5.3762, -14.427, -0.9651, 2.3858],
+    [-11.511, 58.5994, 81.9144, 7.2194, -19.2674, -0.241, 1.7471],
+    [-14.4257, 59.3492, 80.1674, 8.5773, -23.469, -0.3591, 1.6619],
+    [-17.294, 60.2989, 78.5054, 10.23, -27.5855, 0.1105, 0.7636],
+    [-20.2491, 60.8279, 77.7418, 11.6099, -30.8037, 0.1833, 0.0514],
+]
+
+
+def test_policy_servo_reproduces_the_pinned_values_on_a_fixed_model_and_seed():
+    cfg = compose("follow", ["policy=servo"])
+    with build_rig(cfg) as rig:
+        contour = rig.object.contour
+        result = follow(rig.robot, rig.sensor, contour, follow_job.build_motion(cfg),
+                        ModelPerception(_ImageMoments()), build_kind("policy", cfg.policy),
+                        FollowSettings(step=3 * MM, max_steps=8, seed=3))
+    rows = step_rows(result)[:, [1, 2, 4, 5, 6, 7, 8]]
+    np.testing.assert_allclose(rows, SERVO_FIXED_MODEL, atol=2e-3)

@@ -163,15 +163,15 @@ def test_preset_beyond_trains_depth_reading_range_models_and_its_stack_holds_the
 
     tiny = ["preset=beyond", "preset.train_taps=12", "preset.test_taps=2", "preset.models=[cnn_a]",
             "preset.tap_model=cnn_a", "preset.slide_model=cnn_a", "preset.ensemble=1", "preset.range_taps=12",
-            "preset.follow=[table1_tap_depth_m1p5]", "preset.train.max_epochs=1",
-            "preset.stack_follow=[policy.hold_depth=true,max_steps=6]",
+            "preset.follow=[table1_tap_depth_m1p5]", "+preset.train.max_epochs=1",
+            "preset.stack_follow=['policy.hold_depth=true','max_steps=6']",
             f"workdir={tmp_path / 'work'}"]
     done = subprocess.run([TOUCHLAB, "reproduce", *tiny], env=cli_env(outputs), cwd=tmp_path,
                           capture_output=True, text=True, timeout=900)
     assert done.returncode in (0, 1), done.stderr[-3000:]  # 1: a follow of the 1-epoch models may fail
     work = tmp_path / "work"
     with open_dataset(work / "datasets" / "range0.h5") as data:
-        depths = data.labels["pose_z"]
+        depths = data.column("pose_z")
         assert data.frames == 1 and depths.min() < 2.0 and depths.max() > 4.5  # 0.5-6 mm, one frame a tap
     results = json.loads((work / "results.json").read_text())
     assert {"train-cnn_a", "train-cnn_a-ranges0", "table1_tap_depth_m1p5-filtered"} <= set(results["seconds"])

@@ -13,12 +13,12 @@ edge. Two parts, each switchable for an ablation:
   (0: the same place along the contour), at most ``max_retaps`` times in a row.
 
 * ``hold_depth`` (off by default): with a perception that reads the contact depth (a model trained
-  with ``task=edge_3d``), the next contact's depth is corrected towards the depth the motion was
-  configured with (``depth_gain`` of the error, at most ``depth_step_mm`` a contact, within
-  [``depth_min_mm``, ``depth_max_mm``]), so an object whose top is lower or higher than assumed, a
-  compliant one, or a contact offset from the trained depth is pressed as deep as the model was
-  trained at; a contact read further than ``depth_gate_r_mm`` off the edge (mostly off the object)
-  leaves the depth as it is.
+  with ``task=edge_3d``), the next contact's depth is corrected by the error between the perceived
+  depth and the depth the motion was configured with (``depth_gain`` of it, at most ``depth_step_mm``
+  a contact, within [``depth_min_mm``, ``depth_max_mm``]), so on an object whose top is lower or higher
+  than assumed, a compliant one, or at a contact offset from the trained depth, the sensor presses
+  until the model reads the configured depth; a contact read further than ``depth_gate_r_mm`` off the
+  edge (mostly off the object) leaves the depth as it is.
 
 The action is expressed in the frame of the raw prediction (the one :meth:`ServoPolicy.decide` plans
 in, :func:`touchlab.policy.servo.plan`), so the move is the one intended in the filtered frame.
