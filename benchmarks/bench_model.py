@@ -92,8 +92,9 @@ def epoch_seconds(recipe: str, option: str, dataset: Path, epochs: int, workdir:
 
 def training_table(dataset: Path, epochs: int, repeats: int, workdir: Path) -> str:
     """Seconds per epoch of each model and recipe (median, min-max over ``repeats``) and the ratios."""
-    budgets = {r: int(compose("train", [f"recipe={r}"]).max_epochs) for r in RECIPES}
-    batches = {r: int(compose("train", [f"recipe={r}"]).batch_size) for r in RECIPES}
+    recipes = {r: compose("train", [f"recipe={r}"]) for r in RECIPES}
+    budgets = {r: int(cfg.max_epochs) for r, cfg in recipes.items()}
+    batches = {r: int(cfg.batch_size) for r, cfg in recipes.items()}
     epoch_seconds(RECIPES[-1], "cnn_a", dataset, 1, workdir)  # the process's first fit runs slow: discard it
     lines = [f"{'model':<6} {'recipe':<11} {'batch':>5} {'budget':>6} {'s/epoch (median, min-max)':>26} "
              f"{'ratio/epoch':>11} {'ratio/budget':>12}"]

@@ -368,14 +368,20 @@ def _follow_patterns(key: str, value: Any, cfg: DictConfig) -> None:
                             f"{' or '.join(str(d / 'experiment') for d in conf_dirs())}")
 
 
-def _follows_contours(key: str, value: Any, cfg: DictConfig) -> None:
-    """reproduce's task must name its conf/task file and predict r and θ (its follows need them)."""
+def _task_file(key: str, name: Any) -> None:
+    """``name`` (given as ``key``) names a conf/task option."""
     from touchlab.plugins import available_options
-    from touchlab.task import task_of
 
     tasks = available_options("task")
-    if str(value.name) not in tasks:
-        raise TouchlabError(f"task.name={value.name!r} must name its conf/task file, one of: {', '.join(tasks)}")
+    if str(name) not in tasks:
+        raise TouchlabError(f"{key}={name!r} must name a conf/task file, one of: {', '.join(tasks)}")
+
+
+def _follows_contours(key: str, value: Any, cfg: DictConfig) -> None:
+    """reproduce's task must name its conf/task file and predict r and θ (its follows need them)."""
+    from touchlab.task import task_of
+
+    _task_file("task.name", value.name)
     task = task_of(value)
     if not {"r_mm", "theta_deg"} <= set(task.keys):
         raise TouchlabError(f"reproduce follows contours, which needs r (mm) and theta (deg); {task.describe()} "
@@ -383,14 +389,9 @@ def _follows_contours(key: str, value: Any, cfg: DictConfig) -> None:
 
 
 def _task_option(key: str, value: Any, cfg: DictConfig) -> None:
-    """``preset.range_task``, when set, names a conf/task option that predicts r and θ."""
-    from touchlab.plugins import available_options
-
-    if value is None:
-        return
-    tasks = available_options("task")
-    if str(value) not in tasks:
-        raise TouchlabError(f"{key}={value!r} must name a conf/task file, one of: {', '.join(tasks)}")
+    """``preset.range_task``, when set, names a conf/task option."""
+    if value is not None:
+        _task_file(key, value)
 
 
 @dataclass

@@ -24,7 +24,6 @@ from touchlab.errors import SafetyLimitError, TouchlabError
 from touchlab.follow import ContourTracker, FollowSettings, default_max_steps, stop_reason
 from touchlab.motion.base import Motion
 from touchlab.perception.base import EdgeEstimate
-from touchlab.plugins import build_kind
 from touchlab.policy.base import Action
 from touchlab.policy.servo import plan
 from touchlab.pose import Pose, wrap_angle
@@ -205,10 +204,12 @@ class EdgeFollowEnv(gym.Env):
     def _build_motion(self) -> Motion:
         """The follow job's motion plugin, ``depth_offset_mm`` deeper, perceiving one image per contact (the
         observation: a motion's ``contact_frames``, where it has one, is 1)."""
-        motion_cfg = self.cfg.motion.copy()
-        if "contact_frames" in motion_cfg:
-            motion_cfg.contact_frames = 1
-        return build_kind("motion", motion_cfg).deeper(float(self.cfg.depth_offset_mm) * MM)
+        from touchlab.jobs.follow import build_motion
+
+        cfg = self.cfg.copy()
+        if "contact_frames" in cfg.motion:
+            cfg.motion.contact_frames = 1
+        return build_motion(cfg)
 
     def _finish_contact(self) -> None:
         if self.in_run:

@@ -141,9 +141,6 @@ def run(cfg: DictConfig) -> dict[str, dict[str, float]]:
     experiments = follow_experiments(list(preset.follow))
     ranges = [str(r) for r in preset.get("range_collections", [])]
     range_task = preset.get("range_task") or None
-    range_sets = [datasets / f"range{k}.h5" for k in range(len(ranges))]
-    if preset.get("range_with_train", True):
-        range_sets.insert(0, datasets / "train.h5")
     policies = [str(p) for p in preset.get("policies", ["servo"])]
     stack_follow = [str(o) for o in preset.get("stack_follow", [])]
     members = int(preset.get("ensemble", 1)) if ranges else 0
@@ -161,9 +158,8 @@ def run(cfg: DictConfig) -> dict[str, dict[str, float]]:
                       [f"dataset=range{k}", f"taps={preset.range_taps or preset.train_taps}",
                        f"seed={int(cfg.seed) + 10 + k}", f"datasets_dir={datasets}", *overrides.split()],
                       task=range_task)
-        ranges_name = "ranges" if len(range_sets) > 1 else range_sets[0].stem if range_sets else None
-        if len(range_sets) > 1 and not (datasets / "ranges.h5").exists():
-            union(range_sets, datasets / "ranges.h5")
+        ranges_name = ranges_training_set(datasets, len(ranges), bool(preset.get("range_with_train", True))) \
+            if ranges else None
         with evaluate.sharing_test_sets():  # the test taps are read once for all the models
             for model in models:
                 model_paths[model] = steps.train(f"train-{model}", [f"model={model}", f"datasets_dir={datasets}",
@@ -214,6 +210,17 @@ def run(cfg: DictConfig) -> dict[str, dict[str, float]]:
                                 f"report): " + "; ".join(f"{label}: {error}" for label, error in steps.failed.items()))
     print(f"\n{summary}\n[touchlab reproduce] everything is in {cfg.workdir}")
     return results
+
+
+def ranges_training_set(datasets: Path, collections: int, with_train: bool) -> str:
+    """The dataset name the ranges' models train on: the one range collection, else ``ranges``, the union
+    of the collections (after ``train.h5`` when ``with_train``), written on the first run."""
+    sources = [datasets / "train.h5"] * with_train + [datasets / f"range{k}.h5" for k in range(collections)]
+    if len(sources) == 1:
+        return sources[0].stem
+    if not (datasets / "ranges.h5").exists():
+        union(sources, datasets / "ranges.h5")
+    return "ranges"
 
 
 def follow_experiments(patterns: list[str]) -> list[str]:

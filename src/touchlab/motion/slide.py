@@ -78,7 +78,7 @@ class Slide(Motion):
     def start(self, robot: RobotBackend, sensor: SensorBackend, pose: Pose) -> np.ndarray:
         """Go above ``pose`` (its z is ignored) and lower into contact; returns the frame at the bottom."""
         top = pose.moved(z=robot.surface_z + self.start_above)
-        bottom = top.moved(z=top.z - self.drop)
+        bottom = top.moved(z=self._sliding_z(robot))
         robot.check(bottom)
         robot.move_to(top)
         for _ in robot.move_linear(bottom, self.frames_per_move / robot.frame_rate):
@@ -91,12 +91,16 @@ class Slide(Motion):
 
     def _move(self, robot: RobotBackend, sensor: SensorBackend, target: Pose) -> tuple[np.ndarray, list[Pose]]:
         """:meth:`move`'s frames and the pose each was taken at."""
-        goal = target.moved(z=(robot.surface_z + self.start_above) - self.drop)
+        goal = target.moved(z=self._sliding_z(robot))
         frames, poses = [], []
         for _ in robot.move_linear(goal, self.frames_per_move / robot.frame_rate):
             frames.append(sensor.read())
             poses.append(robot.frame_pose(sensor))
         return np.stack(frames), poses
+
+    def _sliding_z(self, robot: RobotBackend) -> float:
+        """The pad's z while in contact: ``drop`` below ``start_above_mm`` over the surface."""
+        return (robot.surface_z + self.start_above) - self.drop
 
     def lift(self, robot: RobotBackend, sensor: SensorBackend) -> None:
         """Rise back to ``start_above_mm`` above the surface (out of contact)."""

@@ -7,8 +7,8 @@ oracle or a test double). An option takes job-wide settings by interpolation
 """
 from __future__ import annotations
 
-from abc import ABC, abstractmethod
 import math
+from abc import ABC, abstractmethod
 from dataclasses import dataclass
 
 import numpy as np
