@@ -87,8 +87,8 @@ def test_an_edge_2d_collection_taps_as_the_motion_alone_would(outputs):
         for k in range(3):
             target = collect.draw_target(cfg, k)
             sensor.reset(seed=k)
-            result = Tap().run(robot, sensor, contour.edge_pose(index, target.r, target.theta, 0.0, target.roll,
-                                                                target.pitch))
+            result = Tap().run(robot, sensor, contour.edge_pose(index, target.r, target.theta, 0.0,
+                                                                *target.sensor_tilt()))
             np.testing.assert_array_equal(data.images[k], peak_frames(result.frames, 7))
 
 

@@ -57,6 +57,20 @@ def bristol_folder(root: Path, image_dir: str = "processed_images", scheme: str 
     return root
 
 
+def test_the_layouts_untouched_image_0_becomes_the_reference_image(tmp_path):
+    folder = bristol_folder(tmp_path / "published", n=3)
+    rest = np.full((44, 45), 30, np.uint8)
+    rest[10:20, 10:20] = 240
+    cv2.imwrite(str(folder / "processed_images" / "image_0.png"), rest)
+    summary = import_bristol(folder, tmp_path / "d.h5", image_size=(44, 45), progress=False)
+    with open_dataset(summary.path) as ds:
+        np.testing.assert_array_equal(ds.attrs["reference_image"], rest)
+        assert len(ds) == 3  # the reference is no tap
+    plain = import_bristol(bristol_folder(tmp_path / "other", n=3), tmp_path / "e.h5", progress=False)
+    with open_dataset(plain.path) as ds:
+        assert "reference_image" not in ds.attrs
+
+
 @pytest.mark.parametrize("image_dir, scheme, size", [
     ("processed_images", "xyz", (44, 45)),
     ("images", "123", (60, 50)),

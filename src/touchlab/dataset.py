@@ -18,6 +18,8 @@ import numpy as np
 from omegaconf import DictConfig, OmegaConf
 
 import touchlab
+from touchlab.convention import VERSION as CONVENTION_VERSION
+from touchlab.convention import upgrade_labels
 from touchlab.files import ExclusiveLock
 from touchlab.errors import TouchlabError
 from touchlab.task import Task, task_of
@@ -76,7 +78,7 @@ class DatasetWriter:
         self.label_columns = dict(LABEL_COLUMNS if label_columns is None else label_columns)
         if not self.label_columns:
             raise TouchlabError(f"dataset {self.path}: label_columns is empty; give at least one per-tap column")
-        attrs = {k: _attr_value(v) for k, v in (attrs or {}).items()}
+        attrs = {"pose_convention": CONVENTION_VERSION} | {k: _attr_value(v) for k, v in (attrs or {}).items()}
         self._held: ExclusiveLock | None = dataset_lock(lock_path or self.path).acquire()
         try:
             if overwrite:
@@ -178,7 +180,9 @@ class DatasetWriter:
             if set(stored) != set(wanted) or any(stored[n].kind != wanted[n].kind for n in wanted):
                 problems.append(f"label columns {', '.join(sorted(stored))} "
                                 f"(wanted {', '.join(sorted(wanted))})")
-        for key in ("object", "seed", "task"):
+        if "pose_convention" in attrs and "pose_convention" not in f.attrs:
+            problems.append("labels in the pose convention before touchlab.convention's (resuming would mix two)")
+        for key in ("object", "seed", "task", "pose_convention"):
             if key in attrs and key in f.attrs and f.attrs[key] != attrs[key]:
                 stored = f.attrs[key].item() if hasattr(f.attrs[key], "item") else f.attrs[key]
                 problems.append(f"{key}={stored!r} (wanted {attrs[key]!r})")
@@ -254,6 +258,7 @@ class TactileDataset:
             column = file["labels"][name][:n]
             self.labels[name] = column.astype(str) if column.dtype.kind in "SO" else column
         self.attrs: dict[str, Any] = {k: _plain(v) for k, v in file.attrs.items()}
+        self.labels = upgrade_labels(self.labels, self.attrs)
 
     def __len__(self) -> int:
         return len(self.images)

@@ -161,6 +161,9 @@ def import_bristol(folder: str | Path, out_path: str | Path, image_size: Sequenc
     config_json = json.dumps(config, sort_keys=True)
     attrs = {"source": f"bristol:{layout.folder.resolve()}", "object": layout.objects[0], "import_config": config_json,
              "config": config}
+    rest = layout.image_dir / REFERENCE_IMAGE
+    if rest.is_file() and REFERENCE_IMAGE not in layout.images:
+        attrs["reference_image"] = plan.read(rest, "the untouched reference image")
     partial = out_path.with_name(f".{out_path.stem}.partial{out_path.suffix}")
     _discard_stale(partial, out_path, config_json)
     writer = DatasetWriter(partial, size, 1, len(layout.images), attrs, label_columns=columns, lock_path=out_path)
@@ -186,6 +189,10 @@ def import_bristol(folder: str | Path, out_path: str | Path, image_size: Sequenc
                          plan.describe(), time.perf_counter() - began, start)
 
 
+#: The Bristol collection scripts' first image: the sensor at rest, before any tap (no row of its own).
+REFERENCE_IMAGE = "image_0.png"
+
+
 class _Plan:
     """Reads image ``k`` and brings it to ``size``: the config's preprocessing on every image, the
     dataset's own raw-image parameters where an image does not show them done already (cropped to
@@ -201,10 +208,13 @@ class _Plan:
         self._cache: dict[tuple[str, ...], Preprocess] = {}
 
     def __call__(self, k: int) -> np.ndarray:
-        path = self.layout.image_dir / self.layout.images[k]
+        return self.read(self.layout.image_dir / self.layout.images[k], f"row {k + 1}")
+
+    def read(self, path: Path, where: str) -> np.ndarray:
+        """The image at ``path`` brought to ``size`` (``where`` names it in errors: its csv row)."""
         image = cv2.imread(str(path), cv2.IMREAD_GRAYSCALE)
         if image is None or image.size == 0:
-            raise TouchlabError(f"image {path} (row {k + 1} of {self.layout.csv_path.name}) cannot be read "
+            raise TouchlabError(f"image {path} ({where} of {self.layout.csv_path.name}) cannot be read "
                                 "(corrupt or not an image); replace it or drop its row")
         self.source_sizes.add(image.shape[:2])
         keys = tuple(k for k in PREPROCESS_KEYS if k in self.pending and self._needed(k, image))
@@ -217,7 +227,7 @@ class _Plan:
         try:
             return steps(image)
         except TouchlabError as exc:
-            raise TouchlabError(f"image {path} (row {k + 1}): {exc}; fix preprocess.bbox or the dataset's "
+            raise TouchlabError(f"image {path} ({where}): {exc}; fix preprocess.bbox or the dataset's "
                                 f"{self.layout.params_file.name if self.layout.params_file else 'parameters'}") from None
 
     def _needed(self, key: str, image: np.ndarray) -> bool:

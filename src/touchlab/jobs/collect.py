@@ -21,6 +21,7 @@ import numpy as np
 from omegaconf import DictConfig, OmegaConf
 from tqdm import tqdm
 
+from touchlab.convention import sim_along_edge, sim_shear_offset, sim_tilt
 from touchlab.dataset import LABEL_COLUMNS, POSE_ALIASES, DatasetWriter, complete_taps
 from touchlab.errors import TouchlabError
 from touchlab.files import save_figure
@@ -56,8 +57,9 @@ PAPER_FRAMES_KEPT = 7  # frames around the peak of a tap at the paper's one dept
 
 @dataclass(frozen=True)
 class TapTarget:
-    """Where one tap goes relative to the edge: offset r and along-edge y (m), angle θ, roll and pitch
-    (rad), the tip's depth below the top (m), and the drawn shear perturbation (mm / deg by name)."""
+    """One tap's labels (touchlab.convention): offset r and along-edge y (m), angle θ, ``roll`` and
+    ``pitch`` the labels pose_Rx and pose_Ry (rad), the tip's depth below the top (m), and the shear
+    perturbation (mm / deg by name); :meth:`sensor_tilt` and ``tap_poses`` turn them into the sim's motion."""
 
     r: float
     theta: float
@@ -66,6 +68,10 @@ class TapTarget:
     depth: float = 0.0
     y: float = 0.0
     shear: dict[str, float] = field(default_factory=dict)
+
+    def sensor_tilt(self) -> tuple[float, float]:
+        """The sim sensor's (roll, pitch) in rad for this tap's labelled tilt."""
+        return sim_tilt(self.roll, self.pitch)
 
 
 def _ranges_of(where: str, spec: Any, components: tuple[str, ...], required: bool) -> dict[str, tuple[float, float]]:
@@ -135,15 +141,17 @@ def draw_target(cfg: DictConfig, tap_index: int) -> TapTarget:
 
 def tap_poses(rig: Rig, index: int, target: TapTarget) -> tuple[Pose, Pose | None]:
     """The contact pose of ``target`` at contour point ``index`` (z left to the tap) and its shear as a
-    work-frame offset (None without one): x along the outward normal, y along the edge."""
+    work-frame offset (None without one): x along the outward normal, y along the edge. The labels
+    become the sim's motion here, through touchlab.convention."""
     contour = rig.object.contour
-    contact = contour.edge_pose(index, target.r - rig.object.tap_inset, target.theta, 0.0, target.roll, target.pitch)
+    contact = contour.edge_pose(index, target.r - rig.object.tap_inset, target.theta, 0.0, *target.sensor_tilt())
     normal, tangent = contour.normals[index], contour.tangents[index]
-    if target.y:
-        contact = contact.moved(x=contact.x + target.y * tangent[0], y=contact.y + target.y * tangent[1])
+    along = sim_along_edge(target.y)
+    if along:
+        contact = contact.moved(x=contact.x + along * tangent[0], y=contact.y + along * tangent[1])
     if not target.shear:
         return contact, None
-    s = {name: target.shear.get(name, 0.0) for name in SHEAR_COMPONENTS}
+    s = sim_shear_offset({name: target.shear.get(name, 0.0) for name in SHEAR_COMPONENTS})
     planar = (s["shear_x"] * normal + s["shear_y"] * tangent) * MM
     return contact, Pose(float(planar[0]), float(planar[1]), s["shear_z"] * MM, math.radians(s["shear_Rx"]),
                          math.radians(s["shear_Ry"]), math.radians(s["shear_Rz"]))
