@@ -10,7 +10,9 @@ from hydra import initialize_config_dir
 
 from touchlab.config import CONF_DIR, compose
 from touchlab.errors import TouchlabError
+from touchlab.jobs import collect as collect_job
 from touchlab.jobs import follow, reproduce
+from touchlab.jobs import train as train_job
 from touchlab.launch import launch_runs
 from touchlab.parallel import resolve_jobs
 from touchlab.tracking import run_dir
@@ -78,7 +80,7 @@ def test_a_trained_model_is_reused_only_while_its_config_and_dataset_are_unchang
         path.write_bytes(b"weights")
         return path
 
-    monkeypatch.setattr(reproduce.train, "run", fake_train)
+    monkeypatch.setattr(train_job, "run", fake_train)
     enter_hydra(request)
     model = steps.train("train-cnn_a", overrides)
     assert steps.train("train-cnn_a", overrides) == model and trained == ["2"]
@@ -104,13 +106,13 @@ def test_a_collection_is_reused_only_for_the_request_it_was_made_from(outputs, t
 
     def fake_collect(sub_cfg):  # stands in for the collection (what is tested is the decision to collect)
         collected.append((int(sub_cfg.taps), int(sub_cfg.seed), bool(sub_cfg.overwrite)))
-        path = reproduce.collect.dataset_path(sub_cfg)
+        path = collect_job.dataset_path(sub_cfg)
         path.write_bytes(b"tap" * int(sub_cfg.taps))
         if interrupt:
             raise KeyboardInterrupt
         return path
 
-    monkeypatch.setattr(reproduce.collect, "run", fake_collect)
+    monkeypatch.setattr(collect_job, "run", fake_collect)
     datasets.mkdir(parents=True)
 
     def collect(*changes: str) -> str:

@@ -17,15 +17,11 @@ makes the output again and says what changed. ``retrain=true`` trains again.
 """
 from __future__ import annotations
 
-import hashlib
 import json
 import math
 import time
-from collections.abc import Callable
 from pathlib import Path
-from typing import Any
 
-from hydra import compose
 from omegaconf import DictConfig
 
 from touchlab import step_cache
@@ -33,125 +29,11 @@ from touchlab.config_dirs import experiments_matching
 from touchlab.dataset_union import union
 from touchlab.errors import TouchlabError
 from touchlab.files import atomic_write_text
-from touchlab.jobs import collect, evaluate, follow, report, train
-from touchlab.launch import Outcome, launch_runs
-from touchlab.parallel import resolve_jobs
+from touchlab.jobs import evaluate, follow, report
 from touchlab.schema import check_config
 from touchlab.task import Target, Task, task_of
-from touchlab.tracking import step_dir, tracked_run
-
-
-class Steps:
-    """Runs and times the protocol's steps, printing progress (step k of n) as it goes."""
-
-    def __init__(self, cfg: DictConfig, total: int) -> None:
-        self.cfg, self.total, self.done = cfg, total, 0
-        self.timings: dict[str, float] = {}
-        self.workdir = Path(str(cfg.workdir))
-        self.failed: dict[str, str] = {}
-
-    def overrides(self, job_name: str, overrides: list[str], task: str | None = None) -> list[str]:
-        """Every override of one step: the store, the outputs, the task (``task``, else the job's), the device
-        and the step's own."""
-        common = [f"tracking.uri={self.cfg.tracking.uri}", f"paths.outputs={self.cfg.paths.outputs}"]
-        if job_name in ("collect", "train", "evaluate"):
-            common.append(f"task={task or self.cfg.task.name}")
-        if job_name == "train":
-            common.append(f"deterministic={str(bool(self.cfg.get('deterministic', True))).lower()}")
-            device = str(self.cfg.get("device", "auto"))
-            accelerator = "auto" if device == "auto" else "cpu" if device == "cpu" else "gpu"
-            common += [f"precision={self.cfg.get('precision', 32)}", f"accelerator={accelerator}"]
-        if job_name in ("evaluate", "follow"):
-            common += [f"device={self.cfg.get('device', 'auto')}", f"precision={self.cfg.get('precision', 32)}"]
-        return common + list(self.cfg.overrides) + overrides
-
-    def run(self, label: str, job: Callable[[DictConfig], Any], job_name: str, overrides: list[str],
-            sub_cfg: DictConfig | None = None, task: str | None = None, why: str = "") -> Any:
-        """Step ``label``: ``job`` on its config (``sub_cfg`` if the caller composed it already); ``why`` it
-        runs again, if it made its output before."""
-        self.done += 1
-        print(f"\n[touchlab reproduce] step {self.done}/{self.total}: {label}" + (f" ({why})" if why else ""),
-              flush=True)
-        if sub_cfg is None:
-            sub_cfg = compose(job_name, overrides=self.overrides(job_name, overrides, task))
-        began = time.perf_counter()
-        with step_dir(self.workdir / "steps" / label):
-            result = job(sub_cfg)
-        self.timings[label] = time.perf_counter() - began
-        return result
-
-    def collect(self, label: str, overrides: list[str], task: str | None = None) -> Path:
-        """The dataset of collect step ``label``: reused when its request is the one it was collected with,
-        continued when that collection was left incomplete, else collected again (``overwrite``)."""
-        sub_cfg = compose("collect", overrides=self.overrides("collect", overrides, task))
-        output = collect.dataset_path(sub_cfg)
-        wanted = step_cache.request(sub_cfg, ignore=COLLECT_UNTRACKED)
-        cached = step_cache.verdict(output, wanted)
-        if cached.reuse:
-            return self._reused(label, output, cached.reason)
-        if output.exists() and not cached.resume:
-            sub_cfg.overwrite = True
-        step_cache.begin(output, wanted)
-        path = self.run(label, collect.run, "collect", overrides, sub_cfg,
-                        why=_rerun_reason(cached, "collecting it again", resumed="continuing it"))
-        step_cache.finish(output, wanted)
-        return path
-
-    def train(self, label: str, overrides: list[str], task: str | None = None) -> Path:
-        """The trained model.pt of step ``label``: reused when its request (training config and dataset)
-        is the one it was trained from, else trained."""
-        sub_cfg = compose("train", overrides=self.overrides("train", overrides, task))
-        output = self.workdir / "steps" / label / MODEL
-        wanted = step_cache.request(sub_cfg, inputs=[train.training_path(sub_cfg)])
-        cached = step_cache.verdict(output, wanted)
-        if cached.reuse and not self.cfg.get("retrain", False):
-            return self._reused(label, output, f"{cached.reason}; retrain=true trains again")
-        step_cache.begin(output, wanted)
-        why = "retrain=true" if cached.reuse else _rerun_reason(cached, "training again", resumed="training again")
-        path = self.run(label, train.run, "train", overrides, sub_cfg, why=why)
-        step_cache.finish(output, wanted)
-        return path
-
-    def _reused(self, label: str, output: Path, reason: str) -> Path:
-        """Count step ``label`` done without running it, saying why its ``output`` is reused."""
-        self.done += 1
-        self.timings[label] = 0.0
-        print(f"\n[touchlab reproduce] step {self.done}/{self.total}: {label}: reusing {output} ({reason})", flush=True)
-        return output
-
-    def launch(self, job_name: str, job: Callable[[DictConfig], Any], runs: list[tuple[str, list[str]]],
-               parent_run_id: str | None) -> list[Outcome]:
-        """``runs`` ((label, overrides) of ``job_name``, whose ``run`` is ``job``) through the job's Hydra launcher,
-        ``follow_jobs`` at a time."""
-        n_jobs = resolve_jobs(self.cfg.get("follow_jobs", "auto"), len(runs))
-        first = self.done + 1
-        self.done += len(runs)
-        print(f"\n[touchlab reproduce] steps {first}-{self.done}/{self.total}: {len(runs)} {job_name} runs, "
-              f"{n_jobs} at a time: {', '.join(label for label, _ in runs)}", flush=True)
-        experiment = [f"tracking.experiment={self.cfg.tracking.experiment}"]
-        began = time.perf_counter()
-        outcomes = launch_runs(job_name, job, [(label, experiment + self.overrides(job_name, o)) for label, o in runs],
-                               self.workdir / "steps", n_jobs, parent_run_id)
-        wall = time.perf_counter() - began
-        for outcome in outcomes:
-            self.timings[outcome.label] = outcome.seconds
-            if outcome.error is not None:
-                self.failed[outcome.label] = outcome.error
-        self.timings[f"{job_name}-all-wall"] = wall
-        print(f"[touchlab reproduce] {len(runs)} {job_name} runs in {wall:.0f} s with {n_jobs} jobs "
-              f"({sum(o.seconds for o in outcomes if o.error is None):.0f} s of runs)"
-              + (f"; failed: {', '.join(self.failed)}" if self.failed else ""), flush=True)
-        return outcomes
-
-
-MODEL = "model.pt"
-COLLECT_UNTRACKED = ("resume", "overwrite", "preview_taps")  # collect keys that do not change the dataset
-
-
-def _rerun_reason(cached: step_cache.Verdict, again: str, resumed: str) -> str:
-    """Why a step runs although it made its output before ("" when there is none): the cache's reason and
-    what the step does about it (``again``, or ``resumed`` when it continues its incomplete output)."""
-    return f"{cached.reason}: {resumed if cached.resume else again}" if cached.reason else ""
+from touchlab.jobs.steps import Steps, step_seed
+from touchlab.tracking import tracked_run
 
 
 def run(cfg: DictConfig) -> dict[str, dict[str, float]]:
@@ -235,12 +117,6 @@ def run(cfg: DictConfig) -> dict[str, dict[str, float]]:
                                 f"report): " + "; ".join(f"{label}: {error}" for label, error in steps.failed.items()))
     print(f"\n{summary}\n[touchlab reproduce] everything is in {cfg.workdir}")
     return results
-
-
-def step_seed(seed: int, step: str) -> int:
-    """Step ``step``'s seed, derived from the run's one ``seed``: its own stream per step (no two steps, or two
-    runs' seeds, share draws the way ``seed + k`` would), the same for the same ``seed``."""
-    return int.from_bytes(hashlib.sha256(f"{int(seed)}/{step}".encode()).digest()[:4], "big") >> 1
 
 
 def ranges_training_set(datasets: Path, collections: int, with_train: bool) -> str:
