@@ -113,7 +113,7 @@ def resume_hint(job: str, cfg) -> str | None:  # noqa: ANN001 - a DictConfig
     """How to carry on after a stop, for the jobs that can (None for those that start over)."""
     if job in ("collect", "import"):
         return "run the same command again to resume where it stopped"
-    if job == "reproduce":
+    if job in ("reproduce", "transfer"):
         return "run the same command again to reuse the datasets and models already made"
     if job == "train":
         return ("run the same command again to continue from the last checkpoint" if cfg.get("resume")

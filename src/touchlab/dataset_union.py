@@ -1,4 +1,5 @@
-"""One training set from several collected ones (different depths, objects, tilts): their taps concatenated.
+"""Datasets made from others: one training set from several collected ones (different depths, objects,
+tilts), their taps concatenated; and the first N taps of one (``first_taps``: a labelled budget).
 
 ``touchlab train`` reads one file; a model meant to cover what following meets (shallow and deep
 contacts, a compliant object) is trained on the union of collections made at each setting:
@@ -52,6 +53,29 @@ def union(sources: Sequence[str | Path], out: str | Path) -> Path:
         os.replace(partial, out)
     finally:
         partial.unlink(missing_ok=True)
+    return out
+
+
+def first_taps(source: str | Path, taps: int, out: str | Path) -> Path:
+    """The first ``taps`` taps of ``source`` with all its label columns and attributes, written to ``out``
+    (under a temporary name, renamed when complete); the same ``out`` of the same request is kept."""
+    source, out = Path(source), Path(out)
+    with open_dataset(source) as data:
+        if not 1 <= taps <= len(data):
+            raise TouchlabError(f"taps={taps} must lie in 1..{len(data)}, the taps of {source}")
+        attrs = {k: v for k, v in data.attrs.items() if k not in ("touchlab_version", "planned_taps")}
+        attrs["first_taps_of"] = json.dumps({"source": str(source), "taps": taps})
+        kinds = {name: column.dtype if column.dtype.kind in "fiub" else LABEL_COLUMNS["object"]
+                 for name, column in data.labels.items()}
+        partial = out.with_name(f".{out.name}.subset")
+        try:
+            with DatasetWriter(partial, data.images.shape[2:], data.frames, taps, attrs, label_columns=kinds,
+                               lock_path=out) as writer:
+                for tap in range(taps):
+                    writer.write_tap(data.load_images([tap])[0], {n: data.labels[n][tap] for n in kinds})
+            os.replace(partial, out)
+        finally:
+            partial.unlink(missing_ok=True)
     return out
 
 

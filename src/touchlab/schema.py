@@ -423,6 +423,31 @@ class Reproduce(Base):
     deterministic: bool = MISSING
 
 
+# ------------------------------------------------------------------ transfer
+@dataclass
+class Transfer(Base):
+    task: Any = plugin()
+    name: str = MISSING
+    workdir: str = MISSING
+    real_train: str = MISSING
+    real_test: str = MISSING
+    labelled_taps: int = integer(1, 200)
+    sim_taps: int = integer(10)
+    sim: List[str] = field(default_factory=list)
+    sensors: List[Any] = field(default_factory=list)  # [{name, overrides: [collect overrides]}]
+    levers: List[str] = field(default_factory=list)
+    randomisation: Any = None    # {sensor key: [low, high]}
+    train: List[str] = field(default_factory=list)
+    sim_train: List[str] = field(default_factory=list)
+    finetune_train: List[str] = field(default_factory=list)
+    reference_model: Optional[str] = None
+    overrides: List[str] = field(default_factory=list)
+    device: str = rule(_device)
+    precision: Any = rule(_precision)
+    retrain: bool = MISSING
+    deterministic: bool = MISSING
+
+
 # ------------------------------------------------------------------ calibrate
 CONTACT_RANGES = {"r_mm": (-15, 15), "theta_deg": (-90, 90), "depth_mm": (0.1, 5)}  # allowed per contact
 
@@ -535,7 +560,7 @@ class Env(Rig):
 
 SCHEMAS: dict[str, type] = {"train": Train, "collect": Collect, "follow": Follow, "evaluate": Evaluate,
                             "import": Import, "report": Report, "show": Show, "reproduce": Reproduce,
-                            "calibrate": Calibrate, "env": Env}
+                            "transfer": Transfer, "calibrate": Calibrate, "env": Env}
 
 for _job, _schema in SCHEMAS.items():
     ConfigStore.instance().store(name=f"schema_{_job}", node=_schema, provider="touchlab")

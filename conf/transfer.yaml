@@ -1,0 +1,49 @@
+# touchlab transfer: the sim-to-real benchmark (docs/results/sim_to_real.md). Models trained on simulated
+# taps are scored on a real dataset, per target, against a model trained on the real taps; the transfer
+# gap is (sim-trained MAE on the real test taps) / (real-trained MAE). Each lever (a sim sensor that looks
+# like the real one, calibration against real images, randomisation, real-to-sim translation, fine-tuning)
+# is one row on and off; every step is a child MLflow run of one parent.
+#   touchlab transfer                                  # the public cr_tactip surface_3d data, imported first:
+#   touchlab import task=surface_3d folder=<tactile_data_shear>/data/cr_tactip/surface_3d/train_data dataset=real_surface_train
+#   touchlab import task=surface_3d folder=<tactile_data_shear>/data/cr_tactip/surface_3d/val_data dataset=real_surface_val
+# A re-run with the same workdir reuses every dataset and model whose request is unchanged.
+defaults:
+  - schema_transfer          # the typed keys of the job and their ranges (src/touchlab/schema.py)
+  - base
+  - task: surface_3d
+  - override hydra/launcher: joblib
+  - override hydra/sweeper: touchlab   # composes only the first job: the CLI checked them all (docs/design.md)
+  - _self_
+hydra:
+  job:
+    name: transfer
+tracking:
+  experiment: transfer
+name: surface_3d                 # the benchmark's name: its workdir and MLflow run name
+workdir: ${paths.outputs}/transfer/${name}
+real_train: ${paths.outputs}/datasets/real_surface_train.h5   # real labelled taps: the reference trains on all
+real_test: ${paths.outputs}/datasets/real_surface_val.h5      # real taps every model is scored on
+labelled_taps: 200               # the first N real_train taps the levers may use (calibration, translation, fine-tuning)
+sim_taps: 1500                   # taps of each simulated training set
+seed: 0                          # every step's seed is derived from it
+sim:                             # collect overrides of every simulated collection (the real data's task and look)
+  - object=flat
+  - task.ranges.pose_z=[1.0,5.0]
+  - "task.shear={shear_x:[-5,5],shear_y:[-5,5],shear_Rz:[-5,5]}"
+  - sensor.image_size=[420,420]
+  - "preprocess={crop:[50,50,320,320],threshold:[61,5],circle_mask_radius:158,size:[128,128]}"
+sensors:                         # the simulated sensors compared, each {name, overrides: collect overrides}; the last is the levers' base
+  - {name: hex, overrides: [sensor.pin_rings=12, sensor.dot_radius_mm=0.33]}
+levers: [finetune]               # rows on top of the base sensor: calibration | randomisation | translation | finetune
+randomisation: null              # collect's sensor_randomization for the randomisation lever ({key: [low, high]})
+train:                           # train overrides of every model (the real-data recipe)
+  - +experiment=real_surface_3d
+  - threads=1
+sim_train: [max_epochs=15, patience=15]     # added for the models trained on simulated taps
+finetune_train: [max_epochs=15, patience=15, lr=5.0e-4]   # added when fine-tuning on the labelled taps
+reference_model: null            # a model.pt trained on real_train; null: train it here with `train`
+overrides: []                    # extra overrides given to every step
+device: auto                     # evaluate predicts on: auto | cpu | cuda | cuda:N
+precision: 32                    # 32 | bf16-mixed | 16-mixed
+deterministic: true              # every training deterministic (one intra-op thread): the same seed, the same table
+retrain: false                   # true: train every model again, even one whose request is unchanged

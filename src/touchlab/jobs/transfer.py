@@ -1,0 +1,233 @@
+"""``touchlab transfer``: the sim-to-real benchmark, one parent MLflow run with a child run per step.
+
+Every model is scored on the same real test taps. The reference is trained on the real training taps
+(or given as ``reference_model``); "real, N taps" is the same recipe on only the ``labelled_taps`` the
+levers may use. Each simulated sensor of ``sensors`` collects ``sim_taps`` taps with the real data's
+look (``sim``) and trains a model that never sees a real label. The levers are rows on top of the
+last (the base) sensor: ``calibration`` (its constants fitted to the labelled real taps' images),
+``randomisation`` (each tap drawn with its own constants), ``translation`` (a real-to-sim image network
+trained on the labelled taps and the sim images at their poses, in front of the sim model) and
+``finetune`` (the sim model trained further on the labelled taps). The transfer gap of a row is its
+MAE on the real test taps over the reference's, per target. The table (``transfer.md``, ``transfer.csv``,
+``results.json``) and a bar chart of the gaps are written to ``workdir`` and the parent run.
+"""
+from __future__ import annotations
+
+import csv
+import json
+import math
+import re
+import time
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from omegaconf import DictConfig
+
+from touchlab import step_cache
+from touchlab.dataset_union import first_taps
+from touchlab.errors import TouchlabError
+from touchlab.files import atomic_open, atomic_write_text, save_figure
+from touchlab.jobs import evaluate
+from touchlab.jobs.steps import Steps, step_seed
+from touchlab.schema import check_config
+from touchlab.task import Task, task_of
+from touchlab.tracking import tracked_run
+
+LEVERS = ("calibration", "randomisation", "translation", "finetune")
+
+
+@dataclass
+class Row:
+    """One model of the table: what it was trained on, its model file and its metrics on the real test taps."""
+
+    label: str
+    trained_on: str
+    model: Path
+    metrics: dict[str, float] = field(default_factory=dict)
+    translator: Path | None = None
+
+
+class Benchmark:
+    """The steps of one benchmark run (``Steps`` with the transfer job's datasets, trainings and scoring)."""
+
+    def __init__(self, cfg: DictConfig, steps: Steps) -> None:
+        self.cfg, self.steps = cfg, steps
+        self.workdir = Path(str(cfg.workdir))
+        self.datasets = self.workdir / "datasets"
+        self.rows: list[Row] = []
+
+    def seed(self, step: str) -> str:
+        return f"seed={step_seed(int(self.cfg.seed), step)}"
+
+    def train(self, label: str, path: Path, extra: Sequence[str] = ()) -> Path:
+        """Train the job's recipe (``train`` + ``extra``) on ``path``: the model.pt."""
+        return self.steps.train(label, [*map(str, self.cfg.train), *extra, f"path={path}", self.seed(label)])
+
+    def collect(self, label: str, overrides: Sequence[str]) -> Path:
+        """A simulated training set with the real data's look: ``sim`` + ``overrides``."""
+        return self.steps.collect(label, [*map(str, self.cfg.sim), *overrides, f"taps={int(self.cfg.sim_taps)}",
+                                          f"path={self.datasets / label.removeprefix('collect-')}.h5",
+                                          self.seed(label)])
+
+    def score(self, row: Row) -> Row:
+        """``row``'s model on the real test taps (through its translator, if it has one)."""
+        overrides = [f"model_path={row.model}", f"path={self.cfg.real_test}", f"label=transfer-{_slug(row.label)}"]
+        if row.translator is not None:
+            overrides.append(f"translator={row.translator}")
+        row.metrics = self.steps.run(f"evaluate-{_slug(row.label)}", evaluate.run, "evaluate", overrides)
+        self.rows.append(row)
+        return row
+
+    def labelled(self) -> Path:
+        """The first ``labelled_taps`` taps of ``real_train``: all the real labels the levers may use."""
+        taps = int(self.cfg.labelled_taps)
+        out = self.datasets / f"real_labelled_{taps}.h5"
+        source = Path(str(self.cfg.real_train))
+        wanted = step_cache.request({"first_taps_of": str(source), "taps": taps}, inputs=[source])
+        if step_cache.verdict(out, wanted).reuse:
+            return out
+        out.unlink(missing_ok=True)
+        out.parent.mkdir(parents=True, exist_ok=True)
+        step_cache.begin(out, wanted)
+        first_taps(source, taps, out)
+        step_cache.finish(out, wanted)
+        print(f"[touchlab transfer] the {taps} labelled real taps: {out}", flush=True)
+        return out
+
+
+def _slug(label: str) -> str:
+    """``label`` as a step, run and metric name: lower case, runs of other characters as one ``-``."""
+    return re.sub(r"[^a-z0-9]+", "-", label.lower()).strip("-")
+
+
+def _check_inputs(cfg: DictConfig) -> None:
+    for key in ("real_train", "real_test"):
+        if not Path(str(cfg[key])).is_file():
+            raise TouchlabError(f"{key}={cfg[key]} does not exist; import the real data first (conf/transfer.yaml "
+                                "shows the two `touchlab import` commands) or point transfer.{key} at it")
+    unknown = [str(lever) for lever in cfg.levers if lever not in LEVERS]
+    if unknown:
+        raise TouchlabError(f"levers={list(cfg.levers)}: {', '.join(unknown)} is not a lever; use {', '.join(LEVERS)}")
+    sensor_variants(cfg)
+
+
+def sensor_variants(cfg: DictConfig) -> dict[str, list[str]]:
+    """``sensors`` as {name: collect overrides}, checked: at least one, each with a name of its own."""
+    example = 'sensors=[{name:hex,overrides:["sensor.pin_rings=12"]}]'
+    if not cfg.sensors:
+        raise TouchlabError(f"sensors=[]: name at least one simulated sensor, e.g. {example}")
+    variants: dict[str, list[str]] = {}
+    for item in cfg.sensors:
+        if not isinstance(item, DictConfig) or "name" not in item or _slug(str(item.name)) != str(item.name):
+            raise TouchlabError(f"sensors: {item!r} must be {{name: NAME, overrides: [...]}} with a name of "
+                                f"letters, digits and '-', e.g. {example}")
+        if str(item.name) in variants:
+            raise TouchlabError(f"sensors: the name {item.name!r} is given twice; give each sensor its own")
+        variants[str(item.name)] = [str(o) for o in item.get("overrides") or []]
+    return variants
+
+
+def run(cfg: DictConfig) -> dict[str, dict[str, float]]:
+    check_config("transfer", cfg)
+    _check_inputs(cfg)
+    task = task_of(cfg.task)
+    levers = [str(lever) for lever in cfg.levers]
+    sensors = sensor_variants(cfg)
+    total = 2 * (2 - bool(cfg.reference_model)) + 3 * len(sensors) + 2 * len(levers)
+    steps = Steps(cfg, total=total, job="transfer")
+    bench = Benchmark(cfg, steps)
+    began = time.perf_counter()
+    with tracked_run(cfg, "transfer", run_name=f"transfer-{cfg.name}") as parent:
+        labelled = bench.labelled()
+        reference = Path(str(cfg.reference_model)) if cfg.reference_model else \
+            bench.train("train-real", Path(str(cfg.real_train)))
+        reference_row = bench.score(Row("real, all taps (reference)", str(cfg.real_train), reference))
+        bench.score(Row(f"real, {cfg.labelled_taps} taps", str(labelled),
+                        bench.train("train-real-labelled", labelled)))
+        base = None
+        for name, overrides in sensors.items():
+            data = bench.collect(f"collect-{name}", overrides)
+            base = bench.score(Row(f"sim {name}", str(data), bench.train(f"train-{name}", data, cfg.sim_train)))
+        base_name = list(sensors)[-1]
+        if "finetune" in levers:
+            tuned = bench.train(f"train-{base_name}-finetune", labelled,
+                                [*map(str, cfg.finetune_train), f"init_from={base.model}"])
+            bench.score(Row(f"sim {base_name} + fine-tune on {cfg.labelled_taps} real taps",
+                            f"{base.trained_on} + {labelled}", tuned))
+        table = _table(bench.rows, reference_row, task)
+        _write(bench, table, task, reference_row, time.perf_counter() - began, parent is not None)
+    print(f"\n{table}\n[touchlab transfer] everything is in {bench.workdir}"
+          + (f"; MLflow parent run {parent.info.run_id}" if parent is not None else ""))
+    return {row.label: row.metrics for row in bench.rows}
+
+
+def gaps(row: Row, reference: Row, task: Task) -> dict[str, float]:
+    """``row``'s transfer gap per target: its MAE over the reference's (nan where either is missing)."""
+    out = {}
+    for target in task.targets:
+        mine, ref = row.metrics.get(f"mae_{target.key}", math.nan), reference.metrics.get(f"mae_{target.key}", math.nan)
+        out[target.key] = mine / ref if ref and not math.isnan(ref) else math.nan
+    return out
+
+
+def _table(rows: list[Row], reference: Row, task: Task) -> str:
+    units = {"deg": "°"}
+    heads = [f"MAE {t.symbol} ({units.get(t.unit, t.unit)})" for t in task.targets]
+    heads += [f"gap {t.symbol}" for t in task.targets]
+    lines = [f"## Transfer to the real test taps, {task.describe()}", "",
+             "| model | " + " | ".join(heads) + " |", "|---|" + "---|" * len(heads)]
+    for row in rows:
+        maes = [f"{row.metrics.get(f'mae_{t.key}', math.nan):.{3 if t.unit == 'mm' else 2}f}" for t in task.targets]
+        gap = [f"{g:.1f}" for g in gaps(row, reference, task).values()]
+        lines.append(f"| {row.label} | " + " | ".join(maes + gap) + " |")
+    lines += ["", "gap: the row's MAE over the reference's (real, all taps), per target."]
+    return "\n".join(lines) + "\n"
+
+
+def _gap_figure(rows: list[Row], reference: Row, task: Task):  # noqa: ANN202 - a matplotlib Figure
+    import matplotlib.pyplot as plt
+    import numpy as np
+
+    fig, ax = plt.subplots(figsize=(1.6 + 1.1 * len(rows), 3.6))
+    width = 0.8 / len(task.targets)
+    x = np.arange(len(rows))
+    for k, target in enumerate(task.targets):
+        values = [gaps(row, reference, task)[target.key] for row in rows]
+        ax.bar(x + (k - (len(task.targets) - 1) / 2) * width, values, width, label=target.symbol)
+    ax.axhline(1.0, color="k", lw=0.8)
+    ax.set_yscale("log")
+    ax.set_xticks(x, [row.label for row in rows], rotation=25, ha="right", fontsize=8)
+    ax.set_ylabel("transfer gap (MAE / reference MAE)")
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    return fig
+
+
+def _write(bench: Benchmark, table: str, task: Task, reference: Row, seconds: float, tracked: bool) -> None:
+    workdir = bench.workdir
+    atomic_write_text(workdir / "transfer.md", table)
+    with atomic_open(workdir / "transfer.csv", "w", newline="") as fh:
+        writer = csv.writer(fh)
+        writer.writerow(["model", "trained_on", "model_path", *(f"mae_{t.key}" for t in task.targets),
+                         *(f"gap_{t.key}" for t in task.targets)])
+        for row in bench.rows:
+            writer.writerow([row.label, row.trained_on, str(row.model),
+                             *(row.metrics.get(f"mae_{t.key}", math.nan) for t in task.targets),
+                             *gaps(row, reference, task).values()])
+    atomic_write_text(workdir / "results.json", json.dumps(
+        {"name": str(bench.cfg.name), "seconds_total": seconds, "seconds": bench.steps.timings,
+         "rows": {row.label: {"trained_on": row.trained_on, "model": str(row.model), "metrics": row.metrics,
+                              "gap": gaps(row, reference, task)} for row in bench.rows}}, indent=1) + "\n")
+    figure = _gap_figure(bench.rows, reference, task)
+    save_figure(figure, workdir / "transfer_gap.png")
+    if tracked:
+        import mlflow
+
+        mlflow.log_text(table, "transfer.md")
+        for name in ("transfer.csv", "results.json", "transfer_gap.png"):
+            mlflow.log_artifact(str(workdir / name))
+        for row in bench.rows:
+            for key, value in gaps(row, reference, task).items():
+                mlflow.log_metric(f"gap_{_slug(row.label).replace('-', '_')}_{key}", value)
+        mlflow.log_metric("seconds_total", seconds)

@@ -1,0 +1,91 @@
+"""``touchlab transfer`` end to end on generated data: a "real" sensor (another sim's constants) and the sim.
+
+The real taps here are a simulated sensor with other constants than the one the sim models train on,
+so the benchmark's own machinery (labelled subset, reference, sim collections, fine-tuning, scoring,
+gaps, MLflow parent and children) runs as it does on the public data, in seconds.
+"""
+from __future__ import annotations
+
+import csv
+import json
+import math
+
+import mlflow
+import numpy as np
+import pytest
+from hydra import initialize_config_dir
+from omegaconf import open_dict
+
+from touchlab.config import CONF_DIR, compose
+from touchlab.dataset import open_dataset
+from touchlab.jobs import collect, transfer
+
+SMALL = ["object=flat", "tracking.enabled=false", "sensor.image_size=[32,32]", "task.ranges.pose_z=[1.0,4.0]",
+         "task.ranges.pose_Rx=[-15,15]", "task.ranges.pose_Ry=[-15,15]", "preview_taps=1"]
+TRAIN = '["model.image_size=[32,32]","max_epochs=2","batch_size=8","lr=2e-3","threads=1","val_fraction=0.2"]'
+
+
+def _collect(path, taps: int, seed: int, *extra: str) -> None:
+    cfg = compose("collect", ["task=surface_3d", *SMALL, f"taps={taps}", f"path={path}", f"seed={seed}", *extra])
+    with open_dict(cfg):
+        del cfg["hydra"]
+    collect.run(cfg)
+
+
+@pytest.mark.slow  # about 80 s of CPU: four trainings and four evaluations
+@pytest.mark.integration
+def test_the_benchmark_scores_every_row_against_the_real_trained_reference(outputs, monkeypatch):
+    monkeypatch.chdir(outputs.parent)
+    real = outputs / "real"
+    _collect(real / "train.h5", 40, 1, "sensor.pin_rings=4", "sensor.membrane_sigma_mm=3.0")
+    _collect(real / "test.h5", 16, 2, "sensor.pin_rings=4", "sensor.membrane_sigma_mm=3.0")
+    store = outputs / "mlflow.db"
+    cfg = compose("transfer", [f"workdir={outputs / 'transfer'}", f"real_train={real / 'train.h5'}",
+                               f"real_test={real / 'test.h5'}", "labelled_taps=12", "sim_taps=24",
+                               f"tracking.uri=sqlite:///{store}",
+                               f"sim={json.dumps(SMALL[:1] + SMALL[2:])}", 'sensors=[{name:coarse,overrides:["sensor.pin_rings=3"]}]',
+                               f"train={TRAIN}", "sim_train=[]", 'finetune_train=["max_epochs=1"]'])
+    with open_dict(cfg):
+        del cfg["hydra"]
+    with initialize_config_dir(config_dir=str(CONF_DIR), version_base="1.3"):  # as inside `touchlab transfer`
+        results = transfer.run(cfg)
+    labels = ["real, all taps (reference)", "real, 12 taps", "sim coarse", "sim coarse + fine-tune on 12 real taps"]
+    assert list(results) == labels
+    workdir = outputs / "transfer"
+    with open(workdir / "transfer.csv") as fh:
+        rows = {row["model"]: row for row in csv.DictReader(fh)}
+    assert list(rows) == labels
+    for key in ("z_mm", "Rx_deg", "Ry_deg"):
+        assert float(rows[labels[0]][f"gap_{key}"]) == pytest.approx(1.0)
+        for label in labels:
+            mae = results[label][f"mae_{key}"]
+            assert math.isfinite(mae) and mae > 0
+            assert float(rows[label][f"gap_{key}"]) == pytest.approx(mae / results[labels[0]][f"mae_{key}"])
+    with open_dataset(workdir / "datasets" / "real_labelled_12.h5") as labelled, \
+            open_dataset(real / "train.h5") as train:
+        assert len(labelled) == 12
+        np.testing.assert_array_equal(labelled.images[11], train.images[11])
+    with open_dataset(workdir / "datasets" / "coarse.h5") as sim:
+        assert len(sim) == 24 and "pin_rings: 3" in sim.attrs["sensor"]
+    assert (workdir / "transfer_gap.png").stat().st_size > 0
+    client = mlflow.MlflowClient(f"sqlite:///{store}")
+    experiment = client.get_experiment_by_name("transfer")
+    runs = client.search_runs([experiment.experiment_id])
+    parents = [r for r in runs if r.info.run_name == "transfer-surface_3d"]
+    assert len(parents) == 1
+    children = [r for r in runs if r.data.tags.get("mlflow.parentRunId") == parents[0].info.run_id]
+    evaluated = {r.info.run_name: r.data.metrics for r in children if r.info.run_name.startswith("transfer-")}
+    assert len(evaluated) == 4
+    assert evaluated["transfer-sim-coarse"]["mae_Rx_deg"] == pytest.approx(results["sim coarse"]["mae_Rx_deg"])
+    assert parents[0].data.metrics["gap_sim_coarse_Rx_deg"] == pytest.approx(float(rows["sim coarse"]["gap_Rx_deg"]))
+
+
+def test_a_missing_real_dataset_or_an_unknown_lever_is_one_clear_error(tmp_path):
+    cfg = compose("transfer", [f"real_train={tmp_path / 'none.h5'}"])
+    with pytest.raises(Exception, match="real_train=.*does not exist; import the real data first"):
+        transfer._check_inputs(cfg)
+    (tmp_path / "a.h5").write_bytes(b"")
+    cfg = compose("transfer", [f"real_train={tmp_path / 'a.h5'}", f"real_test={tmp_path / 'a.h5'}",
+                               "levers=[finetune,warp]"])
+    with pytest.raises(Exception, match="warp is not a lever; use calibration, randomisation, translation, finetune"):
+        transfer._check_inputs(cfg)
