@@ -37,4 +37,6 @@ preprocess: null              # a real TacTip's image chain on every sim image, 
                               # {crop: [110, 30, 420, 420], threshold: [61, -5], circle_mask_radius: 210, size: [128, 128]}
                               # (crop [x, y, width, height] → adaptive threshold [block, offset] → mask → resize)
 sensor_randomization: null    # domain randomisation: {sensor key: [low, high]}, each tap's constants drawn uniformly,
-                              # e.g. {membrane_sigma_mm: [1.3, 2.4], drape_length_mm: [0.5, 2.5]} (docs/findings/sensor_fidelity.md)
+                              # e.g. {membrane_sigma_mm: [1.3, 2.4], drape_length_mm: [0.5, 2.5]} (docs/findings/sensor_fidelity.md);
+                              # also pin_jitter_mm, dot_radius_mm, blur_px, noise_std, brightness_gain/offset, image_scale,
+                              # image_rotation_deg and preprocess.threshold_offset; each tap's draws are its rand_<key> columns

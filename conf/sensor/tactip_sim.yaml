@@ -4,7 +4,10 @@
 _target_: touchlab.sensor.tactip_sim.TactipSim
 name: tactip_sim
 pad_radius_mm: 20.0
-pin_rings: 6                 # hexagonal rings around the centre pin: 1 + 3·n·(n+1) pins (6 → 127)
+pin_rings: 6                 # rings around the centre pin: 1 + 3·n·(n+1) pins in either layout (6 → 127, 10 → 331)
+pin_layout: hex              # hex: hexagonal grid | rings: concentric circles, as the real TacTip skins (tactip_sim_rings127/331)
+ring_pins: null              # pin_layout rings: pins on each ring, one count per ring (null: 6·k on ring k)
+pin_jitter_mm: 0.0           # std of a random offset of each pin's rest place along the pad, drawn from seed (0: none)
 max_polar_deg: 65.0          # polar angle of the outermost ring on the hemisphere
 pin_length_mm: 3.984         # (calibrated)
 membrane_sigma_mm: 1.9363    # (calibrated)
@@ -28,3 +31,7 @@ seed: 0
 camera_height_mm: 30.0       # pinhole camera height above the pad tip, inside the tip
 dot_radius_mm: 0.6           # physical radius of a pin tip's white marker (dot size follows depth)
 depth_max_mm: 6.0            # output: depth: indentation drawn as 255 (0 mm → 0)
+brightness_gain: 1.0         # grey levels of the pin image (pad 25, dots 235) times this, plus the offset below
+brightness_offset: 0.0
+image_scale: 1.0             # the camera's focal length times this (1: the rest pins fill 0.9 of the half-image)
+image_rotation_deg: 0.0      # in-plane rotation of the pin image about its centre (sensor +x towards +y)

@@ -4,12 +4,15 @@ Each tap's pose comes from the task's collection ranges (``conf/task/*.yaml``: o
 y, depth z, roll, pitch and edge angle θ), its shear perturbation (when the task has one) and its
 sensor noise from a generator seeded by (seed, tap index), so a collection resumed after a crash
 produces exactly the dataset an uninterrupted one would. ``sensor_randomization`` gives each tap its
-own sensor constants (domain randomisation), drawn the same reproducible way, so a model trained on
-them does not depend on the fast sensor's exact values. ``preprocess`` passes every image through a
+own sensor constants (domain randomisation: mechanics, pin jitter, dot size, blur, noise, brightness,
+image scale and rotation) and ``preprocess.threshold_offset`` its own threshold offset, drawn the same
+reproducible way and stored as the tap's ``rand_<key>`` label columns, so a model trained on them does
+not depend on the fast sensor's exact values. ``preprocess`` passes every image through a
 real TacTip's preprocessing (crop, adaptive threshold, circular mask, resize).
 """
 from __future__ import annotations
 
+import dataclasses
 import math
 import time
 from collections.abc import Mapping
@@ -29,7 +32,7 @@ from touchlab.plugins import build_kind
 from touchlab.pose import Pose
 from touchlab.rig import Rig, build_rig
 from touchlab.schema import check_config
-from touchlab.sensor.base import PAD_RADIUS
+from touchlab.sensor.base import PAD_RADIUS, SensorBackend
 from touchlab.sensor.preprocess import Preprocess
 from touchlab.task import task_of
 from touchlab.tracking import run_dir, tracked_run
@@ -51,6 +54,9 @@ LEGACY_COLUMNS = {pose: legacy for legacy, pose in POSE_ALIASES.items()}
 # collect keys that, when set, replace the task's ranges (the paper's names for them)
 RANGE_OVERRIDES = {"r_range_mm": ("pose_x", -R_LIMIT_MM, R_LIMIT_MM), "theta_range_deg": ("pose_Rz", -90.0, 90.0)}
 KEEP = ("peak", "read")
+# sensor_randomization keys that vary the preprocessing rather than the sensor, and the drawn values' columns
+PREPROCESS_RANDOMIZED = ("preprocess.threshold_offset",)
+RANDOMIZED_PREFIX = "rand_"
 PAPER_FRAMES_KEPT = 7  # frames around the peak of a tap at the paper's one depth (§III-C)
 
 
@@ -193,27 +199,69 @@ def preprocessing(cfg: DictConfig):
 
 
 def randomization_ranges(cfg: DictConfig) -> dict[str, tuple[float, float]]:
-    """``sensor_randomization`` as {sensor key: (low, high)}, each key checked against the sensor's config."""
+    """``sensor_randomization`` as {key: (low, high)}: numeric sensor keys, checked against the sensor's config,
+    and the preprocessing's ``preprocess.threshold_offset`` (when ``preprocess`` thresholds)."""
     spec = cfg.get("sensor_randomization") or {}
     if not isinstance(spec, (dict, DictConfig)):
         raise TouchlabError(f"sensor_randomization={spec!r} must map sensor keys to [low, high], "
                             "e.g. sensor_randomization={membrane_sigma_mm:[1.4,2.2]}")
     ranges = {}
     for key, bounds in spec.items():
-        if key not in cfg.sensor or key.startswith("_"):
-            raise TouchlabError(f"sensor_randomization.{key}: not a key of sensor={cfg.sensor.name}")
-        current = cfg.sensor[key]
-        if isinstance(current, bool) or not isinstance(current, (int, float)):
-            raise TouchlabError(f"sensor_randomization.{key}: sensor.{key}={current!r} is not a number to vary")
+        if key in PREPROCESS_RANDOMIZED:
+            if not (cfg.get("preprocess") or {}).get("threshold"):
+                raise TouchlabError(f"sensor_randomization.{key} varies the adaptive threshold's offset, but "
+                                    "preprocess has no threshold; set preprocess.threshold: [block, offset]")
+        elif key not in cfg.sensor or key.startswith("_"):
+            raise TouchlabError(f"sensor_randomization.{key}: not a key of sensor={cfg.sensor.name}; the keys it "
+                                f"can vary are: {', '.join(randomizable_keys(cfg))}")
+        else:
+            current = cfg.sensor[key]
+            if isinstance(current, bool) or not isinstance(current, (int, float)):
+                raise TouchlabError(f"sensor_randomization.{key}: sensor.{key}={current!r} is not a number to vary")
         lo, hi = check_range(f"sensor_randomization.{key}", bounds)
         ranges[str(key)] = (lo, hi)
     return ranges
+
+
+def randomizable_keys(cfg: DictConfig) -> list[str]:
+    """The keys ``sensor_randomization`` accepts for this config: the sensor's numeric keys, then the
+    preprocessing's (those need ``preprocess.threshold``)."""
+    numeric = [str(key) for key, value in cfg.sensor.items() if not str(key).startswith("_")
+               and isinstance(value, (int, float)) and not isinstance(value, bool)]
+    return numeric + list(PREPROCESS_RANDOMIZED)
 
 
 def draw_sensor(cfg: DictConfig, ranges: dict[str, tuple[float, float]], tap_index: int) -> dict[str, float]:
     """The sensor constants of tap ``tap_index`` (uniform in each range), reproducible from (seed, index)."""
     rng = np.random.default_rng([int(cfg.seed), tap_index, 1])  # a stream apart from the tap's pose
     return {key: float(rng.uniform(lo, hi)) for key, (lo, hi) in ranges.items()}
+
+
+def randomization_columns(ranges: Mapping[str, tuple[float, float]]) -> dict[str, Any]:
+    """The dataset's per-tap columns of the drawn values: ``rand_<key>`` (dots as underscores), one per range."""
+    return {RANDOMIZED_PREFIX + key.replace(".", "_"): np.float64 for key in ranges}
+
+
+def randomization_labels(drawn: Mapping[str, float]) -> dict[str, float]:
+    """One tap's drawn values under their ``randomization_columns`` names."""
+    return {RANDOMIZED_PREFIX + key.replace(".", "_"): value for key, value in drawn.items()}
+
+
+def randomized_sensor(cfg: DictConfig, rig: Rig, drawn: Mapping[str, float], tap_seed: int) -> SensorBackend:
+    """The sensor of one tap: the rig's own when no sensor key is drawn, else one built with the drawn
+    constants and ``seed`` = the tap's seed (so e.g. ``pin_jitter_mm`` draws this tap's own pin offsets)."""
+    keys = {key: value for key, value in drawn.items() if key not in PREPROCESS_RANDOMIZED}
+    if not keys:
+        return rig.sensor
+    seed = {"seed": tap_seed} if "seed" in cfg.sensor else {}
+    return rig.build_sensor(OmegaConf.merge(cfg.sensor, keys, seed))
+
+
+def randomized_preprocessing(process: Preprocess | None, drawn: Mapping[str, float]) -> Preprocess | None:
+    """One tap's preprocessing: ``process`` with the drawn ``preprocess.threshold_offset``, if one is drawn."""
+    if process is None or "preprocess.threshold_offset" not in drawn:
+        return process
+    return dataclasses.replace(process, threshold_offset=drawn["preprocess.threshold_offset"])
 
 
 def sensor_yaml(sensor: DictConfig, ranges: dict[str, tuple[float, float]]) -> str:
@@ -261,7 +309,7 @@ def run(cfg: DictConfig) -> Path:
         check_reachable(cfg, rig)
         ranges = randomization_ranges(cfg)
         process = preprocessing(cfg)
-        columns = label_columns_for(cfg)
+        columns = {**label_columns_for(cfg), **randomization_columns(ranges)}
         contour = rig.object.contour
         index = contour.index_facing(math.radians(float(cfg.contour_angle_deg)))
         lifted = contour.edge_pose(index, -rig.object.tap_inset, 0.0, rig.robot.surface_z + 0.01)
@@ -289,10 +337,11 @@ def run(cfg: DictConfig) -> Path:
             began = time.perf_counter()
             for k in tqdm(range(start, total), desc="collect", unit="tap", initial=start, total=total):
                 target = draw_target(cfg, k)
-                sensor = rig.sensor
-                if ranges:  # domain randomisation: this tap's own sensor constants
-                    sensor = rig.build_sensor(OmegaConf.merge(cfg.sensor, draw_sensor(cfg, ranges, k)))
-                sensor.reset(seed=int(cfg.seed) * 1_000_003 + k)
+                tap_seed = int(cfg.seed) * 1_000_003 + k
+                drawn = draw_sensor(cfg, ranges, k) if ranges else {}  # domain randomisation: this tap's own
+                sensor = randomized_sensor(cfg, rig, drawn, tap_seed)  # sensor constants and preprocessing
+                tap_process = randomized_preprocessing(process, drawn)
+                sensor.reset(seed=tap_seed)
                 contact, shear = tap_poses(rig, index, target)
                 result = motion.record(rig.robot, sensor, contact, depth=target.depth, shear=shear)
                 if sensor is not rig.sensor:
@@ -302,10 +351,11 @@ def run(cfg: DictConfig) -> Path:
                 else:
                     centre = result.read_index
                     kept = result.frames[peak_window(centre, frames_kept, len(result.frames))]
-                if process is not None:
-                    kept = np.stack([process(frame) for frame in kept])
+                if tap_process is not None:
+                    kept = np.stack([tap_process(frame) for frame in kept])
                 depth = rig.robot.surface_z - result.poses[centre].z
-                writer.write_tap(kept, tap_labels(target, depth * 1e3, index, rig.object.name, columns))
+                writer.write_tap(kept, {**tap_labels(target, depth * 1e3, index, rig.object.name, columns),
+                                        **randomization_labels(drawn)})
             elapsed = time.perf_counter() - began
             done = total - start
         rate = done / elapsed if elapsed > 0 else float("nan")

@@ -1,4 +1,5 @@
-"""Fast simulated TacTip (docs/design.md): rigid hemispherical pad, 127 pins, membrane, shear, camera.
+"""Fast simulated TacTip (docs/design.md): rigid hemispherical pad, 127 pins (hexagonal grid or concentric
+rings), membrane, shear, camera.
 
 Each frame: sample the object's height under the pad on a grid in the sensor frame (from the
 object's height raster, or from the world's orthographic depth camera), take the penetration of the
@@ -22,6 +23,7 @@ from collections.abc import Sequence
 import cv2
 import numpy as np
 from scipy import sparse
+from scipy.spatial import cKDTree
 
 from touchlab.errors import TouchlabError
 from touchlab.pose import Pose, wrap_angle
@@ -29,7 +31,7 @@ from touchlab.sensor.base import PAD_RADIUS, SensorBackend
 from touchlab.sensor.contact import HEIGHT_SOURCES, PadContact
 from touchlab.sensor.draw import PinCamera
 from touchlab.sensor.membrane import Drape
-from touchlab.sensor.pins import PinLattice, pin_lattice
+from touchlab.sensor.pins import PIN_LAYOUTS, PinLattice, pin_lattice, planar_layout
 from touchlab.world import World
 
 MM = 1e-3
@@ -40,6 +42,7 @@ KERNEL_CUTOFF = 3.5  # membrane kernel support in σ (weights beyond are < 0.3 %
 # 12 % short of the rigid sphere's (at 25°, 3 %); further over, the contact leaves the pin field.
 MAX_TILT_DEG = 40.0
 OUTPUTS = ("pins", "depth")
+JITTER_STREAM = 7  # the pin jitter's generator is seeded by (seed, JITTER_STREAM)
 
 
 def _check(key: str, value: float, low: float, high: float = np.inf, *, low_open: bool = False) -> float:
@@ -59,6 +62,28 @@ def _choice(key: str, value: str, options: Sequence[str]) -> str:
     if value not in options:
         raise TouchlabError(f"sensor key {key}={value!r} is not valid; choose one of: {', '.join(options)}")
     return value
+
+
+def _ring_pins(ring_pins: Sequence[int] | None, rings: int, layout: str) -> list[int] | None:
+    """``ring_pins`` checked: None (6·k pins on ring k), or one positive pin count per ring of the rings layout."""
+    if ring_pins is None:
+        return None
+    counts = list(ring_pins) if isinstance(ring_pins, Sequence) and not isinstance(ring_pins, str) else None
+    if layout != "rings":
+        raise TouchlabError(f"sensor key ring_pins={ring_pins!r} applies to pin_layout=rings only; "
+                            f"set pin_layout=rings or ring_pins=null")
+    whole = counts is not None and all(isinstance(c, int) and not isinstance(c, bool) and c >= 1 for c in counts)
+    if not whole or len(counts) != rings:
+        raise TouchlabError(f"sensor key ring_pins={ring_pins!r} must list {rings} positive whole numbers, the pins "
+                            f"on each of the pin_rings={rings} rings around the centre pin (null: 6·k on ring k)")
+    return counts
+
+
+def _jittered(flat: np.ndarray, std: float, seed: int) -> np.ndarray:
+    """Planar pin places each moved by a Gaussian offset of ``std`` (planar units) in x and y, drawn from
+    the sensor's seed (a stream of its own, apart from the noise), so a seed gives one skin."""
+    rng = np.random.default_rng([int(seed), JITTER_STREAM])
+    return flat + std * rng.standard_normal(flat.shape)
 
 
 def _vertical_lag(shear: np.ndarray, peak: float, direction: np.ndarray, rise: float, length: float,
@@ -92,6 +117,9 @@ class TactipSim(SensorBackend):
         name: str = "tactip_sim",
         pad_radius_mm: float = PAD_RADIUS / MM,
         pin_rings: int = 6,
+        pin_layout: str = "hex",
+        ring_pins: Sequence[int] | None = None,
+        pin_jitter_mm: float = 0.0,
         max_polar_deg: float = 65.0,
         pin_length_mm: float = 3.0,
         membrane_sigma_mm: float = 2.0,
@@ -115,6 +143,10 @@ class TactipSim(SensorBackend):
         camera_height_mm: float = 30.0,
         dot_radius_mm: float = 0.6,
         depth_max_mm: float = 6.0,
+        brightness_gain: float = 1.0,
+        brightness_offset: float = 0.0,
+        image_scale: float = 1.0,
+        image_rotation_deg: float = 0.0,
     ) -> None:
         self.name = name
         self.world = world
@@ -122,6 +154,9 @@ class TactipSim(SensorBackend):
         rings = int(_check("pin_rings", pin_rings, 1, 30))
         if rings != pin_rings:
             raise TouchlabError(f"sensor key pin_rings={pin_rings!r} must be a whole number in [1, 30]")
+        layout = _choice("pin_layout", pin_layout, PIN_LAYOUTS)
+        counts = _ring_pins(ring_pins, rings, layout)
+        jitter = _check("pin_jitter_mm", pin_jitter_mm, 0, pad_radius_mm / 4) * MM
         max_polar = np.radians(_check("max_polar_deg", max_polar_deg, 0, 90, low_open=True))
         length = _check("pin_length_mm", pin_length_mm, 0, 0.5 * pad_radius_mm) * MM
         sigma = _check("membrane_sigma_mm", membrane_sigma_mm, 0, pad_radius_mm, low_open=True) * MM
@@ -147,11 +182,20 @@ class TactipSim(SensorBackend):
                                low_open=True) * MM
         dot_radius = _check("dot_radius_mm", dot_radius_mm, 0, pad_radius_mm / 4, low_open=True) * MM
         self.depth_max = _check("depth_max_mm", depth_max_mm, 0, pad_radius_mm, low_open=True) * MM
+        looks = {"brightness_gain": _check("brightness_gain", brightness_gain, 0, 10, low_open=True),
+                 "brightness_offset": _check("brightness_offset", brightness_offset, -255, 255),
+                 "rotation": np.radians(_check("image_rotation_deg", image_rotation_deg, -180, 180))}
+        scale = _check("image_scale", image_scale, 0, 10, low_open=True)
         self.pad_radius = radius
-        self.lattice: PinLattice = pin_lattice(radius, rings, max_polar, length)
+        flat = planar_layout(layout, rings, counts)
+        self.lattice: PinLattice = pin_lattice(radius, rings, max_polar, length, flat)
         # the pins' image places and dot radii (pixels) with no contact: how large the pins look
         self.camera, self.reference_pins, self.reference_dot_radii = PinCamera.fitted(
-            self.lattice.rest_tips, shape, camera_height, dot_radius, blur, noise)
+            self.lattice.rest_tips, shape, camera_height, dot_radius, blur, noise, image_scale=scale, **looks)
+        if jitter > 0:  # the camera stays fitted to the nominal pins: jitter moves pins, it does not rescale
+            self.lattice = pin_lattice(radius, rings, max_polar, length,
+                                       _jittered(flat, jitter * rings / (radius * max_polar), seed))
+            self.reference_pins, self.reference_dot_radii = self.camera.project(self.lattice.rest_tips)
 
         self.contact = PadContact(world, radius, spacing, self.height_source)
         self._operator = self._membrane_operator(self.contact.spread(sigma), self.contact.cell)
@@ -179,17 +223,27 @@ class TactipSim(SensorBackend):
         """(3·pins × samples) matrix giving uplift w and its x, y gradient at each pin from h.
 
         The Gaussian is cut off at KERNEL_CUTOFF·σ, so the matrix is sparse and one frame costs a
-        sparse matrix-vector product (no BLAS threads).
+        sparse matrix-vector product (no BLAS threads). Only the samples within the cutoff of each pin
+        are visited (a k-d tree), so building a sensor per tap (domain randomisation) stays cheap.
         """
-        px = self.lattice.base[:, 0:1]
-        py = self.lattice.base[:, 1:2]
-        dx = px - self.contact.sample_x[None, :]
-        dy = py - self.contact.sample_y[None, :]
+        n = len(self.lattice)
+        cutoff2 = (KERNEL_CUTOFF * sigma) ** 2
+        samples = np.column_stack([self.contact.sample_x, self.contact.sample_y])
+        near = cKDTree(samples).query_ball_point(self.lattice.base[:, :2], 1.001 * KERNEL_CUTOFF * sigma)
+        rows = np.repeat(np.arange(n), [len(found) for found in near])
+        cols = np.concatenate([np.sort(np.asarray(found, dtype=np.int64)) for found in near])
+        dx = self.lattice.base[rows, 0] - self.contact.sample_x[cols]
+        dy = self.lattice.base[rows, 1] - self.contact.sample_y[cols]
         d2 = dx**2 + dy**2
+        inside = ~(d2 > cutoff2)
+        rows, cols, dx, dy, d2 = rows[inside], cols[inside], dx[inside], dy[inside], d2[inside]
         kernel = np.exp(-d2 / (2 * sigma**2)) * cell**2 / (2 * np.pi * sigma**2)
-        kernel[d2 > (KERNEL_CUTOFF * sigma) ** 2] = 0.0
-        stacked = np.vstack([kernel, -dx / sigma**2 * kernel, -dy / sigma**2 * kernel])
-        return sparse.csr_matrix(stacked.astype(np.float32))
+        values = np.concatenate([kernel, -dx / sigma**2 * kernel, -dy / sigma**2 * kernel]).astype(np.float32)
+        all_rows = np.concatenate([rows, rows + n, rows + 2 * n])
+        nonzero = values != 0  # as a dense matrix's conversion keeps them (a pin level with a sample: no gradient)
+        all_rows, values = all_rows[nonzero], values[nonzero]
+        indptr = np.concatenate([[0], np.cumsum(np.bincount(all_rows, minlength=3 * n))])
+        return sparse.csr_matrix((values, np.tile(cols, 3)[nonzero], indptr), shape=(3 * n, len(samples)))
 
     @property
     def image_shape(self) -> tuple[int, int]:

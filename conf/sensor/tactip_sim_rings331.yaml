@@ -1,0 +1,41 @@
+# The 331-pin TacTip skin of the public Bristol datasets (e.g. tactile_data_shear cr_tactip surface_3d): 1 centre pin
+# and 6·k pins on ring k = 1..10 on concentric rings, its camera fitted to the real images by
+# scripts/compare_pin_layouts.py (docs/design.md, "Concentric-ring pin layouts"): ring radii within 0.7 px at 128×128.
+# The real images' look (binary, 128×128) comes from collecting at 420×420 through their preprocessing:
+#   touchlab collect sensor=tactip_sim_rings331 sensor.image_size=[420,420] \
+#     'preprocess={threshold:[61,5],circle_mask_radius:196,size:[128,128]}' task=surface_3d object=flat
+# The mechanics are tactip_sim's (calibrated to tactip_flex on the 127-pin hexagonal lattice).
+_target_: touchlab.sensor.tactip_sim.TactipSim
+name: tactip_sim_rings331
+pad_radius_mm: 20.0
+pin_rings: 10                # rings around the centre pin: 1 + 3·n·(n+1) pins in either layout (6 → 127, 10 → 331)
+pin_layout: rings            # hex: hexagonal grid | rings: concentric circles, as the real TacTip skins (tactip_sim_rings127/331)
+ring_pins: null              # pin_layout rings: pins on each ring, one count per ring (null: 6·k on ring k)
+pin_jitter_mm: 0.0           # std of a random offset of each pin's rest place along the pad, drawn from seed (0: none)
+max_polar_deg: 65.0          # polar angle of the outermost ring on the hemisphere
+pin_length_mm: 3.984         # (calibrated)
+membrane_sigma_mm: 1.9363    # (calibrated)
+drape_length_mm: 2.3241      # decay length of the skin draping past an object's edge (0: no drape) (calibrated)
+sample_spacing_mm: 0.75      # grid on which the object height under the pad is sampled
+height_source: raster        # raster (signed-distance height map, no GL) | depth_camera (MuJoCo render)
+output: pins                 # pins (TacTip camera image) | depth (pad indentation image, Tactile-Gym style)
+image_size: [128, 128]
+shear_max_mm: 0.1188         # friction-limited shear of a contacting pin while sliding (calibrated)
+shear_length_mm: 0.0752      # distance over which shear builds up / relaxes (first-order lag) (calibrated)
+press_shear_mm: 0.189        # radial shear of a contacting pin while pressing (outward) or lifting (inward): the skin's hysteresis (calibrated)
+press_shear_length_mm: 1.744 # vertical travel over which that shear builds up / reverses (calibrated)
+edge_shear_mm: 0.0           # sideways shear of a contacting pin at an edge: towards the object while pressing, back while lifting
+edge_shear_length_mm: 0.5    # vertical travel over which that shear builds up / reverses
+release_length_mm: 0.0       # rise over which the skin lets go of the object on the way up (0: at once)
+normal_push: 0.6884          # 0: skin lifted straight up by the uplift; 1: pushed along its inward normal (calibrated)
+tilt_jitter_deg: 0.0         # random roll/pitch tilt per reset (collection sets ±1°)
+noise_std: 3.0               # pixel noise (grey levels)
+blur_px: 0.8
+seed: 0
+camera_height_mm: 55.0       # pinhole camera height above the pad tip (measured: the real rings are evenly spaced in the image)
+dot_radius_mm: 0.45          # physical radius of a pin tip's white marker (measured: the real dots' 11 px at 128×128)
+depth_max_mm: 6.0            # output: depth: indentation drawn as 255 (0 mm → 0)
+brightness_gain: 1.0         # grey levels of the pin image (pad 25, dots 235) times this, plus the offset below
+brightness_offset: 0.0
+image_scale: 0.972           # the camera's focal length times this (measured: the outer ring at 56 px of 64)
+image_rotation_deg: 0.0      # in-plane rotation of the pin image about its centre (sensor +x towards +y)
