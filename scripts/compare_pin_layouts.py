@@ -5,10 +5,11 @@
 
 In the ``--taps`` taps of each dataset nearest rest (smallest depth, shear and tilt) it finds the pins as
 bright blobs (connected components of the image above ``--level``), fits the layout's centre, groups
-the pins into rings by radius (a gap wider than ``--gap`` px starts a new ring) and prints the pin
-count, the pins and the median radius (px) of each ring, the pins' radius spread within each ring, the
-dot area and the disc radius (outermost ring + dot radius). The PNG shows each dataset's nearest-rest
-tap with its rings drawn.
+the pins into rings by radius (a gap wider than ``--gap`` px starts a new ring) and prints, as medians
+over the taps with the most common number of rings: the pin count, the pins and the radius (px) of
+each ring, the pins' radius spread within each ring, the dot area and the disc radius (outermost ring
++ dot radius). The PNG shows each dataset's nearest-rest tap with its rings drawn. The simulated
+331-pin skin and its measured match: docs/design.md, "Pin layouts".
 """
 from __future__ import annotations
 
@@ -100,16 +101,19 @@ def _has(labels, name: str) -> bool:
 
 
 def summary(name: str, layouts: list[Layout], z: np.ndarray) -> dict[str, object]:
-    """Median over the taps of each measured number (rings up to the fewest any tap has)."""
-    rings = min(len(layout.ring_counts()) for layout in layouts)
-    per = lambda f: np.median([f(layout)[:rings] for layout in layouts], axis=0)  # noqa: E731
-    dot_area = float(np.median([np.median(layout.areas) for layout in layouts]))
+    """Median over the taps of each measured number, over the taps with the most common number of rings
+    (a tap deformed so two rings merge, or with stray blobs further out, would shift the ring indices)."""
+    counts = [len(layout.ring_counts()) for layout in layouts]
+    rings = max(set(counts), key=counts.count)
+    used = [layout for layout, n in zip(layouts, counts) if n == rings]
+    per = lambda f: np.median([f(layout) for layout in used], axis=0)  # noqa: E731
+    dot_area = float(np.median([np.median(layout.areas) for layout in used]))
     radii = per(Layout.ring_radii)
-    return {"name": name, "taps": len(layouts), "pose_z": f"{z.min():.2f}-{z.max():.2f}",
-            "pins": float(np.median([len(layout.pins) for layout in layouts])),
+    return {"name": name, "taps": f"{len(used)} of {len(layouts)}", "pose_z": f"{z.min():.2f}-{z.max():.2f}",
+            "pins": float(np.median([len(layout.pins) for layout in used])),
             "ring_counts": per(Layout.ring_counts).astype(int).tolist(), "ring_radii": radii.round(2).tolist(),
             "ring_spread": per(Layout.ring_spread).round(2).tolist(), "dot_area": dot_area,
-            "disc_radius": float(radii[-1] + np.sqrt(dot_area / np.pi))}
+            "disc_radius": round(float(radii[-1] + np.sqrt(dot_area / np.pi)), 2)}
 
 
 def side_by_side(images: list[np.ndarray], layouts: list[Layout], zoom: int) -> np.ndarray:

@@ -10,6 +10,7 @@ from touchlab.config import compose
 from touchlab.dataset import open_dataset
 from touchlab.errors import TouchlabError
 from touchlab.jobs import collect
+from touchlab.pose import Pose
 from touchlab.rig import build_rig
 from touchlab.sensor.draw import BACKGROUND, DOT
 from touchlab.sensor.pins import hex_lattice, on_hemisphere, ring_lattice
@@ -168,3 +169,28 @@ def test_each_draw_acts_on_the_taps_sensor_and_preprocessing() -> None:
 def test_a_bad_randomisation_key_names_the_valid_ones(overrides, words) -> None:
     with pytest.raises(TouchlabError, match=words.replace(".", r"\.")):
         collect.randomization_ranges(compose("collect", overrides))
+
+
+def test_the_331_option_rendered_as_the_real_data_has_the_real_ring_layout() -> None:
+    """scripts/compare_pin_layouts.py's measurement of the option's rest image through the real preprocessing:
+    331 pins on 10 rings of 6·k, at the radii measured on the real taps nearest rest (1.0-1.7 mm deep;
+    docs/design.md, "Pin layouts")."""
+    import importlib.util
+
+    from conftest import REPO
+
+    spec = importlib.util.spec_from_file_location("compare_pin_layouts", REPO / "scripts" / "compare_pin_layouts.py")
+    script = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(script)
+    cfg = compose("collect", ["sensor=tactip_sim_rings331", "sensor.image_size=[420,420]", "object=flat",
+                              "preprocess={threshold:[61,5],circle_mask_radius:196,size:[128,128]}"])
+    with build_rig(cfg) as rig:
+        centre = rig.object.contour.edge_pose(0, -rig.object.tap_inset, 0.0, 0.0)
+        rig.world.set_sensor_pose(Pose(centre.x, centre.y, rig.object.surface_z() - 1.1 * MM))
+        rig.sensor.reset(0)
+        image = collect.preprocessing(cfg)(rig.sensor.read())  # pressed 1.1 mm into the flat, as the real taps
+    layout = script.layout_of(image, 127, 2.0)
+    assert len(layout.pins) == 331 and layout.ring_counts() == [1] + [6 * k for k in range(1, 11)]
+    real = [6.6, 12.9, 18.5, 24.1, 29.3, 34.6, 40.0, 45.4, 50.9, 56.1]  # the real taps nearest rest (px)
+    np.testing.assert_allclose(layout.ring_radii()[1:], real, atol=1.0)
+    assert max(layout.ring_spread()) < 0.3 and 9 <= np.median(layout.areas) <= 13

@@ -1,6 +1,6 @@
 # The 331-pin TacTip skin of the public Bristol datasets (e.g. tactile_data_shear cr_tactip surface_3d): 1 centre pin
 # and 6·k pins on ring k = 1..10 on concentric rings, its camera fitted to the real images by
-# scripts/compare_pin_layouts.py (docs/design.md, "Concentric-ring pin layouts"): ring radii within 0.7 px at 128×128.
+# scripts/compare_pin_layouts.py (docs/design.md, "Pin layouts"): ring radii within 0.8 px at 128×128.
 # The real images' look (binary, 128×128) comes from collecting at 420×420 through their preprocessing:
 #   touchlab collect sensor=tactip_sim_rings331 sensor.image_size=[420,420] \
 #     'preprocess={threshold:[61,5],circle_mask_radius:196,size:[128,128]}' task=surface_3d object=flat
