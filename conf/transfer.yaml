@@ -31,11 +31,28 @@ sim:                             # collect overrides of every simulated collecti
   - task.ranges.pose_z=[1.0,5.0]
   - "task.shear={shear_x:[-5,5],shear_y:[-5,5],shear_Rz:[-5,5]}"
   - sensor.image_size=[420,420]
-  - "preprocess={crop:[50,50,320,320],threshold:[61,5],circle_mask_radius:158,size:[128,128]}"
 sensors:                         # the simulated sensors compared, each {name, overrides: collect overrides}; the last is the levers' base
-  - {name: hex, overrides: [sensor.pin_rings=12, sensor.dot_radius_mm=0.33]}
-levers: [finetune]               # rows on top of the base sensor: calibration | randomisation | translation | finetune
-randomisation: null              # collect's sensor_randomization for the randomisation lever ({key: [low, high]})
+  # the 469-pin hexagonal lattice matched to the real images by eye (docs/results/sim_pretraining.md)
+  - {name: hex, overrides: [sensor.pin_rings=12, sensor.dot_radius_mm=0.33,
+                            "preprocess={crop:[50,50,320,320],threshold:[61,5],circle_mask_radius:158,size:[128,128]}"]}
+  # the real skin's 331 pins on 10 concentric rings, camera fitted to the real images (conf/sensor/tactip_sim_rings331.yaml)
+  - {name: rings331, overrides: [sensor=tactip_sim_rings331,
+                                 "preprocess={threshold:[61,5],circle_mask_radius:196,size:[128,128]}"]}
+levers: [randomisation, finetune]   # rows on top of the base sensor: calibration | randomisation | translation | finetune
+randomisation:                   # collect's sensor_randomization for the randomisation lever ({key: [low, high]}, each tap its own)
+  dot_radius_mm: [0.38, 0.52]
+  image_scale: [0.95, 1.0]
+  image_rotation_deg: [-3.0, 3.0]
+  pin_jitter_mm: [0.0, 0.1]
+  blur_px: [0.4, 1.4]
+  noise_std: [0.0, 6.0]
+  brightness_gain: [0.8, 1.2]
+  preprocess.threshold_offset: [3.0, 7.0]
+  membrane_sigma_mm: [1.4, 2.6]
+  pin_length_mm: [3.0, 5.0]
+  normal_push: [0.4, 0.9]
+  shear_max_mm: [0.05, 1.0]
+  press_shear_mm: [0.1, 0.4]
 train:                           # train overrides of every model (the real-data recipe)
   - +experiment=real_surface_3d
   - threads=1

@@ -134,7 +134,7 @@ def run(cfg: DictConfig) -> dict[str, dict[str, float]]:
     task = task_of(cfg.task)
     levers = [str(lever) for lever in cfg.levers]
     sensors = sensor_variants(cfg)
-    total = 2 * (2 - bool(cfg.reference_model)) + 3 * len(sensors) + 2 * len(levers)
+    total = 2 * (2 - bool(cfg.reference_model)) + 3 * len(sensors) + 3 * len(levers)
     steps = Steps(cfg, total=total, job="transfer")
     bench = Benchmark(cfg, steps)
     began = time.perf_counter()
@@ -150,6 +150,11 @@ def run(cfg: DictConfig) -> dict[str, dict[str, float]]:
             data = bench.collect(f"collect-{name}", overrides)
             base = bench.score(Row(f"sim {name}", str(data), bench.train(f"train-{name}", data, cfg.sim_train)))
         base_name = list(sensors)[-1]
+        if "randomisation" in levers:
+            data = bench.collect(f"collect-{base_name}-randomised",
+                                 [*sensors[base_name], f"sensor_randomization={_mapping(cfg.randomisation)}"])
+            bench.score(Row(f"sim {base_name} + randomisation", str(data),
+                            bench.train(f"train-{base_name}-randomised", data, cfg.sim_train)))
         if "finetune" in levers:
             tuned = bench.train(f"train-{base_name}-finetune", labelled,
                                 [*map(str, cfg.finetune_train), f"init_from={base.model}"])
@@ -160,6 +165,16 @@ def run(cfg: DictConfig) -> dict[str, dict[str, float]]:
     print(f"\n{table}\n[touchlab transfer] everything is in {bench.workdir}"
           + (f"; MLflow parent run {parent.info.run_id}" if parent is not None else ""))
     return {row.label: row.metrics for row in bench.rows}
+
+
+def _mapping(value: object) -> str:
+    """A mapping as one Hydra override value (``{key: [low, high], ...}``)."""
+    from omegaconf import OmegaConf
+
+    plain = OmegaConf.to_container(value, resolve=True) if isinstance(value, DictConfig) else value
+    if not isinstance(plain, dict) or not plain:
+        raise TouchlabError(f"randomisation={plain!r} must map sensor keys to [low, high] for the randomisation lever")
+    return "{" + ",".join(f"{key}:{json.dumps(list(bounds))}" for key, bounds in plain.items()) + "}"
 
 
 def gaps(row: Row, reference: Row, task: Task) -> dict[str, float]:
