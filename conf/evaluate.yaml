@@ -12,6 +12,7 @@ hydra:
 tracking:
   experiment: evaluate
 model_path: ???              # model.pt from `touchlab train` or runs:/RUN_ID/model/model.pt; a list [A.pt,B.pt] evaluates their mean
+translator_path: null        # a translator.pt from `touchlab translate`: each image is translated (real -> sim) before the model
 dataset: test
 datasets_dir: ${paths.outputs}/datasets
 path: null                   # explicit test .h5 (overrides dataset/datasets_dir)

@@ -24,6 +24,7 @@ model_path_tap: null          # used when motion=tap and model_path is null (the
 model_path_slide: null        # used when motion=slide and model_path is null (the paper's cnn_b)
 device: auto                  # model prediction: auto (cuda if torch sees a GPU, else cpu) | cpu | cuda | cuda:N
 precision: 32                 # 32 | bf16-mixed | 16-mixed (torch.autocast of the network's forward pass)
+translator_path: null         # perception=model: a translator.pt from `touchlab translate`; each frame is translated (real -> sim) first
 threads: null                 # torch threads for prediction (null = torch's default: all cores alone, cores/n_jobs in a joblib sweep)
 r_init_mm: 0.0                # start this far off the edge at the contour's start point (+ = off the object)
 depth_offset_mm: 0.0          # contacts this much deeper (+) or shallower (-) than the trained depth (paper's Δ)

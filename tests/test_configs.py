@@ -26,7 +26,8 @@ def test_every_kind_has_options():
 
 @pytest.mark.parametrize("kind,option", CASES, ids=[f"{k}={o}" for k, o in CASES])
 def test_option_composes_and_instantiates(kind, option):
-    job = {"model": "train", "policy": "follow", "perception": "follow"}.get(kind, "collect")  # a job whose schema has the group
+    job = {"model": "train", "policy": "follow", "perception": "follow",  # a job whose schema has the group
+           "translator": "translate"}.get(kind, "collect")
     cfg = compose(job, [f"{kind}={option}"])
     assert cfg[kind] is not None
     if kind in NEEDS_WORLD:

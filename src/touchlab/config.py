@@ -30,7 +30,7 @@ def user_searchpath_override(overrides: list[str]) -> list[str]:
     return [f"hydra.searchpath=[file://{user.as_posix()}]"]
 
 
-JOBS = ("show", "collect", "import", "train", "evaluate", "follow", "reproduce", "report", "calibrate")
+JOBS = ("show", "collect", "import", "train", "evaluate", "follow", "reproduce", "report", "calibrate", "translate")
 JOB_MODULES = {"import": "import_data"}  # job names that are Python keywords
 
 

@@ -1,6 +1,7 @@
 """Figures people look at instead of reading numbers: dataset previews and error plots."""
 from __future__ import annotations
 
+from collections.abc import Sequence
 from itertools import combinations
 
 import matplotlib
@@ -177,4 +178,24 @@ def pin_field_quiver(reference_pins: np.ndarray, panels: list[tuple[str, list[tu
     if handles:
         fig.legend(handles, labels, loc="lower center", ncol=len(labels), fontsize=8)
     fig.tight_layout(rect=(0, 0.04, 1, 1))
+    return fig
+
+
+def translation_examples(real: np.ndarray, translated: np.ndarray, sim: np.ndarray,
+                         taps: Sequence[int] | None = None) -> plt.Figure:
+    """Held-out pairs side by side, one row each: the real image | the translator's image of it | the sim image."""
+    rows = len(real)
+    fig, axes = plt.subplots(rows, 3, figsize=(6.0, 2.0 * rows), squeeze=False)
+    for i in range(rows):
+        for j, (image, title) in enumerate(((real[i], "real"), (translated[i], "translated"), (sim[i], "sim"))):
+            ax = axes[i, j]
+            show_frame(ax, image)
+            ax.set_xticks([])
+            ax.set_yticks([])
+            if i == 0:
+                ax.set_title(title, fontsize=9)
+        if taps is not None:
+            axes[i, 0].set_ylabel(f"tap {int(taps[i])}", fontsize=8)
+    fig.suptitle("real | translated | sim (held-out pairs)", fontsize=10)
+    fig.tight_layout()
     return fig

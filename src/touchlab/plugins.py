@@ -37,6 +37,7 @@ KINDS: dict[str, str] = {
     "motion": "touchlab.motion.base:Motion",
     "perception": "touchlab.perception.base:Perception",
     "policy": "touchlab.policy.base:Policy",
+    "translator": "touchlab.translation.base:ImageTranslator",
 }
 
 T = TypeVar("T")

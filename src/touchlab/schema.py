@@ -252,6 +252,7 @@ class Follow(Rig):
     model_path_tap: Any = MISSING
     model_path_slide: Any = MISSING
     threads: Optional[int] = integer(1)
+    translator_path: Optional[str] = MISSING  # a translator.pt the model perception runs its frames through
     r_init_mm: float = number("-max_offset_mm", "max_offset_mm", open_lo=True, open_hi=True)
     depth_offset_mm: float = number(-10, 10)
     max_offset_mm: float = number(0, open_lo=True)
@@ -272,6 +273,7 @@ class Follow(Rig):
 class Evaluate(Base):
     task: Any = plugin()
     model_path: Any = MISSING  # a path, a runs:/ URI or a list of them (their mean)
+    translator_path: Optional[str] = MISSING  # a translator.pt each image goes through before the model
     dataset: str = MISSING
     datasets_dir: str = MISSING
     path: Optional[str] = MISSING
@@ -281,6 +283,25 @@ class Evaluate(Base):
     label: Optional[str] = MISSING
     device: str = rule(_device)
     precision: Any = rule(_precision)
+
+
+# ------------------------------------------------------------------ translate
+@dataclass
+class Translate(Base):
+    translator: Any = plugin()
+    real: str = rule(_non_empty("outputs/datasets/real.h5"))
+    sim: str = rule(_non_empty("outputs/datasets/real_sim.h5"))
+    frame: int = integer(0)
+    max_taps: int = integer(2)
+    val_fraction: float = number(0, 1, open_lo=True, open_hi=True)
+    epochs: int = integer(1)
+    batch_size: int = integer(1)
+    lr: float = number(0, open_lo=True)
+    gradient_weight: float = number(0)
+    shift_augmentation: float = number(0, 0.5, open_hi=True)
+    accelerator: str = MISSING
+    threads: Optional[int] = integer(1)
+    examples: int = integer(1)
 
 
 # ------------------------------------------------------------------ import
@@ -535,7 +556,7 @@ class Env(Rig):
 
 SCHEMAS: dict[str, type] = {"train": Train, "collect": Collect, "follow": Follow, "evaluate": Evaluate,
                             "import": Import, "report": Report, "show": Show, "reproduce": Reproduce,
-                            "calibrate": Calibrate, "env": Env}
+                            "calibrate": Calibrate, "env": Env, "translate": Translate}
 
 for _job, _schema in SCHEMAS.items():
     ConfigStore.instance().store(name=f"schema_{_job}", node=_schema, provider="touchlab")

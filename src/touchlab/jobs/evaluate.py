@@ -24,6 +24,7 @@ from touchlab.model.store import load_model
 from touchlab.schema import check_config
 from touchlab.task import Task, task_of
 from touchlab.tracking import log_figure, run_dir, tracked_run
+from touchlab.translation.translated import with_translator
 
 
 @dataclass(frozen=True)
@@ -185,15 +186,23 @@ def evaluate(model: EdgePoseModel, path: Path, cfg: DictConfig, out: Path) -> di
 
 def run(cfg: DictConfig) -> dict[str, float]:
     check_config("evaluate", cfg)
-    model = place_model(load_model(cfg.model_path), cfg.get("device"), cfg.get("precision", 32))
-    path = test_path(cfg)
+    model = load_model(cfg.model_path)
     kind = f"ensemble{len(model.members)}" if len(model.members) > 1 else type(model).__name__
-    label = cfg.get("label") or f"evaluate-{kind}-{path.stem}"
+    translator = cfg.get("translator_path")
+    model = place_model(with_translator(model, translator), cfg.get("device"), cfg.get("precision", 32))
+    path = test_path(cfg)
+    label = cfg.get("label") or f"evaluate-{kind}{'-translated' if translator else ''}-{path.stem}"
     out = run_dir()
     out.mkdir(parents=True, exist_ok=True)
     task = task_of(cfg.get("task"))
-    with tracked_run(cfg, "evaluate", run_name=label):
+    with tracked_run(cfg, "evaluate", run_name=label) as mlrun:
+        if translator and mlrun is not None:
+            import mlflow
+
+            mlflow.set_tag("touchlab.translator", str(translator))
         metrics = evaluate(model, path, cfg, out)
+    if translator:
+        print(f"[touchlab evaluate] every image was translated by {translator} before the model read it")
     central = task.targets[task.central_index]
     print(f"[touchlab evaluate] {path.name}, {task.describe()}: MAE {task.format_metrics(metrics, 'mae_')}; "
           f"central band (|{central.name}| ≤ {cfg.central_band_mm} {central.unit}): "

@@ -37,7 +37,7 @@ class PluginOption:
         if not isinstance(self.target, str) or not self.target:
             raise TouchlabError(f"the {self.kind}'s class must be a '_target_' string (module.Class), "
                                 f"got {self.target!r}")
-        _check_plain(self.params, "params")
+        check_plain(self.params, "params")
 
     @classmethod
     def from_config(cls, kind: str, config: Mapping[str, Any] | DictConfig) -> PluginOption:
@@ -97,13 +97,13 @@ class PluginOption:
                                 f"{type(exc).__name__}: {exc}") from None
 
 
-def _check_plain(value: Any, where: str) -> None:
+def check_plain(value: Any, where: str) -> None:
     """Plain data only: strings, numbers, booleans, None, lists and string-keyed dicts without Hydra's keys."""
     if isinstance(value, PLAIN):
         return
     if isinstance(value, list | tuple):
         for k, item in enumerate(value):
-            _check_plain(item, f"{where}[{k}]")
+            check_plain(item, f"{where}[{k}]")
         return
     if isinstance(value, dict):
         for key, item in value.items():
@@ -112,7 +112,7 @@ def _check_plain(value: Any, where: str) -> None:
                                     "never something to import or call")
             if not isinstance(key, str):
                 raise TouchlabError(f"{where} has a key that is not a string: {key!r}")
-            _check_plain(item, f"{where}.{key}")
+            check_plain(item, f"{where}.{key}")
         return
     raise TouchlabError(f"{where} is a {type(value).__name__}, not a plain value (string, number, boolean, "
                         "list or dict)")

@@ -53,19 +53,22 @@ class ModelPerception(Perception):
     @classmethod
     def from_paths(cls, model_path: Any = None, motion_model_path: Any = None, motion: str = "tap",
                    threads: int | None = None, contour: Contour | None = None, name: str = "model",
-                   device: str | None = "auto", precision: Any = 32) -> ModelPerception:
+                   device: str | None = "auto", precision: Any = 32,
+                   translator_path: str | None = None) -> ModelPerception:
         """The model at :func:`model_location` (``conf/perception/model.yaml`` takes the follow job's keys),
-        predicting with ``threads`` torch threads if set, on ``device`` at ``precision`` (touchlab.device);
+        predicting with ``threads`` torch threads if set, on ``device`` at ``precision`` (touchlab.device),
+        on the frames the translator at ``translator_path`` makes of each contact's (none: the frames as read);
         ``contour`` (every perception's keyword) is not needed."""
         from touchlab.device import place_model
         from touchlab.model.store import load_model
+        from touchlab.translation.translated import with_translator
 
         location = model_location(model_path, motion_model_path, motion)
         if threads:
             import torch
 
             torch.set_num_threads(int(threads))
-        return cls(place_model(load_model(location), device, precision), name=name)
+        return cls(place_model(with_translator(load_model(location), translator_path), device, precision), name=name)
 
     def __call__(self, frames: np.ndarray, pose: Pose) -> EdgeEstimate:
         if len(self.model.members) == 1:
