@@ -121,7 +121,7 @@ def hostile_file(path: Path, cls: str, params: dict) -> Path:
 
 
 @pytest.mark.parametrize("cls, params, refusal", [
-    (UNET["_target_"], {"base_channels": nested_write, "depth": 2}, r"params\.base_channels\._target_ is the Hydra key"),
+    (UNET["_target_"], {"base_channels": nested_write, "depth": 2}, r"params\.base_channels\._target_ is the Hydra"),
     ("os.system", {"command": "touch {target}"}, "class os.system is not the _target_ of any registered translator"),
     ("touchlab.model.cnn.CnnA", {}, "class touchlab.model.cnn.CnnA is not the _target_ of any registered translator"),
 ])

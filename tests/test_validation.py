@@ -50,6 +50,10 @@ NUMERIC = {
     ("calibrate", "tap_frames.frames_kept"): (1, 100, True, False, False),
     ("calibrate", "weights.frame"): (0, None, False, False, False),
     ("calibrate", "weights.hysteresis"): (0, None, False, False, False),
+    ("translate", "max_taps"): (2, None, True, False, False),
+    ("translate", "val_fraction"): (0, 1, False, True, True),
+    ("translate", "epochs"): (1, None, True, False, False),
+    ("translate", "shift_augmentation"): (0, 0.5, False, False, True),
 }
 OPTIONAL = {("train", "shift_augmentation"): (0, 0.5, False, False, True),
             ("train", "ema_decay"): (0, 1, False, True, True),

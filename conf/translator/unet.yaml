@@ -4,3 +4,4 @@ _target_: touchlab.translation.unet.UNet
 name: unet
 base_channels: 8      # channels at full image size, doubled at every halving
 depth: 3              # halvings (image sides must be multiples of 2**depth)
+batch_norm: true      # after every convolution (false: sometimes collapses to a dark image on sparse pins)

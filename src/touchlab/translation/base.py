@@ -20,8 +20,9 @@ from touchlab.errors import TouchlabError
 
 class ImageTranslator(nn.Module):
     """Grey images ``[N, 1, H, W]`` in 0..1 to images of the same shape on the same scale (``forward``; values
-    outside 0..1 are allowed and clipped by :meth:`translate`), and :meth:`translate` for uint8 frames. ``image_size`` is the (H, W) it was trained on (None: any size
-    :meth:`check_size` accepts); ``translate`` refuses another size."""
+    outside 0..1 are allowed and clipped by :meth:`translate`), and :meth:`translate` for uint8 frames.
+    ``image_size`` is the (H, W) it was trained on (None: any size :meth:`check_size` accepts); ``translate``
+    refuses another size."""
 
     #: The precision ``translate`` runs the network in (``touchlab.device.PRECISIONS``; set by :meth:`place`).
     inference_precision: str = "32"

@@ -42,8 +42,8 @@ def read_pairs(real_path: str | Path, sim_path: str | Path, max_taps: int | None
     real_path, sim_path = Path(real_path), Path(sim_path)
     with open_dataset(real_path) as real, open_dataset(sim_path) as sim:
         if len(real) != len(sim):
-            raise TouchlabError(f"real={real_path} has {len(real)} taps but sim={sim_path} has {len(sim)}; {PAIRING_HINT} "
-                                "(one sim tap per real tap)")
+            raise TouchlabError(f"real={real_path} has {len(real)} taps but sim={sim_path} has {len(sim)}; "
+                                f"{PAIRING_HINT} (one sim tap per real tap)")
         n = len(real) if max_taps is None else int(max_taps)
         if n > len(real):
             raise TouchlabError(f"max_taps={n} but real={real_path} and sim={sim_path} hold {len(real)} taps; "

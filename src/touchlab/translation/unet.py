@@ -19,17 +19,23 @@ from touchlab.translation.base import ImageTranslator
 MAX_DEPTH = 6
 
 
-def _stage(in_channels: int, out_channels: int) -> nn.Sequential:
-    """Two 3x3 convolutions with ReLU, the image size kept."""
-    return nn.Sequential(nn.Conv2d(in_channels, out_channels, 3, padding=1), nn.ReLU(inplace=True),
-                         nn.Conv2d(out_channels, out_channels, 3, padding=1), nn.ReLU(inplace=True))
+def _stage(in_channels: int, out_channels: int, batch_norm: bool) -> nn.Sequential:
+    """Two 3x3 convolutions, each with batch norm (if ``batch_norm``) and ReLU, the image size kept."""
+    layers: list[nn.Module] = []
+    for fan_in in (in_channels, out_channels):
+        layers.append(nn.Conv2d(fan_in, out_channels, 3, padding=1))
+        layers += [nn.BatchNorm2d(out_channels)] if batch_norm else []
+        layers.append(nn.ReLU(inplace=True))
+    return nn.Sequential(*layers)
 
 
 class UNet(ImageTranslator):
-    """U-Net with ``base_channels`` channels at full size, doubled at each of ``depth`` halvings."""
+    """U-Net with ``base_channels`` channels at full size, doubled at each of ``depth`` halvings; ``batch_norm``
+    after every convolution (without it, training on sparse pin images sometimes collapses to the dark
+    background: 1 of 5 seeds on the test pairs)."""
 
-    def __init__(self, base_channels: int = 8, depth: int = 3, image_size: Sequence[int] | None = None,
-                 name: str = "unet") -> None:
+    def __init__(self, base_channels: int = 8, depth: int = 3, batch_norm: bool = True,
+                 image_size: Sequence[int] | None = None, name: str = "unet") -> None:
         if not isinstance(base_channels, int) or isinstance(base_channels, bool) or base_channels < 1:
             raise TouchlabError(f"translator key base_channels={base_channels!r} must be a whole number >= 1 (e.g. 8)")
         if not isinstance(depth, int) or isinstance(depth, bool) or not 1 <= depth <= MAX_DEPTH:
@@ -37,10 +43,12 @@ class UNet(ImageTranslator):
         self.base_channels, self.depth = base_channels, depth
         super().__init__(image_size, name)
         widths = [base_channels * 2 ** k for k in range(depth + 1)]
-        self.down = nn.ModuleList([_stage(1, widths[0])] + [_stage(a, b) for a, b in zip(widths, widths[1:])])
+        norm = bool(batch_norm)
+        self.down = nn.ModuleList([_stage(1, widths[0], norm)]
+                                  + [_stage(a, b, norm) for a, b in zip(widths, widths[1:])])
         self.pool = nn.MaxPool2d(2)
         self.up = nn.ModuleList([nn.ConvTranspose2d(b, a, 2, stride=2) for a, b in zip(widths, widths[1:])])
-        self.merge = nn.ModuleList([_stage(2 * a, a) for a in widths[:-1]])
+        self.merge = nn.ModuleList([_stage(2 * a, a, norm) for a in widths[:-1]])
         self.out = nn.Conv2d(widths[0], 1, 1)
 
     def check_size(self, height: int, width: int) -> None:
