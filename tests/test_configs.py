@@ -20,7 +20,7 @@ CASES = [(kind, option) for kind in KINDS for option in available_options(kind)
 
 
 def test_every_kind_has_options():
-    for kind in ["object", "robot", "sensor", "model", "motion", "perception", "policy"]:
+    for kind in ["object", "robot", "sensor", "model", "motion", "perception", "policy", "translator"]:
         assert available_options(kind), f"no options in conf/{kind}"
 
 
