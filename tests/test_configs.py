@@ -20,13 +20,14 @@ CASES = [(kind, option) for kind in KINDS for option in available_options(kind)
 
 
 def test_every_kind_has_options():
-    for kind in ["object", "robot", "sensor", "model", "motion", "perception", "policy"]:
+    for kind in ["object", "robot", "sensor", "model", "motion", "perception", "policy", "translator"]:
         assert available_options(kind), f"no options in conf/{kind}"
 
 
 @pytest.mark.parametrize("kind,option", CASES, ids=[f"{k}={o}" for k, o in CASES])
 def test_option_composes_and_instantiates(kind, option):
-    job = {"model": "train", "policy": "follow", "perception": "follow"}.get(kind, "collect")  # a job whose schema has the group
+    job = {"model": "train", "policy": "follow", "perception": "follow",  # a job whose schema has the group
+           "translator": "translate"}.get(kind, "collect")
     cfg = compose(job, [f"{kind}={option}"])
     assert cfg[kind] is not None
     if kind in NEEDS_WORLD:
