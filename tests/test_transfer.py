@@ -44,12 +44,14 @@ def test_the_benchmark_scores_every_row_against_the_real_trained_reference(outpu
                                f"real_test={real / 'test.h5'}", "labelled_taps=12", "sim_taps=24",
                                f"tracking.uri=sqlite:///{store}",
                                f"sim={json.dumps(SMALL[:1] + SMALL[2:])}", 'sensors=[{name:coarse,overrides:["sensor.pin_rings=3"]}]',
-                               f"train={TRAIN}", "sim_train=[]", 'finetune_train=["max_epochs=1"]'])
+                               f"train={TRAIN}", "sim_train=[]", 'finetune_train=["max_epochs=1"]',
+                               "levers=[randomisation,finetune]", "randomisation={dot_radius_mm:[0.4,0.9]}"])
     with open_dict(cfg):
         del cfg["hydra"]
     with initialize_config_dir(config_dir=str(CONF_DIR), version_base="1.3"):  # as inside `touchlab transfer`
         results = transfer.run(cfg)
-    labels = ["real, all taps (reference)", "real, 12 taps", "sim coarse", "sim coarse + fine-tune on 12 real taps"]
+    labels = ["real, all taps (reference)", "real, 12 taps", "sim coarse", "sim coarse + randomisation",
+              "sim coarse + fine-tune on 12 real taps"]
     assert list(results) == labels
     workdir = outputs / "transfer"
     with open(workdir / "transfer.csv") as fh:
@@ -67,6 +69,9 @@ def test_the_benchmark_scores_every_row_against_the_real_trained_reference(outpu
         np.testing.assert_array_equal(labelled.images[11], train.images[11])
     with open_dataset(workdir / "datasets" / "coarse.h5") as sim:
         assert len(sim) == 24 and "pin_rings: 3" in sim.attrs["sensor"]
+    with open_dataset(workdir / "datasets" / "coarse-randomised.h5") as randomised:
+        drawn = randomised.labels["rand_dot_radius_mm"]
+        assert len(randomised) == 24 and drawn.min() >= 0.4 and drawn.max() <= 0.9 and np.ptp(drawn) > 0.2
     assert (workdir / "transfer_gap.png").stat().st_size > 0
     client = mlflow.MlflowClient(f"sqlite:///{store}")
     experiment = client.get_experiment_by_name("transfer")
@@ -75,7 +80,7 @@ def test_the_benchmark_scores_every_row_against_the_real_trained_reference(outpu
     assert len(parents) == 1
     children = [r for r in runs if r.data.tags.get("mlflow.parentRunId") == parents[0].info.run_id]
     evaluated = {r.info.run_name: r.data.metrics for r in children if r.info.run_name.startswith("transfer-")}
-    assert len(evaluated) == 4
+    assert len(evaluated) == 5
     assert evaluated["transfer-sim-coarse"]["mae_Rx_deg"] == pytest.approx(results["sim coarse"]["mae_Rx_deg"])
     assert parents[0].data.metrics["gap_sim_coarse_Rx_deg"] == pytest.approx(float(rows["sim coarse"]["gap_Rx_deg"]))
 

@@ -50,6 +50,8 @@ NUMERIC = {
     ("calibrate", "tap_frames.frames_kept"): (1, 100, True, False, False),
     ("calibrate", "weights.frame"): (0, None, False, False, False),
     ("calibrate", "weights.hysteresis"): (0, None, False, False, False),
+    ("transfer", "labelled_taps"): (1, 200, True, False, False),
+    ("transfer", "sim_taps"): (10, None, True, False, False),
     ("translate", "max_taps"): (2, None, True, False, False),
     ("translate", "val_fraction"): (0, 1, False, True, True),
     ("translate", "epochs"): (1, None, True, False, False),
@@ -277,7 +279,7 @@ def test_an_unknown_job_name_gets_the_closest_one(capsys):
     assert main(["trian", "max_epochs=1"]) == 2
     assert capsys.readouterr().err.strip() == (
         "touchlab: error: unknown job 'trian'; did you mean train? jobs are: show, collect, import, train, evaluate, "
-        "follow, reproduce, report, calibrate, translate, plugins, convert-model, ui")
+        "follow, reproduce, transfer, report, calibrate, translate, plugins, convert-model, ui")
 
 
 def test_the_up_front_check_covers_job_ranges_and_leaves_plugin_ranges_to_their_class():

@@ -461,6 +461,7 @@ class Transfer(Base):
     train: List[str] = field(default_factory=list)
     sim_train: List[str] = field(default_factory=list)
     finetune_train: List[str] = field(default_factory=list)
+    translate: List[str] = field(default_factory=list)
     reference_model: Optional[str] = None
     overrides: List[str] = field(default_factory=list)
     device: str = rule(_device)

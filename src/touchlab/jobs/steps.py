@@ -81,17 +81,23 @@ class Steps:
     def train(self, label: str, overrides: list[str], task: str | None = None) -> Path:
         """The trained model.pt of step ``label``: reused when its request (training config and dataset)
         is the one it was trained from, else trained."""
-        sub_cfg = compose("train", overrides=self.overrides("train", overrides, task))
-        output = self.workdir / "steps" / label / MODEL
-        wanted = step_cache.request(sub_cfg, inputs=[train.training_path(sub_cfg)])
+        return self.made(label, train.run, "train", overrides, MODEL, lambda cfg: [train.training_path(cfg)], task)
+
+    def made(self, label: str, job: Callable[[DictConfig], Any], job_name: str, overrides: list[str], output_name: str,
+             inputs: Callable[[DictConfig], list[Path]], task: str | None = None) -> Path:
+        """The file ``output_name`` that ``job`` writes in step ``label``'s folder: reused when its request
+        (the step's config and the digests of its ``inputs``) is the one it was made from, else made."""
+        sub_cfg = compose(job_name, overrides=self.overrides(job_name, overrides, task))
+        output = self.workdir / "steps" / label / output_name
+        wanted = step_cache.request(sub_cfg, inputs=inputs(sub_cfg))
         cached = step_cache.verdict(output, wanted)
         if cached.reuse and not self.cfg.get("retrain", False):
-            return self._reused(label, output, f"{cached.reason}; retrain=true trains again")
+            return self._reused(label, output, f"{cached.reason}; retrain=true makes it again")
         step_cache.begin(output, wanted)
-        why = "retrain=true" if cached.reuse else _rerun_reason(cached, "training again", resumed="training again")
-        path = self.run(label, train.run, "train", overrides, sub_cfg, why=why)
+        why = "retrain=true" if cached.reuse else _rerun_reason(cached, "making it again", resumed="making it again")
+        self.run(label, job, job_name, overrides, sub_cfg, why=why)
         step_cache.finish(output, wanted)
-        return path
+        return output
 
     def _reused(self, label: str, output: Path, reason: str) -> Path:
         """Count step ``label`` done without running it, saying why its ``output`` is reused."""

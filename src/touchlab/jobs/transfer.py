@@ -28,7 +28,7 @@ from touchlab import step_cache
 from touchlab.dataset_union import first_taps
 from touchlab.errors import TouchlabError
 from touchlab.files import atomic_open, atomic_write_text, save_figure
-from touchlab.jobs import evaluate
+from touchlab.jobs import evaluate, translate
 from touchlab.jobs.steps import Steps, step_seed
 from touchlab.schema import check_config
 from touchlab.task import Task, task_of
@@ -74,10 +74,24 @@ class Benchmark:
         """``row``'s model on the real test taps (through its translator, if it has one)."""
         overrides = [f"model_path={row.model}", f"path={self.cfg.real_test}", f"label=transfer-{_slug(row.label)}"]
         if row.translator is not None:
-            overrides.append(f"translator={row.translator}")
+            overrides.append(f"translator_path={row.translator}")
         row.metrics = self.steps.run(f"evaluate-{_slug(row.label)}", evaluate.run, "evaluate", overrides)
         self.rows.append(row)
         return row
+
+    def paired(self, label: str, overrides: Sequence[str], labelled: Path) -> Path:
+        """The sim images at the labelled real taps' poses (collect ``poses_from``), tap by tap."""
+        return self.steps.collect(label, [*map(str, self.cfg.sim), *overrides, f"poses_from={labelled}",
+                                          f"taps={int(self.cfg.labelled_taps)}",
+                                          f"path={self.datasets / label.removeprefix('collect-')}.h5",
+                                          self.seed(label)])
+
+    def translator(self, label: str, labelled: Path, paired: Path) -> Path:
+        """A real-to-sim translator trained on the labelled real taps and their paired sim images."""
+        return self.steps.made(label, translate.run, "translate",
+                               [f"real={labelled}", f"sim={paired}", f"max_taps={int(self.cfg.labelled_taps)}",
+                                *map(str, self.cfg.translate), self.seed(label)],
+                               translate.FILE, lambda cfg: [Path(str(cfg.real)), Path(str(cfg.sim))])
 
     def labelled(self) -> Path:
         """The first ``labelled_taps`` taps of ``real_train``: all the real labels the levers may use."""
@@ -155,6 +169,10 @@ def run(cfg: DictConfig) -> dict[str, dict[str, float]]:
                                  [*sensors[base_name], f"sensor_randomization={_mapping(cfg.randomisation)}"])
             bench.score(Row(f"sim {base_name} + randomisation", str(data),
                             bench.train(f"train-{base_name}-randomised", data, cfg.sim_train)))
+        if "translation" in levers:
+            paired = bench.paired(f"collect-{base_name}-paired", sensors[base_name], labelled)
+            translator = bench.translator(f"translate-{base_name}", labelled, paired)
+            bench.score(Row(f"sim {base_name} + translation", base.trained_on, base.model, translator=translator))
         if "finetune" in levers:
             tuned = bench.train(f"train-{base_name}-finetune", labelled,
                                 [*map(str, cfg.finetune_train), f"init_from={base.model}"])
