@@ -20,7 +20,7 @@ tracking:
 dataset: train                # name; the file is <datasets_dir>/<dataset>.h5 unless `path` is set
 datasets_dir: ${paths.outputs}/datasets
 path: null                    # explicit .h5 path (overrides dataset/datasets_dir)
-taps: 2000
+taps: null                    # taps to collect; null: 2000, or with poses_from every tap of that dataset
 frames_kept: null             # frames kept per tap, centred on the frame `keep` names; null: 7 (the paper's)
                               # for a task at one depth without shear, else 1 (only the frame at the labelled pose)
 keep: null                    # peak: the largest RMS change from the first frame (paper §III-C) |
@@ -38,3 +38,5 @@ preprocess: null              # a real TacTip's image chain on every sim image, 
                               # (crop [x, y, width, height] → adaptive threshold [block, offset] → mask → resize)
 sensor_randomization: null    # domain randomisation: {sensor key: [low, high]}, each tap's constants drawn uniformly,
                               # e.g. {membrane_sigma_mm: [1.3, 2.4], drape_length_mm: [0.5, 2.5]} (docs/findings/sensor_fidelity.md)
+poses_from: null              # a touchlab dataset (collected or imported, e.g. a real one): tap i takes the pose and
+                              # shear labels of its tap i instead of drawing them (a paired collection; taps ≤ its taps)

@@ -215,6 +215,13 @@ def complete_taps(path: str | Path) -> int:
         return int(file["n_complete"][()])
 
 
+def file_attrs(path: str | Path) -> dict[str, Any]:
+    """The file attributes (config YAML, seed, task, ...) of the dataset file ``path``, read without a lock,
+    whether or not it holds a complete tap yet."""
+    with _open_read(Path(path)) as file:
+        return {k: _plain(v) for k, v in file.attrs.items()}
+
+
 class _TapView:
     """The complete taps of the ``images`` dataset, read lazily: ``view[i]`` is ``[frames, H, W]``."""
 

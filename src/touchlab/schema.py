@@ -222,7 +222,7 @@ class Collect(Rig):
     dataset: str = MISSING
     datasets_dir: str = MISSING
     path: Optional[str] = MISSING
-    taps: int = integer(1)
+    taps: Optional[int] = integer(1)  # null: 2000, or every tap of poses_from (jobs.collect.planned_taps)
     frames_kept: Optional[int] = integer(1)
     keep: Optional[str] = MISSING  # checked with the task's depths by jobs.collect.kept_frames
     r_range_mm: Optional[List[float]] = rule(_min_max(-20.0, 20.0))  # jobs.collect.RANGE_OVERRIDES' limits
@@ -234,6 +234,7 @@ class Collect(Rig):
     preview_taps: int = integer(0)
     preprocess: Any = MISSING  # parsed by jobs.collect.preprocessing
     sensor_randomization: Any = MISSING  # parsed by jobs.collect.randomization_ranges
+    poses_from: Optional[str] = MISSING  # read by jobs.collect.source_poses
 
 
 # ------------------------------------------------------------------ follow

@@ -6,13 +6,15 @@ sensor noise from a generator seeded by (seed, tap index), so a collection resum
 produces exactly the dataset an uninterrupted one would. ``sensor_randomization`` gives each tap its
 own sensor constants (domain randomisation), drawn the same reproducible way, so a model trained on
 them does not depend on the fast sensor's exact values. ``preprocess`` passes every image through a
-real TacTip's preprocessing (crop, adaptive threshold, circular mask, resize).
+real TacTip's preprocessing (crop, adaptive threshold, circular mask, resize). ``poses_from`` takes
+each tap's pose and shear from the labels of another dataset instead of drawing them (a *paired*
+collection: tap i is the sim's image at that dataset's tap i, e.g. a real one's).
 """
 from __future__ import annotations
 
 import math
 import time
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -21,15 +23,16 @@ import numpy as np
 from omegaconf import DictConfig, OmegaConf
 from tqdm import tqdm
 
-from touchlab.dataset import LABEL_COLUMNS, POSE_ALIASES, DatasetWriter, complete_taps
+from touchlab.dataset import (LABEL_COLUMNS, POSE_ALIASES, DatasetWriter, complete_taps, file_attrs, label_column,
+                              open_dataset)
 from touchlab.errors import TouchlabError
 from touchlab.files import save_figure
-from touchlab.motion import peak_frames, peak_window
+from touchlab.motion import Motion, peak_frames, peak_window
 from touchlab.plugins import build_kind
 from touchlab.pose import Pose
 from touchlab.rig import Rig, build_rig
 from touchlab.schema import check_config
-from touchlab.sensor.base import PAD_RADIUS
+from touchlab.sensor.base import PAD_RADIUS, SensorBackend
 from touchlab.sensor.preprocess import Preprocess
 from touchlab.task import task_of
 from touchlab.tracking import run_dir, tracked_run
@@ -52,6 +55,7 @@ LEGACY_COLUMNS = {pose: legacy for legacy, pose in POSE_ALIASES.items()}
 RANGE_OVERRIDES = {"r_range_mm": ("pose_x", -R_LIMIT_MM, R_LIMIT_MM), "theta_range_deg": ("pose_Rz", -90.0, 90.0)}
 KEEP = ("peak", "read")
 PAPER_FRAMES_KEPT = 7  # frames around the peak of a tap at the paper's one depth (§III-C)
+DEFAULT_TAPS = 2000  # taps=null without poses_from
 
 
 @dataclass(frozen=True)
@@ -131,6 +135,87 @@ def draw_target(cfg: DictConfig, tap_index: int) -> TapTarget:
         y=value["pose_y"] / 1e3,
         shear=shear,
     )
+
+
+@dataclass(frozen=True)
+class SourcePoses:
+    """The pose and shear of every tap of a ``poses_from`` dataset (mm / deg by component, as draw_target
+    draws them): ``values[component]`` is one value per tap."""
+
+    path: Path
+    values: dict[str, np.ndarray]
+
+    def __len__(self) -> int:
+        return len(next(iter(self.values.values())))
+
+    def row(self, tap_index: int) -> dict[str, float]:
+        """Tap ``tap_index``'s value of every component."""
+        return {name: float(column[tap_index]) for name, column in self.values.items()}
+
+
+def source_poses(cfg: DictConfig, path: str | Path, where: str = "poses_from") -> SourcePoses:
+    """The labels of the dataset at ``path`` as the components ``cfg``'s task draws (pose_x read from pose_x or
+    r_mm, and so on): refused, naming the column and the task, where it lacks one the task varies or has a
+    shear component; a pose component the task keeps at one value is taken from it if present, else that value.
+    A component the new dataset keeps no column of (pose_y the task keeps at 0, a shear the task has none of)
+    must be 0 in every tap of the source, or its images would be at poses their labels do not say."""
+    path = Path(str(path)).expanduser().resolve()
+    ranges, shear = collection_ranges(cfg), shear_ranges(cfg)
+    with open_dataset(path) as data:
+        labels = data.labels
+    values = {}
+    for name in DRAW_ORDER:
+        lo, hi = ranges[name]
+        try:
+            values[name] = np.asarray(label_column(labels, name, f"{where}={path}"), dtype=np.float64)
+        except TouchlabError as exc:
+            if lo != hi:
+                raise TouchlabError(f"{exc}; task={cfg.task.name} draws {name} ({lo:g} to {hi:g}), so every tap needs "
+                                    "it: pass a dataset with that column, or a task that keeps it at one value") from None
+            values[name] = np.full(len(next(iter(labels.values()))), lo)
+    for name in shear:
+        if name not in labels:
+            raise TouchlabError(f"{where}={path} has no label column {name}, which task={cfg.task.name}'s shear "
+                                f"draws; its columns are: {', '.join(sorted(labels))}. Pass a dataset with it, or "
+                                f"a task without that shear component (task.shear)")
+        values[name] = np.asarray(labels[name], dtype=np.float64)
+    kept = label_columns_for(cfg)
+    dropped = [name for name in ("pose_y", *SHEAR_COMPONENTS) if name not in kept and name in labels
+               and np.asarray(labels[name]).dtype.kind == "f" and np.any(labels[name] != 0)]
+    if dropped:
+        raise TouchlabError(f"{where}={path} varies {', '.join(dropped)}, which task={cfg.task.name} keeps at 0, so "
+                            "the new dataset would have no label of it; pass a task that draws it "
+                            "(task.ranges.pose_y, task.shear)")
+    return SourcePoses(path, values)
+
+
+def target_from_values(value: Mapping[str, float], shear_names: Sequence[str]) -> TapTarget:
+    """The TapTarget of one tap's component values (mm / deg), built as :func:`draw_target` builds it from
+    the values it draws: a paired tap is where a drawn tap with those values would be."""
+    return TapTarget(
+        r=value["pose_x"] / 1e3,
+        theta=math.radians(value["pose_Rz"]),
+        roll=math.radians(value["pose_Rx"]),
+        pitch=math.radians(value["pose_Ry"]),
+        depth=value["pose_z"] / 1e3,
+        y=value["pose_y"] / 1e3,
+        shear={name: float(value[name]) for name in shear_names},
+    )
+
+
+def tap_target(cfg: DictConfig, tap_index: int, source: SourcePoses | None) -> TapTarget:
+    """Tap ``tap_index``'s target: drawn (:func:`draw_target`) or, with ``source``, that tap of the source's."""
+    if source is None:
+        return draw_target(cfg, tap_index)
+    return target_from_values(source.row(tap_index), list(shear_ranges(cfg)))
+
+
+def spanned_config(cfg: DictConfig, source: SourcePoses) -> DictConfig:
+    """``cfg`` with the task's ranges and shear replaced by the span of the source's taps (for the reach check)."""
+    span = {name: [float(np.min(v)), float(np.max(v))] for name, v in source.values.items()}
+    task = {"ranges": {name: span[name] for name in POSE_COMPONENTS},
+            "shear": {name: span[name] for name in shear_ranges(cfg)} or None}
+    return OmegaConf.merge(cfg, {"task": task})
 
 
 def tap_poses(rig: Rig, index: int, target: TapTarget) -> tuple[Pose, Pose | None]:
@@ -254,11 +339,19 @@ def check_reachable(cfg: DictConfig, rig: Rig) -> None:
 def run(cfg: DictConfig) -> Path:
     check_config("collect", cfg)
     kept_frames(cfg), randomization_ranges(cfg), preprocessing(cfg)  # each parsed once: a bad value stops here
+    source = paired_source(cfg)
+    total = planned_taps(cfg, source)
     path = dataset_path(cfg)
-    check_existing(cfg, path)
+    check_existing(cfg, path, total, source)
     with tracked_run(cfg, "collect", run_name=f"collect-{cfg.dataset}") as mlrun, build_rig(cfg) as rig:
         motion = build_kind("motion", cfg.motion)
-        check_reachable(cfg, rig)
+        if source is None:
+            check_reachable(cfg, rig)
+        else:
+            try:
+                check_reachable(spanned_config(cfg, source), rig)
+            except TouchlabError as exc:
+                raise TouchlabError(f"poses_from={source.path}: its taps cannot all be made here: {exc}") from None
         ranges = randomization_ranges(cfg)
         process = preprocessing(cfg)
         columns = label_columns_for(cfg)
@@ -268,9 +361,10 @@ def run(cfg: DictConfig) -> Path:
         rig.robot.move_to(lifted)
         rig.sensor.reset(seed=int(cfg.seed))
         reference = rig.sensor.read()
+        stored = cfg if source is None else OmegaConf.merge(cfg, {"poses_from": str(source.path)})
         attrs = {
             "reference_image": reference if process is None else process(reference),
-            "config": OmegaConf.to_yaml(cfg, resolve=True),
+            "config": OmegaConf.to_yaml(stored, resolve=True),
             # the ranges count as part of the sensor: resuming with others would mix two sensors
             "sensor": sensor_yaml(cfg.sensor, ranges),
             "seed": int(cfg.seed),
@@ -280,54 +374,99 @@ def run(cfg: DictConfig) -> Path:
         }
         image_shape = rig.sensor.frame_shape if process is None else attrs["reference_image"].shape
         keep, frames_kept = kept_frames(cfg)
-        writer = DatasetWriter(path, image_shape, frames_kept, int(cfg.taps), attrs, label_columns=columns,
+        writer = DatasetWriter(path, image_shape, frames_kept, total, attrs, label_columns=columns,
                                overwrite=bool(cfg.overwrite))
         with writer:
-            start, total = writer.n_complete, int(cfg.taps)
+            start = writer.n_complete
             if start:
                 print(f"[touchlab collect] resuming {path} at tap {start}/{total}")
             began = time.perf_counter()
             for k in tqdm(range(start, total), desc="collect", unit="tap", initial=start, total=total):
-                target = draw_target(cfg, k)
+                target = tap_target(cfg, k, source)
                 sensor = rig.sensor
                 if ranges:  # domain randomisation: this tap's own sensor constants
                     sensor = rig.build_sensor(OmegaConf.merge(cfg.sensor, draw_sensor(cfg, ranges, k)))
                 sensor.reset(seed=int(cfg.seed) * 1_000_003 + k)
-                contact, shear = tap_poses(rig, index, target)
-                result = motion.record(rig.robot, sensor, contact, depth=target.depth, shear=shear)
+                kept, depth = record_tap(rig, motion, sensor, index, target, keep, frames_kept, process)
                 if sensor is not rig.sensor:
                     sensor.close()
-                if keep == "peak":
-                    kept, centre = peak_frames(result.frames, frames_kept, return_peak=True)
-                else:
-                    centre = result.read_index
-                    kept = result.frames[peak_window(centre, frames_kept, len(result.frames))]
-                if process is not None:
-                    kept = np.stack([process(frame) for frame in kept])
-                depth = rig.robot.surface_z - result.poses[centre].z
                 writer.write_tap(kept, tap_labels(target, depth * 1e3, index, rig.object.name, columns))
             elapsed = time.perf_counter() - began
             done = total - start
         rate = done / elapsed if elapsed > 0 else float("nan")
         _log_results(cfg, path, mlrun, done, rate)
-    print(f"[touchlab collect] {done} taps in {elapsed:.1f} s ({rate:.1f} taps/s) -> {path}")
+    paired = "" if source is None else f" at the labelled poses of {source.path}"
+    print(f"[touchlab collect] {done} taps{paired} in {elapsed:.1f} s ({rate:.1f} taps/s) -> {path}")
     print(f"[touchlab collect] run dir: {run_dir()}")
     return path
 
 
-def check_existing(cfg: DictConfig, path: Path) -> None:
+def record_tap(rig: Rig, motion: Motion, sensor: SensorBackend, index: int, target: TapTarget, keep: str,
+               frames_kept: int, process: Preprocess | None) -> tuple[np.ndarray, float]:
+    """One tap of ``motion`` at ``target`` (contour point ``index``): its ``frames_kept`` kept frames
+    (``keep``: around the peak, or the frame read at the labelled pose), through ``process`` when given,
+    and the depth (m below the top) of the frame they are centred on. The sensor is not reset here."""
+    contact, shear = tap_poses(rig, index, target)
+    result = motion.record(rig.robot, sensor, contact, depth=target.depth, shear=shear)
+    if keep == "peak":
+        kept, centre = peak_frames(result.frames, frames_kept, return_peak=True)
+    else:
+        centre = result.read_index
+        kept = result.frames[peak_window(centre, frames_kept, len(result.frames))]
+    if process is not None:
+        kept = np.stack([process(frame) for frame in kept])
+    return kept, rig.robot.surface_z - result.poses[centre].z
+
+
+def paired_source(cfg: DictConfig) -> SourcePoses | None:
+    """The ``poses_from`` dataset's poses (None without it); the keys that draw ranges are refused beside it."""
+    if not cfg.get("poses_from"):
+        return None
+    drawn = [key for key in (*RANGE_OVERRIDES, "tilt_jitter_deg") if cfg.get(key) is not None]
+    if drawn:
+        raise TouchlabError(f"{drawn[0]}={cfg[drawn[0]]!r} sets a range to draw from, but poses_from="
+                            f"{cfg.poses_from} gives every tap's pose; unset {drawn[0]} (null) or poses_from")
+    return source_poses(cfg, cfg.poses_from)
+
+
+def planned_taps(cfg: DictConfig, source: SourcePoses | None) -> int:
+    """How many taps to collect: ``taps``, else every tap of the ``poses_from`` source, else DEFAULT_TAPS;
+    refused beyond the source's taps (tap i takes the source's tap i)."""
+    if cfg.get("taps") is None:
+        return DEFAULT_TAPS if source is None else len(source)
+    taps = int(cfg.taps)
+    if source is not None and taps > len(source):
+        raise TouchlabError(f"taps={taps}, but poses_from={source.path} holds {len(source)} taps; pass "
+                            f"taps={len(source)} or fewer (or taps=null for all of them)")
+    return taps
+
+
+def check_existing(cfg: DictConfig, path: Path, taps: int, source: SourcePoses | None = None) -> None:
     """Refuse, before anything runs, a dataset already at ``path`` that this collection would not give as
-    asked: one not to be resumed, or one holding more taps than ``taps`` (``overwrite`` replaces either)."""
+    asked: one not to be resumed, one holding more than ``taps`` taps, or one paired with another
+    ``poses_from`` dataset than ``source`` (``overwrite`` replaces any)."""
     if not path.exists() or cfg.overwrite:
         return
     if not cfg.resume:
         raise TouchlabError(f"dataset {path} exists; pass resume=true to continue it, "
                             "overwrite=true to replace it, or choose another dataset=NAME")
-    held, taps = complete_taps(path), int(cfg.taps)
+    paired = stored_poses_from(path)
+    wanted = None if source is None else str(source.path)
+    if paired != wanted:
+        raise TouchlabError(f"dataset {path} was collected with poses_from={paired}, not {wanted}, so resuming "
+                            "would mix two sets of poses; pass the same poses_from, overwrite=true to replace it, "
+                            "or choose another dataset=NAME")
+    held = complete_taps(path)
     if held > taps:
         raise TouchlabError(f"dataset {path} already holds {held} taps, more than taps={taps}; pass "
                             f"taps={held} to keep it as it is, overwrite=true to collect {taps} anew, "
                             "or choose another dataset=NAME")
+
+
+def stored_poses_from(path: Path) -> str | None:
+    """The ``poses_from`` a dataset file was collected with (its config attribute), None for a drawn one."""
+    stored = OmegaConf.create(str(file_attrs(path).get("config") or "{}"))
+    return stored.get("poses_from") or None
 
 
 def kept_frames(cfg: DictConfig) -> tuple[str, int]:
@@ -346,7 +485,6 @@ def kept_frames(cfg: DictConfig) -> tuple[str, int]:
 
 
 def _log_results(cfg: DictConfig, path: Path, mlrun: object, done: int, rate: float) -> None:
-    from touchlab.dataset import open_dataset
     from touchlab.plots import dataset_preview
 
     with open_dataset(path) as data:
