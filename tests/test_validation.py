@@ -50,6 +50,11 @@ NUMERIC = {
     ("calibrate", "tap_frames.frames_kept"): (1, 100, True, False, False),
     ("calibrate", "weights.frame"): (0, None, False, False, False),
     ("calibrate", "weights.hysteresis"): (0, None, False, False, False),
+    ("calibrate-real", "taps"): (1, 200, True, False, False),
+    ("calibrate-real", "max_evaluations"): (1, None, True, False, False),
+    ("calibrate-real", "compare.rest_taps"): (1, None, True, False, False),
+    ("calibrate-real", "compare.radius_px"): (0, None, False, True, False),
+    ("calibrate-real", "weights.image"): (0, None, False, False, False),
 }
 OPTIONAL = {("train", "shift_augmentation"): (0, 0.5, False, False, True),
             ("train", "ema_decay"): (0, 1, False, True, True),
@@ -273,7 +278,7 @@ def test_an_unknown_job_name_gets_the_closest_one(capsys):
     assert main(["trian", "max_epochs=1"]) == 2
     assert capsys.readouterr().err.strip() == (
         "touchlab: error: unknown job 'trian'; did you mean train? jobs are: show, collect, import, train, evaluate, "
-        "follow, reproduce, report, calibrate, plugins, convert-model, ui")
+        "follow, reproduce, report, calibrate, calibrate-real, plugins, convert-model, ui")
 
 
 def test_the_up_front_check_covers_job_ranges_and_leaves_plugin_ranges_to_their_class():

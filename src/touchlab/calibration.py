@@ -14,6 +14,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass
+from typing import TypeVar
 
 import numpy as np
 from scipy.optimize import minimize
@@ -26,6 +27,7 @@ from touchlab.sensor.base import SensorBackend
 MM = 1e-3
 PRESS_FRAMES = 10  # frames of the press from above the surface to the contact depth
 HOLD_FRAMES = 2  # default frames held at the bottom before the field is read (the reference settles)
+T = TypeVar("T")
 
 
 @dataclass(frozen=True)
@@ -224,18 +226,16 @@ class FitResult:
     evaluations: int
 
 
-def fit_constants(measure: Callable[[dict[str, float]], list[np.ndarray]], reference: list[np.ndarray],
-                  start: dict[str, float], bounds: dict[str, tuple[float, float]], max_evaluations: int,
-                  progress: Callable[[int, float], None] | None = None,
-                  weights: Sequence[float] | None = None) -> FitResult:
-    """Minimise :func:`relative_error` (with ``weights``) over the constants named in ``start`` (bounded Powell).
-
-    ``measure(values)`` returns the fast sensor's fields for the contact set with those values.
-    """
+def minimise_bounded(score: Callable[[dict[str, float]], tuple[float, T]], start: dict[str, float],
+                     bounds: dict[str, tuple[float, float]], max_evaluations: int,
+                     progress: Callable[[int, float], None] | None = None) -> tuple[dict[str, float], float, T, int]:
+    """Minimise ``score(values)[0]`` over the constants named in ``start`` within ``bounds`` (bounded Powell,
+    at most ``max_evaluations`` trials, each cached): the best values, their score, what ``score`` returned
+    with it (``[1]``: the fields or images it was measured on) and how many trials were made."""
     names = list(start)
     lo = np.array([bounds[n][0] for n in names], dtype=float)
     hi = np.array([bounds[n][1] for n in names], dtype=float)
-    cache: dict[tuple[float, ...], tuple[float, list[np.ndarray]]] = {}
+    cache: dict[tuple[float, ...], tuple[float, T]] = {}
 
     def unpack(x: np.ndarray) -> dict[str, float]:
         return {n: float(v) for n, v in zip(names, np.clip(x, lo, hi))}
@@ -243,8 +243,7 @@ def fit_constants(measure: Callable[[dict[str, float]], list[np.ndarray]], refer
     def objective(x: np.ndarray) -> float:
         key = tuple(np.round(np.clip(x, lo, hi), 6))
         if key not in cache:
-            fields = measure(unpack(np.array(key)))
-            cache[key] = (relative_error(reference, fields, weights), fields)
+            cache[key] = score(unpack(np.array(key)))
             if progress is not None:
                 progress(len(cache), min(v[0] for v in cache.values()))
         return cache[key][0]
@@ -253,4 +252,20 @@ def fit_constants(measure: Callable[[dict[str, float]], list[np.ndarray]], refer
     minimize(objective, x0, method="Powell", bounds=list(zip(lo, hi)),
              options={"maxfev": int(max_evaluations), "xtol": 1e-3, "ftol": 1e-4})
     best = min(cache, key=lambda k: cache[k][0])  # every trial is cached, whatever Powell returned
-    return FitResult(unpack(np.array(best)), cache[best][1], cache[best][0], len(cache))
+    return unpack(np.array(best)), cache[best][0], cache[best][1], len(cache)
+
+
+def fit_constants(measure: Callable[[dict[str, float]], list[np.ndarray]], reference: list[np.ndarray],
+                  start: dict[str, float], bounds: dict[str, tuple[float, float]], max_evaluations: int,
+                  progress: Callable[[int, float], None] | None = None,
+                  weights: Sequence[float] | None = None) -> FitResult:
+    """Minimise :func:`relative_error` (with ``weights``) over the constants named in ``start`` (bounded Powell).
+
+    ``measure(values)`` returns the fast sensor's fields for the contact set with those values.
+    """
+    def score(values: dict[str, float]) -> tuple[float, list[np.ndarray]]:
+        fields = measure(values)
+        return relative_error(reference, fields, weights), fields
+
+    values, error, fields, evaluations = minimise_bounded(score, start, bounds, max_evaluations, progress)
+    return FitResult(values, fields, error, evaluations)

@@ -30,8 +30,9 @@ def user_searchpath_override(overrides: list[str]) -> list[str]:
     return [f"hydra.searchpath=[file://{user.as_posix()}]"]
 
 
-JOBS = ("show", "collect", "import", "train", "evaluate", "follow", "reproduce", "report", "calibrate")
-JOB_MODULES = {"import": "import_data"}  # job names that are Python keywords
+JOBS = ("show", "collect", "import", "train", "evaluate", "follow", "reproduce", "report", "calibrate",
+        "calibrate-real")
+JOB_MODULES = {"import": "import_data", "calibrate-real": "calibrate_real"}  # job names that are not module names
 
 
 def check_group_choices(overrides: list[str]) -> None:

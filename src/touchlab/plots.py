@@ -178,3 +178,20 @@ def pin_field_quiver(reference_pins: np.ndarray, panels: list[tuple[str, list[tu
         fig.legend(handles, labels, loc="lower center", ncol=len(labels), fontsize=8)
     fig.tight_layout(rect=(0, 0.04, 1, 1))
     return fig
+
+
+def image_rows(rows: list[tuple[str, list[tuple[str, np.ndarray]]]]) -> plt.Figure:
+    """Tactile frames side by side, one row per ``(row title, [(panel title, image), ...])`` (e.g. a real tap,
+    the sim before and after calibration)."""
+    columns = max(len(panels) for _, panels in rows)
+    fig, axes = plt.subplots(len(rows), columns, figsize=(2.6 * columns, 2.8 * len(rows)), squeeze=False)
+    for ax in axes.flat:
+        ax.axis("off")
+    for axes_row, (row_title, panels) in zip(axes, rows):
+        for ax, (title, image) in zip(axes_row, panels):
+            show_frame(ax, image)
+            ax.set_title(title, fontsize=7)
+        axes_row[0].text(-0.08, 0.5, row_title, transform=axes_row[0].transAxes, rotation=90, ha="right",
+                         va="center", fontsize=7)
+    fig.tight_layout()
+    return fig

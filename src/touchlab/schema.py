@@ -503,6 +503,73 @@ class Calibrate(Rig):
     quiver_contacts: int = integer(0)
 
 
+# ------------------------------------------------------------------ calibrate-real
+MAX_REAL_TAPS = 200  # calibrate-real renders every tap for every trial: more would take minutes a trial
+THRESHOLD_OFFSET = "threshold_offset"  # the fitted key that is preprocess.threshold's offset, not a sensor key
+
+
+def _real_taps(key: str, value: Any, cfg: DictConfig) -> None:
+    check_number(key, value, 1, integer=True)
+    if int(value) > MAX_REAL_TAPS:
+        raise TouchlabError(f"{key}={value}: must be at most {MAX_REAL_TAPS} (every trial of the fit renders every "
+                            f"tap); pass {key}={MAX_REAL_TAPS} or fewer")
+
+
+def _fitted_real_keys(key: str, value: Any, cfg: DictConfig) -> None:
+    """Every fitted key is a number key of the sensor or threshold_offset (with a preprocess threshold), and
+    has its [min, max] bounds, min < max."""
+    if not value:
+        raise TouchlabError(f"{key}=[]: name at least one key to fit, e.g. {key}=[dot_radius_mm]")
+    for name in value:
+        if name == THRESHOLD_OFFSET:
+            threshold = (cfg.get("preprocess") or {}).get("threshold")
+            if not threshold:
+                raise TouchlabError(f"{key} lists {THRESHOLD_OFFSET}, the offset of preprocess.threshold, but "
+                                    "preprocess has no threshold; set preprocess.threshold=[block, offset]")
+        elif name not in cfg.sensor or isinstance(cfg.sensor[name], bool) or \
+                not isinstance(cfg.sensor[name], (int, float)):
+            raise TouchlabError(f"{key} lists {name!r}, which is neither a number key of sensor={cfg.sensor.name} "
+                                f"nor {THRESHOLD_OFFSET}; its keys: "
+                                f"{', '.join(k for k in cfg.sensor if not k.startswith('_'))}")
+        if name not in cfg.bounds:
+            raise TouchlabError(f"{key} lists {name!r} but bounds.{name} is missing: add bounds.{name}=[min,max]")
+        lo, hi = check_range(f"bounds.{name}", cfg.bounds[name])
+        if not lo < hi:
+            raise TouchlabError(f"bounds.{name}=[{lo:g}, {hi:g}]: the minimum must be below the maximum")
+
+
+@dataclass
+class CalibrateRealWeights:  # how much each distance counts in the fit, each divided by its value before the fit
+    pin_field: float = number(0)
+    image: float = number(0)
+
+
+@dataclass
+class CalibrateRealCompare:
+    radius_px: float = number(0, open_lo=True)
+    grid_step_px: float = number(0, open_lo=True)
+    blur_px: float = number(0)
+    rest_taps: int = integer(1)
+
+
+@dataclass
+class CalibrateReal(Rig):
+    motion: Any = plugin()
+    task: Any = plugin()
+    reference_path: str = MISSING
+    taps: int = rule(_real_taps)
+    contour_angle_deg: float = number(-360, 360)
+    preprocess: Any = MISSING  # parsed by jobs.collect.preprocessing
+    fit: List[str] = rule(_fitted_real_keys)
+    bounds: Dict[str, List[float]] = field(default_factory=dict)
+    weights: CalibrateRealWeights = field(default_factory=CalibrateRealWeights)
+    compare: CalibrateRealCompare = field(default_factory=CalibrateRealCompare)
+    max_evaluations: int = integer(1)
+    install: bool = MISSING
+    install_dir: Optional[str] = MISSING
+    shown_taps: int = integer(0)
+
+
 # ------------------------------------------------------------------ env (touchlab/EdgeFollow-v0, conf/env.yaml)
 def _env_start(key: str, value: Any, cfg: DictConfig) -> None:
     """An episode starts within ±(max_offset_mm − r_init_jitter_mm) of the edge, jitter included."""
@@ -536,7 +603,7 @@ class Env(Rig):
 
 SCHEMAS: dict[str, type] = {"train": Train, "collect": Collect, "follow": Follow, "evaluate": Evaluate,
                             "import": Import, "report": Report, "show": Show, "reproduce": Reproduce,
-                            "calibrate": Calibrate, "env": Env}
+                            "calibrate": Calibrate, "calibrate-real": CalibrateReal, "env": Env}
 
 for _job, _schema in SCHEMAS.items():
     ConfigStore.instance().store(name=f"schema_{_job}", node=_schema, provider="touchlab")

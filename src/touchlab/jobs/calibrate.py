@@ -14,10 +14,12 @@ from __future__ import annotations
 
 import csv
 import datetime
+import json
 import math
 import re
 import time
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 from omegaconf import DictConfig, OmegaConf
@@ -145,7 +147,7 @@ def run(cfg: DictConfig) -> dict[str, float]:
         metrics.update({f"fitted_{k}": v for k, v in values.items()})
         metrics.update({"evaluations": float(fit.evaluations), "reference_seconds": reference_seconds,
                         "reference_contacts_per_s": len(contacts) / reference_seconds})
-        option_text = calibrated_option(cfg, values, metrics, mlrun)
+        option_text = calibrated_option(cfg, values, _provenance(cfg, metrics, mlrun))
         yaml_path = atomic_write_text(out / f"{option_name(cfg)}.yaml", option_text)
         _write_contacts_csv(out / "contacts.csv", contacts, cos_before, cos_after, size_before, size_after)
         from touchlab.plots import pin_field_quiver
@@ -253,27 +255,38 @@ def _provenance(cfg: DictConfig, metrics: dict[str, float], mlrun: object) -> st
             f"{metrics['cosine_before']:.3f} -> {metrics['cosine_after']:.3f}")
 
 
-def option_name(cfg: DictConfig) -> str:
+def option_name(cfg: DictConfig, suffix: str = "_calibrated") -> str:
     """The calibrated sensor option's name: ``tactip_sim`` -> ``tactip_sim_calibrated`` (a calibrated one keeps its name)."""
     name = str(cfg.sensor.name)
-    return name if name.endswith("_calibrated") else f"{name}_calibrated"
+    return name if name.endswith(suffix) else f"{name}{suffix}"
 
 
-def calibrated_option(cfg: DictConfig, values: dict[str, float], metrics: dict[str, float], mlrun: object) -> str:
-    """The YAML of the new sensor option: the sensor's own file with the fitted values and a new ``name``.
+def sensor_file(cfg: DictConfig) -> Path | None:
+    """The YAML file of ``cfg.sensor``'s option in the config folders (None for a plugin's stored config)."""
+    return next((root / "sensor" / f"{cfg.sensor.name}.yaml" for root in conf_dirs()
+                 if (root / "sensor" / f"{cfg.sensor.name}.yaml").is_file()), None)
 
-    Each replaced line keeps its comment and gains a "calibrated" mark; one ``# calibration:`` line
-    after the file's header comment says where the values came from. A sensor without a YAML file
-    (a plugin's stored config) is written out whole instead.
+
+def calibrated_option(cfg: DictConfig, values: dict[str, float], note: str, name: str | None = None,
+                      carried: dict[str, Any] | None = None,
+                      settings: str = "bounds and contacts: the calibrate config") -> str:
+    """The YAML of the new sensor option ``name`` (default :func:`option_name`): the sensor's own file with
+    the fitted ``values``, the ``carried`` ones (keys the calibration's config set otherwise than the file,
+    which the fit was made with) and a new ``name``.
+
+    Each fitted line keeps its comment and gains a "calibrated" mark; one ``# calibration:`` line (``note``:
+    where the values came from) after the file's header comment. A sensor without a YAML file (a plugin's
+    stored config) is written out whole instead.
     """
-    source = next((root / "sensor" / f"{cfg.sensor.name}.yaml" for root in conf_dirs()
-                   if (root / "sensor" / f"{cfg.sensor.name}.yaml").is_file()), None)
+    name = name or option_name(cfg)
+    carried = dict(carried or {})
+    source = sensor_file(cfg)
     fitted = {k: round(v, 4) for k, v in values.items()}
     if source is None:
-        sensor = OmegaConf.to_container(OmegaConf.merge(cfg.sensor, {**fitted, "name": option_name(cfg)}))
-        return f"{CALIBRATION_NOTE} {_provenance(cfg, metrics, mlrun)}\n" + OmegaConf.to_yaml(sensor)
+        sensor = OmegaConf.to_container(OmegaConf.merge(cfg.sensor, {**carried, **fitted, "name": name}))
+        return f"{CALIBRATION_NOTE} {note}\n" + OmegaConf.to_yaml(sensor)
     lines = [line for line in source.read_text().splitlines() if not line.startswith(CALIBRATION_NOTE)]
-    for key, value in {**values, "name": option_name(cfg)}.items():
+    for key, value in {**carried, **values, "name": name}.items():
         pattern = re.compile(rf"^{re.escape(key)}:(\s*)([^#]*?)(\s*)(#.*)?$")
         matches = [i for i, line in enumerate(lines) if pattern.match(line)]
         if not matches:
@@ -283,16 +296,21 @@ def calibrated_option(cfg: DictConfig, values: dict[str, float], metrics: dict[s
             lines[i] = f"name: {value}"
             continue
         comment = (pattern.match(lines[i]).group(4) or "#").removesuffix(" (calibrated)")
+        if key not in values:
+            text = f"{key}: {json.dumps(value)}"
+            lines[i] = f"{text:<28} {comment}" if comment != "#" else text
+            continue
         head = f"{key}: {round(value, 4):g}"
         lines[i] = f"{head:<28} {comment} (calibrated)" if comment != "#" else f"{head:<28} # (calibrated)"
     header = next((i for i, line in enumerate(lines) if not line.startswith("#")), len(lines))
-    lines.insert(header, f"{CALIBRATION_NOTE} {_provenance(cfg, metrics, mlrun)}; fitted "
-                         f"{', '.join(values)} to {source.name} (bounds and contacts: the calibrate config)")
+    lines.insert(header, f"{CALIBRATION_NOTE} {note}; fitted {', '.join(values)} to {source.name}"
+                         + (f" with {', '.join(carried)} as set" if carried else "") + f" ({settings})")
     return "\n".join(lines) + "\n"
 
 
-def install(cfg: DictConfig, text: str) -> Path:
-    """Write the calibrated option into the user's config folder (created if missing); never the packaged configs."""
+def install(cfg: DictConfig, text: str, name: str | None = None) -> Path:
+    """Write the calibrated option ``name`` (default :func:`option_name`) into the user's config folder
+    (created if missing); never the packaged configs."""
     folder = Path(cfg.install_dir).expanduser().resolve() if cfg.get("install_dir") else (
         user_conf_dir() or Path(USER_CONF_DEFAULT).resolve())
-    return atomic_write_text(folder / "sensor" / f"{option_name(cfg)}.yaml", text)
+    return atomic_write_text(folder / "sensor" / f"{name or option_name(cfg)}.yaml", text)
