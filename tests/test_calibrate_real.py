@@ -2,6 +2,9 @@
 (``touchlab calibrate-real``), on generated data: small sim datasets stand in for the real one."""
 from __future__ import annotations
 
+import contextlib
+from pathlib import Path
+
 import h5py
 import numpy as np
 import pytest
@@ -25,8 +28,9 @@ def job_config(job: str, overrides: list[str]):
 
 
 def collected(path, *overrides: str):
-    """Collect a small dataset at ``path`` in-process; its path."""
-    return collect.run(job_config("collect", [*SMALL, f"path={path}", *overrides]))
+    """Collect a small dataset at ``path`` in-process, its run folder (the preview) beside it; its path."""
+    with contextlib.chdir(Path(path).parent):
+        return collect.run(job_config("collect", [*SMALL, f"path={path}", *overrides]))
 
 
 def labels_of(path) -> dict[str, np.ndarray]:
