@@ -184,18 +184,22 @@ def pin_field_quiver(reference_pins: np.ndarray, panels: list[tuple[str, list[tu
 def translation_examples(real: np.ndarray, translated: np.ndarray, sim: np.ndarray,
                          taps: Sequence[int] | None = None) -> plt.Figure:
     """Held-out pairs side by side, one row each: the real image | the translator's image of it | the sim image."""
-    rows = len(real)
-    fig, axes = plt.subplots(rows, 3, figsize=(6.0, 2.0 * rows), squeeze=False)
-    for i in range(rows):
-        for j, (image, title) in enumerate(((real[i], "real"), (translated[i], "translated"), (sim[i], "sim"))):
-            ax = axes[i, j]
+    return image_rows([(f"tap {int(taps[i])}" if taps is not None else "",
+                        [("real", real[i]), ("translated", translated[i]), ("sim", sim[i])]) for i in range(len(real))])
+
+
+def image_rows(rows: list[tuple[str, list[tuple[str, np.ndarray]]]]) -> plt.Figure:
+    """Tactile frames side by side, one row per ``(row title, [(panel title, image), ...])`` (e.g. a real tap,
+    the sim before and after calibration)."""
+    columns = max(len(panels) for _, panels in rows)
+    fig, axes = plt.subplots(len(rows), columns, figsize=(2.6 * columns, 2.8 * len(rows)), squeeze=False)
+    for ax in axes.flat:
+        ax.axis("off")
+    for axes_row, (row_title, panels) in zip(axes, rows):
+        for ax, (title, image) in zip(axes_row, panels):
             show_frame(ax, image)
-            ax.set_xticks([])
-            ax.set_yticks([])
-            if i == 0:
-                ax.set_title(title, fontsize=9)
-        if taps is not None:
-            axes[i, 0].set_ylabel(f"tap {int(taps[i])}", fontsize=8)
-    fig.suptitle("real | translated | sim (held-out pairs)", fontsize=10)
+            ax.set_title(title, fontsize=7)
+        axes_row[0].text(-0.08, 0.5, row_title, transform=axes_row[0].transAxes, rotation=90, ha="right",
+                         va="center", fontsize=7)
     fig.tight_layout()
     return fig
