@@ -3,14 +3,14 @@
 # shear (as `touchlab collect poses_from=` makes it) and passed through `preprocess`; the pin fields and the
 # blurred images of sim and real are compared and the keys in `fit` searched (bounded Powell) to match them.
 #   touchlab calibrate-real reference_path=outputs/datasets/real_surface_train.h5
-#       # fits, logs to MLflow, writes the option tactip_sim_real into ./touchlab_conf/sensor/ (or
+#       # fits, logs to MLflow, writes the option tactip_sim_rings331_real into ./touchlab_conf/sensor/ (or
 #       # $TOUCHLAB_CONF/sensor/) and the run dir, and prints the collect command that uses it
 defaults:
   - schema_calibrate-real     # the typed keys of the job and their ranges (src/touchlab/schema.py)
   - base
   - object: flat
   - robot: sim
-  - sensor: tactip_sim             # the fast sensor whose constants are fitted
+  - sensor: tactip_sim_rings331    # the fast sensor whose constants are fitted (the real skin's 331 pins on rings)
   - motion: tap
   - task: surface_3d               # which labels a tap's pose and shear come from (collect's poses_from)
   - override hydra/launcher: joblib
@@ -24,15 +24,13 @@ tracking:
 robot:
   frame_rate_hz: 10.0              # the fit's taps: 12 frames a tap instead of 30 (the labelled frame is about
                                    # the same: docs/design.md); every trial renders every tap
-sensor:                            # the real look of docs/results/sim_pretraining.md: ~20 pins across the disc
+sensor:                            # rendered at the real camera's crop size, then brought to the real look by preprocess
   image_size: [420, 420]
-  pin_rings: 12
-  dot_radius_mm: 0.33
 task:
   ranges:
     pose_z: [1.0, 5.0]
   shear: {shear_x: [-5, 5], shear_y: [-5, 5], shear_Rz: [-5, 5]}
-preprocess: {crop: [50, 50, 320, 320], threshold: [61, 5], circle_mask_radius: 158, size: [128, 128]}
+preprocess: {threshold: [61, 5], circle_mask_radius: 196, size: [128, 128]}   # conf/sensor/tactip_sim_rings331.yaml's
 reference_path: ???                # the labelled taps (a touchlab dataset: `touchlab import` makes one of real data)
 taps: 200                          # its first taps compared (at most 200); with several frames a tap, its middle one
 contour_angle_deg: 90.0            # as collect's

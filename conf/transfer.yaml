@@ -59,6 +59,7 @@ train:                           # train overrides of every model (the real-data
 sim_train: [max_epochs=15, patience=15]     # added for the models trained on simulated taps
 finetune_train: [max_epochs=15, patience=15, lr=5.0e-4]   # added when fine-tuning on the labelled taps
 translate: [epochs=30, threads=1]   # overrides of the translation lever's `touchlab translate`
+calibrate: [max_evaluations=120]    # overrides of the calibration lever's `touchlab calibrate-real`
 reference_model: null            # a model.pt trained on real_train; null: train it here with `train`
 overrides: []                    # extra overrides given to every step
 device: auto                     # evaluate predicts on: auto | cpu | cuda | cuda:N

@@ -21,12 +21,13 @@ from touchlab.dataset import open_dataset
 from touchlab.jobs import collect, transfer
 
 SMALL = ["object=flat", "tracking.enabled=false", "sensor.image_size=[32,32]", "task.ranges.pose_z=[1.0,4.0]",
-         "task.ranges.pose_Rx=[-15,15]", "task.ranges.pose_Ry=[-15,15]", "preview_taps=1"]
+         "task.ranges.pose_Rx=[-15,15]", "task.ranges.pose_Ry=[-15,15]", "preprocess={threshold:[7,-3],size:[32,32]}"]
 TRAIN = '["model.image_size=[32,32]","max_epochs=2","batch_size=8","lr=2e-3","threads=1","val_fraction=0.2"]'
 
 
 def _collect(path, taps: int, seed: int, *extra: str) -> None:
-    cfg = compose("collect", ["task=surface_3d", *SMALL, f"taps={taps}", f"path={path}", f"seed={seed}", *extra])
+    cfg = compose("collect", ["task=surface_3d", *SMALL, "preview_taps=1", f"taps={taps}", f"path={path}",
+                              f"seed={seed}", *extra])
     with open_dict(cfg):
         del cfg["hydra"]
     collect.run(cfg)
@@ -45,13 +46,19 @@ def test_the_benchmark_scores_every_row_against_the_real_trained_reference(outpu
                                f"tracking.uri=sqlite:///{store}",
                                f"sim={json.dumps(SMALL[:1] + SMALL[2:])}", 'sensors=[{name:coarse,overrides:["sensor.pin_rings=3"]}]',
                                f"train={TRAIN}", "sim_train=[]", 'finetune_train=["max_epochs=1"]',
-                               "levers=[randomisation,finetune]", "randomisation={dot_radius_mm:[0.4,0.9]}"])
+                               "levers=[calibration,randomisation,translation,finetune]",
+                               "randomisation={dot_radius_mm:[0.4,0.9],blur_px:[0.5,1.0]}",
+                               'calibrate=["max_evaluations=4","task.shear=null","fit=[dot_radius_mm]","compare.radius_px=14",'
+                               '"compare.grid_step_px=4","compare.blur_px=1","compare.rest_taps=3","shown_taps=1"]',
+                               'translate=["epochs=2","batch_size=4","translator.base_channels=4","translator.depth=2"]'])
     with open_dict(cfg):
         del cfg["hydra"]
     with initialize_config_dir(config_dir=str(CONF_DIR), version_base="1.3"):  # as inside `touchlab transfer`
         results = transfer.run(cfg)
-    labels = ["real, all taps (reference)", "real, 12 taps", "sim coarse", "sim coarse + randomisation",
-              "sim coarse + fine-tune on 12 real taps"]
+    labels = ["real, all taps (reference)", "real, 12 taps", "sim coarse", "sim coarse + calibration",
+              "sim coarse + randomisation", "sim coarse + translation", "sim coarse + fine-tune on 12 real taps",
+              "sim coarse + calibration + randomisation + translation",
+              "sim coarse + calibration + randomisation + translation + fine-tune on 12 real taps"]
     assert list(results) == labels
     workdir = outputs / "transfer"
     with open(workdir / "transfer.csv") as fh:
@@ -65,6 +72,7 @@ def test_the_benchmark_scores_every_row_against_the_real_trained_reference(outpu
             assert float(rows[label][f"gap_{key}"]) == pytest.approx(mae / results[labels[0]][f"mae_{key}"])
     with open_dataset(workdir / "datasets" / "real_labelled_12.h5") as labelled, \
             open_dataset(real / "train.h5") as train:
+        train_labels = {"pose_Rx": train.column("pose_Rx")}
         assert len(labelled) == 12
         np.testing.assert_array_equal(labelled.images[11], train.images[11])
     with open_dataset(workdir / "datasets" / "coarse.h5") as sim:
@@ -80,7 +88,15 @@ def test_the_benchmark_scores_every_row_against_the_real_trained_reference(outpu
     assert len(parents) == 1
     children = [r for r in runs if r.data.tags.get("mlflow.parentRunId") == parents[0].info.run_id]
     evaluated = {r.info.run_name: r.data.metrics for r in children if r.info.run_name.startswith("transfer-")}
-    assert len(evaluated) == 5
+    assert len(evaluated) == len(labels)
+    fitted = json.loads((workdir / "steps" / "calibrate-real-coarse" / "fitted.json").read_text())
+    with open_dataset(workdir / "datasets" / "coarse-calibrated.h5") as calibrated:  # collected with the fit
+        assert f"dot_radius_mm: {fitted['sensor']['dot_radius_mm']:.6g}" in calibrated.attrs["sensor"]
+    with open_dataset(workdir / "datasets" / "coarse-paired.h5") as paired:  # at the labelled taps' poses
+        np.testing.assert_allclose(paired.column("pose_Rx"), train_labels["pose_Rx"][:12], atol=1e-9)
+    assert evaluated["transfer-sim-coarse-translation"]["mae_z_mm"] != evaluated["transfer-sim-coarse"]["mae_z_mm"]
+    with open_dataset(workdir / "datasets" / "coarse-all.h5") as every:  # randomised in what was not fitted
+        assert "rand_blur_px" in every.labels and "rand_dot_radius_mm" not in every.labels
     assert evaluated["transfer-sim-coarse"]["mae_Rx_deg"] == pytest.approx(results["sim coarse"]["mae_Rx_deg"])
     assert parents[0].data.metrics["gap_sim_coarse_Rx_deg"] == pytest.approx(float(rows["sim coarse"]["gap_Rx_deg"]))
 

@@ -463,6 +463,7 @@ class Transfer(Base):
     sim_train: List[str] = field(default_factory=list)
     finetune_train: List[str] = field(default_factory=list)
     translate: List[str] = field(default_factory=list)
+    calibrate: List[str] = field(default_factory=list)
     reference_model: Optional[str] = None
     overrides: List[str] = field(default_factory=list)
     device: str = rule(_device)

@@ -39,6 +39,7 @@ from touchlab.sensor.preprocess import Preprocess
 from touchlab.tracking import log_figure, run_dir, tracked_run
 
 OPTION_SUFFIX = "_real"
+FITTED_FILE = "fitted.json"  # the fitted sensor keys and the preprocessing they were fitted with, for scripts
 LABELS_SHOWN = ("pose_z", "pose_Rx", "pose_Ry", "shear_x", "shear_y", "shear_Rz")  # the CSV's label columns
 
 
@@ -152,6 +153,8 @@ def run(cfg: DictConfig) -> dict[str, float]:
                                         _provenance(cfg, metrics, mlrun, chain), name, carried,
                                         "bounds and taps: the calibrate-real config")
         yaml_path = atomic_write_text(out / f"{name}.yaml", option_text)
+        atomic_write_text(out / FITTED_FILE, json.dumps({"sensor": {k: values[k] for k in sensor_keys},
+                                                         "preprocess": chain}, indent=1) + "\n")
         _write_taps_csv(out / "taps.csv", source, taps, before, after)
         from touchlab.plots import image_rows
 

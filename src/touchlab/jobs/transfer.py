@@ -22,13 +22,13 @@ from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from omegaconf import DictConfig
+from omegaconf import DictConfig, ListConfig
 
 from touchlab import step_cache
 from touchlab.dataset_union import first_taps
 from touchlab.errors import TouchlabError
 from touchlab.files import atomic_open, atomic_write_text, save_figure
-from touchlab.jobs import evaluate, translate
+from touchlab.jobs import calibrate_real, evaluate, translate
 from touchlab.jobs.steps import Steps, step_seed
 from touchlab.schema import check_config
 from touchlab.task import Task, task_of
@@ -93,6 +93,19 @@ class Benchmark:
                                 *map(str, self.cfg.translate), self.seed(label)],
                                translate.FILE, lambda cfg: [Path(str(cfg.real)), Path(str(cfg.sim))])
 
+    def calibrated(self, label: str, overrides: Sequence[str], labelled: Path) -> list[str]:
+        """Collect overrides of the sensor ``overrides`` calibrated against the labelled real taps' images
+        (``touchlab calibrate-real``): its fitted sensor keys and the threshold they were fitted with."""
+        fitted = self.steps.made(label, calibrate_real.run, "calibrate-real",
+                                 [*map(str, self.cfg.sim), *overrides, f"reference_path={labelled}",
+                                  f"taps={int(self.cfg.labelled_taps)}", "install=false",
+                                  *map(str, self.cfg.calibrate), self.seed(label)],
+                                 calibrate_real.FITTED_FILE, lambda cfg: [Path(str(cfg.reference_path))])
+        values = json.loads(fitted.read_text())
+        threshold = (values.get("preprocess") or {}).get("threshold")
+        return [*overrides, *(f"sensor.{key}={value:.6g}" for key, value in values["sensor"].items()),
+                *([f"preprocess.threshold={json.dumps(threshold)}"] if threshold else [])]
+
     def labelled(self) -> Path:
         """The first ``labelled_taps`` taps of ``real_train``: all the real labels the levers may use."""
         taps = int(self.cfg.labelled_taps)
@@ -108,6 +121,34 @@ class Benchmark:
         step_cache.finish(out, wanted)
         print(f"[touchlab transfer] the {taps} labelled real taps: {out}", flush=True)
         return out
+
+
+def _all_levers(bench: "Benchmark", base_name: str, overrides: list[str], calibrated: list[str] | None,
+                labelled: Path, levers: list[str]) -> None:
+    """The row with every lever on at once: the calibrated sensor (if calibrated), randomised in the keys the
+    calibration did not fit, its model behind a translator trained on its own pairs, then fine-tuned."""
+    cfg = bench.cfg
+    sensor = calibrated if calibrated is not None else overrides
+    name = f"{base_name}-all"
+    extra = []
+    if "randomisation" in levers:
+        fitted = {o.split("=", 1)[0].removeprefix("sensor.") for o in sensor if o.startswith("sensor.")}
+        kept = {k: v for k, v in _plain(cfg.randomisation).items() if k not in fitted
+                and not (k == "preprocess.threshold_offset" and calibrated is not None)}
+        if kept:
+            extra.append(f"sensor_randomization={_mapping(kept)}")
+    data = bench.collect(f"collect-{name}", [*sensor, *extra])
+    model = bench.train(f"train-{name}", data, cfg.sim_train)
+    translator = None
+    if "translation" in levers:
+        paired = bench.paired(f"collect-{name}-paired", sensor, labelled)
+        translator = bench.translator(f"translate-{name}", labelled, paired)
+    on = [lever for lever in levers if lever != "finetune"]
+    bench.score(Row(f"sim {base_name} + {' + '.join(on)}", str(data), model, translator=translator))
+    if "finetune" in levers:
+        tuned = bench.train(f"train-{name}-finetune", labelled, [*map(str, cfg.finetune_train), f"init_from={model}"])
+        bench.score(Row(f"sim {base_name} + {' + '.join(on)} + fine-tune on {cfg.labelled_taps} real taps",
+                        f"{data} + {labelled}", tuned))
 
 
 def _slug(label: str) -> str:
@@ -148,7 +189,7 @@ def run(cfg: DictConfig) -> dict[str, dict[str, float]]:
     task = task_of(cfg.task)
     levers = [str(lever) for lever in cfg.levers]
     sensors = sensor_variants(cfg)
-    total = 2 * (2 - bool(cfg.reference_model)) + 3 * len(sensors) + 3 * len(levers)
+    total = 2 * (2 - bool(cfg.reference_model)) + 3 * len(sensors) + 3 * len(levers) + 8
     steps = Steps(cfg, total=total, job="transfer")
     bench = Benchmark(cfg, steps)
     began = time.perf_counter()
@@ -164,6 +205,12 @@ def run(cfg: DictConfig) -> dict[str, dict[str, float]]:
             data = bench.collect(f"collect-{name}", overrides)
             base = bench.score(Row(f"sim {name}", str(data), bench.train(f"train-{name}", data, cfg.sim_train)))
         base_name = list(sensors)[-1]
+        calibrated = bench.calibrated(f"calibrate-real-{base_name}", sensors[base_name], labelled) \
+            if "calibration" in levers else None
+        if calibrated is not None:
+            data = bench.collect(f"collect-{base_name}-calibrated", calibrated)
+            bench.score(Row(f"sim {base_name} + calibration", str(data),
+                            bench.train(f"train-{base_name}-calibrated", data, cfg.sim_train)))
         if "randomisation" in levers:
             data = bench.collect(f"collect-{base_name}-randomised",
                                  [*sensors[base_name], f"sensor_randomization={_mapping(cfg.randomisation)}"])
@@ -178,6 +225,8 @@ def run(cfg: DictConfig) -> dict[str, dict[str, float]]:
                                 [*map(str, cfg.finetune_train), f"init_from={base.model}"])
             bench.score(Row(f"sim {base_name} + fine-tune on {cfg.labelled_taps} real taps",
                             f"{base.trained_on} + {labelled}", tuned))
+        if len([lever for lever in levers if lever != "finetune"]) > 1:
+            _all_levers(bench, base_name, sensors[base_name], calibrated, labelled, levers)
         table = _table(bench.rows, reference_row, task)
         _write(bench, table, task, reference_row, time.perf_counter() - began, parent is not None)
     print(f"\n{table}\n[touchlab transfer] everything is in {bench.workdir}"
@@ -185,14 +234,18 @@ def run(cfg: DictConfig) -> dict[str, dict[str, float]]:
     return {row.label: row.metrics for row in bench.rows}
 
 
-def _mapping(value: object) -> str:
-    """A mapping as one Hydra override value (``{key: [low, high], ...}``)."""
+def _plain(value: object) -> object:
     from omegaconf import OmegaConf
 
-    plain = OmegaConf.to_container(value, resolve=True) if isinstance(value, DictConfig) else value
+    return OmegaConf.to_container(value, resolve=True) if isinstance(value, (DictConfig, ListConfig)) else value
+
+
+def _mapping(value: object) -> str:
+    """A mapping as one Hydra override value (``{key: [low, high], crop: [...], ...}``)."""
+    plain = _plain(value)
     if not isinstance(plain, dict) or not plain:
-        raise TouchlabError(f"randomisation={plain!r} must map sensor keys to [low, high] for the randomisation lever")
-    return "{" + ",".join(f"{key}:{json.dumps(list(bounds))}" for key, bounds in plain.items()) + "}"
+        raise TouchlabError(f"{plain!r} must be a mapping, e.g. randomisation={{dot_radius_mm: [0.4, 0.5]}}")
+    return "{" + ",".join(f"{key}:{json.dumps(_plain(item))}" for key, item in plain.items()) + "}"
 
 
 def gaps(row: Row, reference: Row, task: Task) -> dict[str, float]:
