@@ -104,6 +104,8 @@ def test_a_source_lacking_a_column_the_task_draws_is_refused_naming_it(tmp_path,
         collected(tmp_path / "p.h5", f"poses_from={source}", SHEAR, "taps=5")
     with pytest.raises(TouchlabError, match=r"tilt_jitter_deg=1.0 sets a range to draw from, but poses_from="):
         collected(tmp_path / "p.h5", f"poses_from={source}", SHEAR, "tilt_jitter_deg=1")
+    with pytest.raises(TouchlabError, match=r"^poses_from=.*nothing\.h5 does not exist; pass a touchlab dataset"):
+        collected(tmp_path / "p.h5", f"poses_from={tmp_path / 'nothing.h5'}", SHEAR)
     assert not (tmp_path / "p.h5").exists()
 
 

@@ -160,6 +160,9 @@ def source_poses(cfg: DictConfig, path: str | Path, where: str = "poses_from") -
     A component the new dataset keeps no column of (pose_y the task keeps at 0, a shear the task has none of)
     must be 0 in every tap of the source, or its images would be at poses their labels do not say."""
     path = Path(str(path)).expanduser().resolve()
+    if not path.is_file():
+        raise TouchlabError(f"{where}={path} does not exist; pass a touchlab dataset file (one `touchlab collect` "
+                            "or `touchlab import` wrote)")
     ranges, shear = collection_ranges(cfg), shear_ranges(cfg)
     with open_dataset(path) as data:
         labels = data.labels
