@@ -30,7 +30,7 @@ task:
   ranges:
     pose_z: [1.0, 5.0]
   shear: {shear_x: [-5, 5], shear_y: [-5, 5], shear_Rz: [-5, 5]}
-preprocess: {threshold: [61, 5], circle_mask_radius: 196, size: [128, 128]}   # conf/sensor/tactip_sim_rings331.yaml's
+preprocess: {crop: null, threshold: [61, 5], circle_mask_radius: 196, size: [128, 128]}   # conf/sensor/tactip_sim_rings331.yaml's
 reference_path: ???                # the labelled taps (a touchlab dataset: `touchlab import` makes one of real data)
 taps: 200                          # its first taps compared (at most 200); with several frames a tap, its middle one
 contour_angle_deg: 90.0            # as collect's

@@ -186,7 +186,8 @@ def calibrate_real(tmp_path, monkeypatch, reference, *overrides: str) -> dict[st
     from touchlab.jobs import calibrate_real as job
 
     monkeypatch.chdir(tmp_path)
-    return job.run(job_config("calibrate-real", [f"reference_path={reference}", "taps=10", *LOOK, *COMPARE,
+    return job.run(job_config("calibrate-real", [f"reference_path={reference}", "taps=10", "sensor=tactip_sim",
+                                                 *LOOK, *COMPARE,
                                                  f"install_dir={tmp_path / 'mine'}", "shown_taps=2", *overrides]))
 
 
@@ -235,7 +236,7 @@ def test_calibrate_real_refuses_what_it_cannot_compare(tmp_path, monkeypatch, re
     with pytest.raises(TouchlabError, match=r"^taps=201: must be at most 200"):
         check_config("calibrate-real", job_config("calibrate-real", ["reference_path=x", "taps=201"]))
     with pytest.raises(TouchlabError, match=r"fit lists 'pin_radius_mm', which is neither a number key of "
-                                            r"sensor=tactip_sim nor threshold_offset"):
+                                            r"sensor=tactip_sim_rings331 nor threshold_offset"):
         check_config("calibrate-real", job_config("calibrate-real", ["reference_path=x", "fit=[pin_radius_mm]"]))
     with pytest.raises(TouchlabError, match=r"taps=11, but reference_path=.*real\.h5 holds 10 taps"):
         calibrate_real(tmp_path, monkeypatch, real, "taps=11")
