@@ -24,7 +24,7 @@ workdir: ${paths.outputs}/transfer/${name}
 real_train: ${paths.outputs}/datasets/real_surface_train.h5   # real labelled taps: the reference trains on all
 real_test: ${paths.outputs}/datasets/real_surface_val.h5      # real taps every model is scored on
 labelled_taps: 200               # the first N real_train taps the levers may use (calibration, translation, fine-tuning)
-sim_taps: 1500                   # taps of each simulated training set
+sim_taps: 1200                   # taps of each simulated training set
 seed: 0                          # every step's seed is derived from it
 sim:                             # collect overrides of every simulated collection (the real data's task and look)
   - object=flat
@@ -38,7 +38,7 @@ sensors:                         # the simulated sensors compared, each {name, o
   # the real skin's 331 pins on 10 concentric rings, camera fitted to the real images (conf/sensor/tactip_sim_rings331.yaml)
   - {name: rings331, overrides: [sensor=tactip_sim_rings331,
                                  "preprocess={threshold:[61,5],circle_mask_radius:196,size:[128,128]}"]}
-levers: [randomisation, finetune]   # rows on top of the base sensor: calibration | randomisation | translation | finetune
+levers: [calibration, randomisation, translation, finetune]   # rows on top of the base sensor: calibration | randomisation | translation | finetune
 randomisation:                   # collect's sensor_randomization for the randomisation lever ({key: [low, high]}, each tap its own)
   dot_radius_mm: [0.38, 0.52]
   image_scale: [0.95, 1.0]
@@ -56,10 +56,10 @@ randomisation:                   # collect's sensor_randomization for the random
 train:                           # train overrides of every model (the real-data recipe)
   - +experiment=real_surface_3d
   - threads=1
-sim_train: [max_epochs=15, patience=15]     # added for the models trained on simulated taps
-finetune_train: [max_epochs=15, patience=15, lr=5.0e-4]   # added when fine-tuning on the labelled taps
+sim_train: [max_epochs=12, patience=12]     # added for the models trained on simulated taps
+finetune_train: [max_epochs=12, patience=12, lr=5.0e-4]   # added when fine-tuning on the labelled taps
 translate: [epochs=30, threads=1]   # overrides of the translation lever's `touchlab translate`
-calibrate: [max_evaluations=120]    # overrides of the calibration lever's `touchlab calibrate-real`
+calibrate: [max_evaluations=40, "fit=[membrane_sigma_mm,pin_length_mm,shear_max_mm,dot_radius_mm]"]   # overrides of the calibration lever's `touchlab calibrate-real`
 reference_model: null            # a model.pt trained on real_train; null: train it here with `train`
 overrides: []                    # extra overrides given to every step
 device: auto                     # evaluate predicts on: auto | cpu | cuda | cuda:N
