@@ -138,15 +138,7 @@ def draw_target(cfg: DictConfig, tap_index: int) -> TapTarget:
     ranges = collection_ranges(cfg)
     value = {name: rng.uniform(*ranges[name]) for name in DRAW_ORDER}
     shear = {name: float(rng.uniform(lo, hi)) for name, (lo, hi) in shear_ranges(cfg).items()}
-    return TapTarget(
-        r=value["pose_x"] / 1e3,
-        theta=math.radians(value["pose_Rz"]),
-        roll=math.radians(value["pose_Rx"]),
-        pitch=math.radians(value["pose_Ry"]),
-        depth=value["pose_z"] / 1e3,
-        y=value["pose_y"] / 1e3,
-        shear=shear,
-    )
+    return target_from_values({**value, **shear}, list(shear))
 
 
 @dataclass(frozen=True)
@@ -205,8 +197,8 @@ def source_poses(cfg: DictConfig, path: str | Path, where: str = "poses_from") -
 
 
 def target_from_values(value: Mapping[str, float], shear_names: Sequence[str]) -> TapTarget:
-    """The TapTarget of one tap's component values (mm / deg), built as :func:`draw_target` builds it from
-    the values it draws: a paired tap is where a drawn tap with those values would be."""
+    """The TapTarget of one tap's component values (mm / deg): :func:`draw_target` builds its drawn values
+    with it and a paired tap its source's, so a paired tap is where a drawn tap with those values would be."""
     return TapTarget(
         r=value["pose_x"] / 1e3,
         theta=math.radians(value["pose_Rz"]),
