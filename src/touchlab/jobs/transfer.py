@@ -305,8 +305,11 @@ def _write(bench: Benchmark, table: str, task: Task, reference: Row, seconds: fl
         {"name": str(bench.cfg.name), "seconds_total": seconds, "seconds": bench.steps.timings,
          "rows": {row.label: {"trained_on": row.trained_on, "model": str(row.model), "metrics": row.metrics,
                               "gap": gaps(row, reference, task)} for row in bench.rows}}, indent=1) + "\n")
+    import matplotlib.pyplot as plt
+
     figure = _gap_figure(bench.rows, reference, task)
     save_figure(figure, workdir / "transfer_gap.png")
+    plt.close(figure)
     if tracked:
         import mlflow
 
