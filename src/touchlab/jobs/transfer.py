@@ -160,7 +160,7 @@ def _check_inputs(cfg: DictConfig) -> None:
     for key in ("real_train", "real_test"):
         if not Path(str(cfg[key])).is_file():
             raise TouchlabError(f"{key}={cfg[key]} does not exist; import the real data first (conf/transfer.yaml "
-                                "shows the two `touchlab import` commands) or point transfer.{key} at it")
+                                f"shows the two `touchlab import` commands) or pass {key}=PATH")
     unknown = [str(lever) for lever in cfg.levers if lever not in LEVERS]
     if unknown:
         raise TouchlabError(f"levers={list(cfg.levers)}: {', '.join(unknown)} is not a lever; use {', '.join(LEVERS)}")
