@@ -58,6 +58,7 @@ class Benchmark:
         self.rows: list[Row] = []
 
     def seed(self, step: str) -> str:
+        """The ``seed=`` override of step ``step``: its own stream, derived from the job's one seed."""
         return f"seed={step_seed(int(self.cfg.seed), step)}"
 
     def train(self, label: str, path: Path, extra: Sequence[str] = ()) -> Path:
@@ -157,6 +158,7 @@ def _slug(label: str) -> str:
 
 
 def _check_inputs(cfg: DictConfig) -> None:
+    """Refuse, before any step, a missing real dataset, an unknown lever or a bad ``sensors`` list."""
     for key in ("real_train", "real_test"):
         if not Path(str(cfg[key])).is_file():
             raise TouchlabError(f"{key}={cfg[key]} does not exist; import the real data first (conf/transfer.yaml "
@@ -184,6 +186,7 @@ def sensor_variants(cfg: DictConfig) -> dict[str, list[str]]:
 
 
 def run(cfg: DictConfig) -> dict[str, dict[str, float]]:
+    """The benchmark: every row's metrics on the real test taps, by row label."""
     check_config("transfer", cfg)
     _check_inputs(cfg)
     task = task_of(cfg.task)
@@ -235,6 +238,7 @@ def run(cfg: DictConfig) -> dict[str, dict[str, float]]:
 
 
 def _plain(value: object) -> object:
+    """An OmegaConf node as plain Python data (anything else as it is)."""
     from omegaconf import OmegaConf
 
     return OmegaConf.to_container(value, resolve=True) if isinstance(value, (DictConfig, ListConfig)) else value
@@ -258,6 +262,7 @@ def gaps(row: Row, reference: Row, task: Task) -> dict[str, float]:
 
 
 def _table(rows: list[Row], reference: Row, task: Task) -> str:
+    """The Markdown table of every row: MAE per target on the real test taps, and the gaps."""
     units = {"deg": "°"}
     heads = [f"MAE {t.symbol} ({units.get(t.unit, t.unit)})" for t in task.targets]
     heads += [f"gap {t.symbol}" for t in task.targets]
@@ -272,6 +277,7 @@ def _table(rows: list[Row], reference: Row, task: Task) -> str:
 
 
 def _gap_figure(rows: list[Row], reference: Row, task: Task):  # noqa: ANN202 - a matplotlib Figure
+    """Bars of every row's transfer gap per target, on a log scale with the reference's 1 drawn."""
     import matplotlib.pyplot as plt
     import numpy as np
 
@@ -291,6 +297,7 @@ def _gap_figure(rows: list[Row], reference: Row, task: Task):  # noqa: ANN202 - 
 
 
 def _write(bench: Benchmark, table: str, task: Task, reference: Row, seconds: float, tracked: bool) -> None:
+    """The table, CSV, JSON and chart into ``workdir``, and onto the parent run when tracked."""
     workdir = bench.workdir
     atomic_write_text(workdir / "transfer.md", table)
     with atomic_open(workdir / "transfer.csv", "w", newline="") as fh:
