@@ -14,7 +14,7 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 
-FLOW_DISC = 0.35  # radius of the central disc shift and spin are measured in, as a fraction of the image's width
+DISC = 0.35  # radius of the central disc shift and spin are measured in, as a fraction of the image's width
 SPIN_RANGE = np.radians(10.0)
 SPIN_ANGLES = np.linspace(-SPIN_RANGE, SPIN_RANGE, 81)  # 0.25° steps
 
@@ -65,7 +65,7 @@ def image_motion(image: np.ndarray, rest: np.ndarray) -> ImageMotion:
     total = change.sum()
     press = np.zeros(2) if total == 0 else np.array([(change * dx).sum(), (change * dy).sum()]) / total
     radius2 = dx**2 + dy**2
-    disc = radius2 < (FLOW_DISC * image.shape[1]) ** 2
+    disc = radius2 < (DISC * image.shape[1]) ** 2
     shift = _bright_centroid(image, disc, dx, dy) - _bright_centroid(rest, disc, dx, dy)
     smooth_image, smooth_rest = _smooth(image).astype(np.float64), _smooth(rest)
     scores = [float((smooth_image * _turn(smooth_rest, a))[disc].sum()) for a in SPIN_ANGLES]
