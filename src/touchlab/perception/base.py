@@ -9,7 +9,8 @@ from __future__ import annotations
 
 import math
 from abc import ABC, abstractmethod
-from dataclasses import dataclass
+from collections.abc import Mapping
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -28,6 +29,38 @@ class EdgeEstimate:
     r_spread: float = 0.0
     theta_spread: float = 0.0
     z: float = math.nan
+
+
+@dataclass(frozen=True)
+class PoseEstimate:
+    """A contact's pose relative to the surface or 3-D edge, component by component, for pose-based servoing.
+
+    ``values`` and ``spread`` are keyed by the task's label columns (``pose_z``, ``pose_Rx``, ``pose_Ry``,
+    ``pose_x``, ``pose_Rz``, ``shear_x`` …) in the labels' convention (docs/conventions.md) but in SI
+    units (m, rad); ``spread`` is each component's standard deviation (a Gaussian head's predicted σ,
+    an ensemble's spread), absent or 0 when not known.
+    """
+
+    values: Mapping[str, float]
+    spread: Mapping[str, float] = field(default_factory=dict)
+
+    def get(self, column: str, default: float = 0.0) -> float:
+        """The value of one component, ``default`` when the perception does not read it."""
+        return float(self.values.get(column, default))
+
+    def sigma(self, column: str) -> float:
+        """The standard deviation of one component (0: not known)."""
+        return float(self.spread.get(column, 0.0))
+
+
+class PosePerception(ABC):
+    """Reads the pose (and shear) of the contact from one contact's frames, for the 3-D servo."""
+
+    name: str = "pose_perception"
+
+    @abstractmethod
+    def __call__(self, frames: np.ndarray, pose: Pose) -> PoseEstimate:
+        """The contact pose relative to the sensor at ``pose`` from the contact's ``frames`` (``[n, H, W(, C)]``)."""
 
 
 class Perception(ABC):
