@@ -193,4 +193,8 @@ def test_a_sigtermed_sweep_ends_its_parent_killed_without_a_traceback(outputs):
     assert "Traceback" not in err, err[-3000:]
     parent = [run for run in runs(outputs, "follow") if "mlflow.parentRunId" not in run.data.tags]
     assert [run.info.status for run in parent] == ["KILLED"], err[-3000:]
-    assert "stopped by SIGTERM" in err
+    stop = [line for line in err.splitlines() if "stopped by SIGTERM" in line or "multirun parent" in line
+            and "KILLED" in line]
+    assert stop == [f"touchlab follow: the sweep stopped by SIGTERM; what its jobs wrote so far is kept in their "
+                    f"run folders; multirun parent MLflow run {parent[0].info.run_id} ended KILLED in "
+                    f"{stop[0].rsplit(' in ', 1)[-1]}"], err[-3000:]

@@ -66,6 +66,10 @@ def run_job(job: str, argv: list[str]) -> int:
         _app()
     except KeyboardInterrupt:  # Ctrl-C or SIGTERM: the run is KILLED; one line instead of a traceback
         interrupts.acknowledge()
+        if multirun:
+            from touchlab.sweep import end_stopped_sweeps
+
+            end_stopped_sweeps()
         line = sweep_stop_line(job) if multirun else stop_line(job, started.get("cfg"), started.get("folder"))
         print(line, file=sys.stderr)
         return 128 + interrupts.stop_signal()
@@ -104,9 +108,12 @@ def stop_line(job: str, cfg, folder: str | None) -> str:  # noqa: ANN001 - a Dic
 
 
 def sweep_stop_line(job: str) -> str:
-    """The one line a stopped sweep prints in its launching process (its parent MLflow run prints its own end)."""
+    """The one line a stopped sweep prints in its launching process: the signal, where its jobs' results are and
+    the parent MLflow run it ended KILLED."""
     name = signal.Signals(interrupts.stop_signal()).name
-    return f"touchlab {job}: the sweep stopped by {name}; what its jobs wrote so far is kept in their run folders"
+    line = f"touchlab {job}: the sweep stopped by {name}; what its jobs wrote so far is kept in their run folders"
+    killed = interrupts.killed_run()
+    return line + (f"; multirun parent MLflow run {killed[0]} ended KILLED in {killed[1]}" if killed else "")
 
 
 def resume_hint(job: str, cfg) -> str | None:  # noqa: ANN001 - a DictConfig

@@ -37,6 +37,13 @@ from touchlab.tracking import (PARENT_RUN_ENV, PARENT_TOKEN_ENV, check_store, en
                                local_parents, ui_hint)
 
 
+def end_stopped_sweeps() -> None:
+    """End the parent of every sweep this process started and has not ended (KILLED, after Ctrl-C or SIGTERM),
+    now rather than at exit, so a stopped sweep's one line can name its KILLED parent."""
+    for parent in list(_unended):
+        parent._end("FAILED")
+
+
 class MultirunParent(Callback):
     """Creates the parent run of a multirun and ends it with the children's combined status."""
 
@@ -62,6 +69,7 @@ class MultirunParent(Callback):
         os.environ.pop(PARENT_RUN_ENV, None)
         os.environ[PARENT_TOKEN_ENV] = token
         atexit.register(self._end, "FAILED")
+        _unended.append(self)
         if _is_fresh_sqlite(self.uri) or not _workers_inherit_environment(config):
             self._create(config, token)  # before any worker starts: see the module's docstring
             os.environ[PARENT_RUN_ENV] = self.run_id  # the workers inherit it
@@ -122,6 +130,8 @@ class MultirunParent(Callback):
 
     def _end(self, status: str | None) -> None:
         """End the parent: ``status`` if given, else FAILED when any child is not FINISHED."""
+        if self in _unended:
+            _unended.remove(self)
         try:
             self._wait_created()
         finally:
@@ -145,8 +155,14 @@ class MultirunParent(Callback):
             os.environ.pop(PARENT_RUN_ENV, None)
         else:
             os.environ[PARENT_RUN_ENV] = self._previous_env
+        if final == "KILLED":  # the stop's one line (touchlab.cli.sweep_stop_line) names it
+            interrupts.note_killed_run(run_id, self.uri)
+            return
         print(f"[touchlab] multirun parent {run_id} ({final}): {len(children)} child runs, "
               f"{len(failed)} not finished", file=sys.stderr)
+
+
+_unended: list[MultirunParent] = []  # parents started in this process and not yet ended
 
 
 def sweep_name(job: str, overrides: list[str]) -> str:
