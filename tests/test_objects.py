@@ -11,6 +11,8 @@ import mujoco
 import numpy as np
 import pytest
 import shapely
+from hydra.utils import get_class
+from omegaconf import OmegaConf
 from shapely.geometry import Polygon
 
 import touchlab  # noqa: F401 - sets MUJOCO_GL before MuJoCo renders
@@ -21,7 +23,13 @@ from touchlab.object.disk import Disk
 from touchlab.object.planar import PlanarObject
 from touchlab.plugins import build_kind
 
-NAMES = sorted(p.stem for p in (CONF_DIR / "object").glob("*.yaml"))
+
+def _is_planar(config: Path) -> bool:
+    """Whether an object config builds a lamina (the 3-D surface objects have tests of their own)."""
+    return issubclass(get_class(OmegaConf.load(config)["_target_"]), PlanarObject)
+
+
+NAMES = sorted(p.stem for p in (CONF_DIR / "object").glob("*.yaml") if _is_planar(p))
 _built: dict = {}
 
 
