@@ -22,6 +22,7 @@ FLOOR_TESTS=(
   "tests/test_envs.py::test_env_passes_gymnasium_env_checker_without_warnings"    # gymnasium
   "tests/test_follow.py::test_joblib_multirun_writes_two_child_runs_under_one_parent"  # hydra-joblib-launcher
   "tests/test_launchers.py::test_a_submitit_sweep_writes_its_jobs_as_children_of_one_parent"  # hydra-submitit-launcher
+  "tests/test_objects3d.py::test_mesh_file_sphere_heights_and_normals_and_given_route"  # trimesh
 )
 
 mkdir -p "$VENV"

@@ -22,6 +22,8 @@ from touchlab.object.surface import Route3D, SurfaceObject
 ROUTE_SPACING = 5e-4
 #: Metres of table rastered around an object's footprint.
 FOOTPRINT_MARGIN = 0.01
+#: Metres by which a point computed to lie on a footprint's edge may miss it and still be on the top.
+ON_EDGE = 1e-9
 #: Metres the visual height field is lowered (its top raised as much): the table's cells hide under the floor.
 SUNK = 5e-4
 
