@@ -11,7 +11,7 @@ import pytest
 import touchlab  # noqa: F401 - sets MUJOCO_GL before MuJoCo renders
 from touchlab.config import compose
 from touchlab.errors import TouchlabError
-from touchlab.object.surface import SurfaceObject
+from touchlab.object.surface import Route3D, SurfaceObject
 from touchlab.plugins import build_kind
 from touchlab.pose import Pose
 from touchlab.world import World
@@ -238,3 +238,44 @@ def test_bad_keys_are_named(name, key, value, fix):
     with pytest.raises(TouchlabError, match=key) as err:
         build(name, **{key: value})
     assert str(value) in str(err.value) and fix in str(err.value)
+
+
+class _Tilted(SurfaceObject):
+    """A top covering its whole raster (no table in it): z = 20 mm + 0.2·x over ±30 mm."""
+
+    name = "tilted"
+
+    @property
+    def extent(self):
+        return (-0.03, 0.03, -0.03, 0.03)
+
+    def surface_height(self, x, y):
+        return 0.02 + 0.2 * np.asarray(x, dtype=float) + 0 * np.asarray(y, dtype=float)
+
+    def surface_normal(self, x, y):
+        shape = np.broadcast(np.asarray(x), np.asarray(y)).shape
+        return np.broadcast_to(np.array([-0.2, 0.0, 1.0]) / math.hypot(0.2, 1.0), (*shape, 3)).copy()
+
+    def build_route(self):
+        return Route3D.from_points(np.array([[-0.01, 0, 0.018], [0.01, 0, 0.022]]), self.surface_normal([0, 0], [0, 0]))
+
+    def add_to_spec(self, spec):
+        pass
+
+
+@pytest.mark.parametrize("name", ["dome", "tilted"])
+def test_collision_height_field_is_at_the_tops_height(name):
+    """MuJoCo rescales height-field data to [0, 1]: the collision field must still put the top at its height,
+    also for a top whose raster holds no table (its lowest cell well above z = 0)."""
+    obj = _Tilted() if name == "tilted" else build(name)
+    spec = mujoco.MjSpec()
+    spec.worldbody.add_geom(name="floor", type=mujoco.mjtGeom.mjGEOM_PLANE, size=[1, 1, 0.01])
+    obj.add_collision_to_spec(spec, 3)
+    model = spec.compile()
+    data = mujoco.MjData(model)
+    mujoco.mj_forward(model, data)
+    group = np.array([0, 0, 0, 1, 0, 0], dtype=np.uint8)
+    for x, y in [(-0.02, 0.01), (0.0, 0.0), (0.015, -0.02)]:
+        geom = np.zeros(1, dtype=np.int32)
+        distance = mujoco.mj_ray(model, data, np.array([x, y, 0.5]), np.array([0.0, 0.0, -1.0]), group, 1, -1, geom)
+        assert 0.5 - distance == pytest.approx(float(obj.surface_height(x, y)), abs=2e-5)

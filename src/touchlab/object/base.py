@@ -48,16 +48,18 @@ class TactileObject(ABC):
 
     def add_collision_to_spec(self, spec: mujoco.MjSpec, group: int) -> list[mujoco.MjsGeom]:
         """Add geoms a body in ``spec`` can press against (``group``, not drawn with the visual geoms) and
-        return them; the base adds a height field of the object's raster, which works for any top surface."""
+        return them; the base adds a height field of the object's raster, which works for any top surface.
+        MuJoCo rescales a height field's data to [0, 1], so its lowest cell sits at the geom's origin."""
         raster = self.height_map(COLLISION_RESOLUTION)
         heights = np.asarray(raster.heights, dtype=np.float32)
-        peak = max(float(heights.max()), 1e-6)
+        low = float(heights.min())
+        span = max(float(heights.max()) - low, 1e-6)
         x0, x1, y0, y1 = raster.extent
         field = spec.add_hfield(name=f"{self.name}_collision", nrow=heights.shape[0], ncol=heights.shape[1],
-                                size=[(x1 - x0) / 2, (y1 - y0) / 2, peak, 1e-3],
-                                userdata=(heights / peak).ravel().tolist())
+                                size=[(x1 - x0) / 2, (y1 - y0) / 2, span, 1e-3],
+                                userdata=((heights - low) / span).ravel().tolist())
         geom = spec.worldbody.add_geom(name=f"{self.name}_collision", type=mujoco.mjtGeom.mjGEOM_HFIELD,
-                                       hfieldname=field.name, pos=[(x0 + x1) / 2, (y0 + y1) / 2, 0], group=group)
+                                       hfieldname=field.name, pos=[(x0 + x1) / 2, (y0 + y1) / 2, low], group=group)
         return [geom]
 
     @abstractmethod

@@ -125,13 +125,19 @@ def resample_polyline(xy: np.ndarray, spacing: float, closed: bool = False) -> n
 def add_height_field(spec: mujoco.MjSpec, name: str, raster: HeightMap, group: int,
                      rgba: tuple[float, float, float, float]) -> mujoco.MjsGeom:
     """A visual (non-colliding) height-field geom of ``raster`` on the world body of ``spec``; its cells at
-    the table's height sit ``SUNK`` below the floor, so that the floor, not they, is drawn there."""
-    heights = np.asarray(raster.heights, dtype=np.float64) + SUNK
-    peak = float(heights.max())
+    the table's height sit ``SUNK`` below the floor, so that the floor, not they, is drawn there.
+
+    MuJoCo rescales a height field's data to [0, 1], so the lowest cell is put at the geom's origin and the
+    span between the lowest and highest is the elevation scale: every cell keeps its height in metres.
+    """
+    heights = np.asarray(raster.heights, dtype=np.float64)
+    heights = np.where(heights > 0, heights, -SUNK)
+    low, high = float(heights.min()), float(heights.max())
+    span = max(high - low, 1e-6)
     x0, x1, y0, y1 = raster.extent
     field = spec.add_hfield(name=name, nrow=heights.shape[0], ncol=heights.shape[1],
-                            size=[(x1 - x0) / 2, (y1 - y0) / 2, peak, 1e-3],
-                            userdata=(heights / peak).ravel().tolist())
+                            size=[(x1 - x0) / 2, (y1 - y0) / 2, span, 1e-3],
+                            userdata=((heights - low) / span).ravel().tolist())
     return spec.worldbody.add_geom(name=name, type=mujoco.mjtGeom.mjGEOM_HFIELD, hfieldname=field.name,
-                                   pos=[(x0 + x1) / 2, (y0 + y1) / 2, -SUNK], group=group, contype=0,
+                                   pos=[(x0 + x1) / 2, (y0 + y1) / 2, low], group=group, contype=0,
                                    conaffinity=0, rgba=list(rgba))

@@ -7,18 +7,35 @@ sensor +y), from the object's height raster or from the world's orthographic dep
 returns the penetration of the pad's surface (a spherical cap, tilted by the pose's roll and
 pitch) at each sample, reduced by the object's compliance. Sensors turn that indentation into
 pins (``tactip_sim``) or shaded gel images (the GelSight plugin).
+
+A tilted pad is pressed into the object in one of two ways (``tilt_model``). ``"plane"`` (the
+paper's laminae, whose tilts are small): the tilt adds a plane to the pad's surface over the
+vertical heights under it (small-angle). ``"axis"`` (any 6-DoF pose against a curved 3-D top): the
+penetration is measured along the sensor's own axis, by casting a ray from each sample up the axis
+against the top's heights, so a pad held normal to a dome's side at a depth sees what a level pad
+sees on a flat at that depth. ``"auto"`` picks ``"axis"`` for a 3-D surface object
+(:class:`~touchlab.object.surface.SurfaceObject`) and ``"plane"`` for the others; a level pad
+(roll = pitch = 0) gives the same indentation either way.
 """
 from __future__ import annotations
 
 import numpy as np
 
 from touchlab.errors import TouchlabError
+from touchlab.heightmap import HeightMap
+from touchlab.object.surface import SurfaceObject
 from touchlab.pose import Pose
 from touchlab.world import World
 
 RASTER_RESOLUTION = 0.2e-3  # cell size (m) of the object's height raster sampled on the raster path
 HEIGHT_SOURCES = ("raster", "depth_camera")
 MAX_COMPLIANCE = 0.9  # an object's compliance is capped here: it always indents the pad somewhat
+TILT_MODELS = ("auto", "plane", "axis")
+AXIS_TOLERANCE = 1e-7  # metres: the ray cast along the axis stops when every sample is this close to the top
+#: Half-width of the level depth render a tilted pad's rays are cast against, in pad radii: the rays from a
+#: pad tilted 40° and pressed 6 mm leave its footprint by up to 0.85 of its radius.
+AXIS_RENDER_SCALE = 2.0
+AXIS_ITERATIONS = 16  # at most this many bracketed secant steps (a flat top takes one, a dome three or four)
 
 
 class PadContact:
@@ -31,10 +48,14 @@ class PadContact:
     """
 
     def __init__(self, world: World, pad_radius: float, sample_spacing: float, height_source: str = "raster",
-                 surface_radius: float | None = None) -> None:
+                 surface_radius: float | None = None, tilt_model: str = "auto") -> None:
         if height_source not in HEIGHT_SOURCES:
             raise TouchlabError(f"sensor key height_source={height_source!r} is not valid; "
                                 f"choose one of: {', '.join(HEIGHT_SOURCES)}")
+        if tilt_model not in TILT_MODELS:
+            raise TouchlabError(f"tilt_model={tilt_model!r} is not valid; choose one of: {', '.join(TILT_MODELS)}")
+        #: Whether a tilted pad's penetration is measured along the sensor's axis (else: the small-angle plane).
+        self.along_axis = tilt_model == "axis" or (tilt_model == "auto" and isinstance(world.obj, SurfaceObject))
         curvature = pad_radius if surface_radius is None else float(surface_radius)
         if curvature < pad_radius:
             raise TouchlabError(f"the pad's surface radius ({curvature * 1e3:g} mm) must be at least its footprint "
@@ -61,6 +82,8 @@ class PadContact:
         self.top = float(raster.heights.max())
         self._heights_key: tuple[float, float, float] | None = None
         self._heights = np.zeros(0, dtype=np.float32)
+        self._local_key: tuple[float, float, float, float] | None = None
+        self._local: HeightMap | None = None
 
     def __len__(self) -> int:
         """Samples under the pad."""
@@ -87,11 +110,14 @@ class PadContact:
     def indentation(self, pose: Pose, roll: float | None = None, pitch: float | None = None) -> np.ndarray:
         """Penetration h (m, float32) of the object into the pad at each sample, compliance included.
 
-        ``roll``/``pitch`` (rad; default the pose's) tilt the pad: they add a plane to its surface,
-        so the pad pressed onto a flat surface goes deeper on its lower side (small-angle model).
+        ``roll``/``pitch`` (rad; default the pose's) tilt the pad: with ``along_axis`` the penetration is
+        measured along the tilted sensor's axis (:meth:`axis_indentation`); otherwise they add a plane to
+        its surface, so the pad pressed onto a flat surface goes deeper on its lower side (small-angle model).
         """
         roll = pose.roll if roll is None else roll
         pitch = pose.pitch if pitch is None else pitch
+        if self.along_axis and (roll or pitch):
+            return self.axis_indentation(pose.moved(roll=float(roll), pitch=float(pitch)))
         if pose.z - (abs(roll) + abs(pitch)) * self.sample_reach > self.top:
             return np.zeros(len(self.pad_surface), dtype=np.float32)  # above the highest point: no contact
         pad = self.pad_surface + np.float32(pose.z)
@@ -103,8 +129,92 @@ class PadContact:
             h *= np.float32(self.indent_scale)
         return h
 
+    def axis_indentation(self, pose: Pose) -> np.ndarray:
+        """Penetration (m, float32) along the sensor's axis at each sample, the pad at the 6-DoF ``pose``.
+
+        Each sample's ray runs from its point on the pad's surface up the sensor's z axis; the object's
+        top crosses it at the distance s where the ray's height meets the top's height under it, found
+        by a secant step from the vertical gap, then bracketed secant (Illinois) steps between the pad
+        (inside the object) and where the ray rises above the object's highest point. The penetration
+        is that distance, compliance included: exactly the level pad's where the pose is level.
+        """
+        rotation = quaternion_matrix(pose.quaternion())
+        axis = rotation[:, 2]
+        h = np.zeros(len(self.pad_surface), dtype=np.float32)
+        if pose.z - float(np.hypot(axis[0], axis[1])) * self.sample_reach > self.top:
+            return h  # the pad's lowest point is above the object's highest: no contact
+        heights = self._world_heights(pose)
+        pad = self.pad_surface.astype(float)
+        start = (np.array([pose.x, pose.y, pose.z])[:, None]
+                 + rotation @ np.vstack([self.sample_x, self.sample_y, pad])).T  # each sample's pad point
+
+        def gap(index: np.ndarray, s: np.ndarray) -> np.ndarray:
+            """Height of the ray above the top, s up the axis from the pad's point (negative: inside)."""
+            p = start[index] + s[:, None] * axis
+            return p[:, 2] - heights(p[:, 0], p[:, 1])
+
+        inside = np.flatnonzero(gap(np.arange(len(pad)), np.zeros(len(pad))) < 0)
+        if len(inside) == 0:
+            return h
+        low, g_low = np.zeros(len(inside)), gap(inside, np.zeros(len(inside)))
+        high = np.maximum((self.top - start[inside, 2]) / axis[2], 0.0) + AXIS_TOLERANCE
+        g_high = gap(inside, high)
+        guess = np.clip(-g_low / axis[2], low, high)  # the answer for a level top
+        s, side = guess, np.zeros(len(inside))
+        for _ in range(AXIS_ITERATIONS):
+            g = gap(inside, s)
+            if np.abs(g).max() < AXIS_TOLERANCE:
+                break
+            above = g > 0
+            # Illinois: when the same end moves twice running, halve the other end's gap (the bracket shrinks fast).
+            g_low = np.where(above & (side > 0), g_low / 2, g_low)
+            g_high = np.where(~above & (side < 0), g_high / 2, g_high)
+            high, g_high = np.where(above, s, high), np.where(above, g, g_high)
+            low, g_low = np.where(above, low, s), np.where(above, g_low, g)
+            side = np.where(above, 1.0, -1.0)
+            spread = g_high - g_low
+            s = high - g_high * (high - low) / np.where(spread > 0, spread, 1.0)
+        h[inside] = s
+        if self.indent_scale != 1.0:
+            h *= np.float32(self.indent_scale)
+        return h
+
+    def _world_heights(self, pose: Pose):  # noqa: ANN202 - a (x, y) -> height function
+        """The object's top height at world (x, y) points near the pad: the raster, or a level render of the
+        depth camera around the pose, ``AXIS_RENDER_SCALE`` pad radii wide (the rays of a tilted pad leave
+        its footprint)."""
+        if self._height_map is not None:
+            return lambda x, y: self._height_map.sample(x, y).astype(float)
+        radius = AXIS_RENDER_SCALE * self.pad_radius
+        key = (pose.x, pose.y, pose.yaw, radius)
+        if key != self._local_key:
+            if self.world.sensor_pose != pose:
+                self.world.set_sensor_pose(pose)
+            pixels = int(np.ceil(2 * radius / self.cell))
+            image = self.world.render_depth(pixels, level=True, radius=radius)
+            cell = 2 * radius / pixels
+            self._local = HeightMap(image[::-1].astype(np.float64), (cell / 2 - radius, cell / 2 - radius), cell)
+            self._local_key = key
+        c, s, local = np.cos(pose.yaw), np.sin(pose.yaw), self._local
+
+        def heights(x: np.ndarray, y: np.ndarray) -> np.ndarray:
+            dx, dy = x - pose.x, y - pose.y
+            return local.sample(c * dx + s * dy, -s * dx + c * dy).astype(float)
+
+        return heights
+
     def depth_grid(self, h: np.ndarray) -> np.ndarray:
         """The samples ``h`` laid out on the ``grid_size`` square (row 0 = sensor +y), 0 outside the pad."""
         grid = np.zeros(self.inside.shape, dtype=np.float32)
         grid[self.inside] = h
         return grid
+
+
+def quaternion_matrix(quaternion: np.ndarray) -> np.ndarray:
+    """The 3 × 3 rotation matrix of a unit (w, x, y, z) quaternion (columns: the rotated frame's axes)."""
+    w, x, y, z = quaternion
+    return np.array([
+        [1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
+        [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
+        [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)],
+    ])

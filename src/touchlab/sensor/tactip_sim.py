@@ -37,9 +37,11 @@ from touchlab.world import World
 MM = 1e-3
 CONTACT_UPLIFT = 0.2 * MM  # membrane uplift at which a pin counts as fully in contact (for shear)
 KERNEL_CUTOFF = 3.5  # membrane kernel support in σ (weights beyond are < 0.3 % of the peak)
-# Largest sensor tilt (roll and pitch combined) the pad model represents: the tilt enters as a plane
-# added to the pad's surface (small-angle), which places the lowest point of a pad tilted 40° about
-# 12 % short of the rigid sphere's (at 25°, 3 %); further over, the contact leaves the pin field.
+# Largest sensor tilt (roll and pitch combined) the pad model represents. On a lamina the tilt enters
+# as a plane added to the pad's surface (small-angle), which places the lowest point of a pad tilted
+# 40° about 12 % short of the rigid sphere's (at 25°, 3 %); on a 3-D surface object the penetration is
+# measured along the sensor's axis (PadContact.axis_indentation), exact at any tilt. Further over, the
+# contact leaves the pin field.
 MAX_TILT_DEG = 40.0
 OUTPUTS = ("pins", "depth")
 JITTER_STREAM = 7  # the pin jitter's generator is seeded by (seed, JITTER_STREAM)
@@ -280,7 +282,8 @@ class TactipSim(SensorBackend):
 
     def indentation(self, pose: Pose) -> np.ndarray:
         """Penetration h of the object into the pad at each sample (m), tilt (the pose's and the
-        jitter's) and compliance included (``PadContact.indentation``)."""
+        jitter's) and compliance included (``PadContact.indentation``: along the sensor's axis on a 3-D
+        surface object, any 6-DoF pose)."""
         roll = pose.roll + self.tilt[0]
         pitch = pose.pitch + self.tilt[1]
         self.check_tilt(roll, pitch)
