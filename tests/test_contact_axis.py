@@ -150,3 +150,29 @@ def test_gelsight_sees_the_domes_side_as_its_apex():
         side = sensor.read().astype(int)
     assert np.abs(apex - sensor.reference_image().astype(int)).mean() > 1.0  # the press shows
     assert np.abs(side - apex).mean() < IMAGE_MEAN_TOLERANCE and np.abs(side - apex).max() <= IMAGE_MAX_TOLERANCE
+
+
+@pytest.mark.parametrize("tilt_deg, offset_mm", [(15.0, -5.0), (30.0, 0.0)])
+def test_at_a_rims_edge_the_axis_sees_where_each_ray_last_leaves_the_object(tilt_deg, offset_mm):
+    """Against a brute-force march up every ray (10 µm steps): the penetration is where the ray last leaves
+    the rim, also for rays that enter its wall from the side above the pad's surface."""
+    from touchlab.object.ring import Ring
+
+    ring = Ring()
+    with World(ring) as world:
+        contact = PadContact(world, 0.02, 0.75 * MM)
+        route = ring.route
+        point, normal, out = route.points[100], route.normals[100], route.edge_normals[100]
+        t = math.radians(tilt_deg)
+        axis = math.cos(t) * normal + math.sin(t) * out  # tilted off the rim, towards its outside
+        pose = normal_pose(point + offset_mm * MM * out, axis, 2 * MM)
+        h = contact.indentation(pose)
+        rotation = quaternion_matrix(pose.quaternion())
+        start = np.array([pose.x, pose.y, pose.z]) + (rotation @ np.vstack([contact.sample_x, contact.sample_y,
+                                                                             contact.pad_surface])).T
+        steps = np.arange(0.0, 0.02, 1e-5)
+        rays = start[:, None, :] + steps[None, :, None] * rotation[:, 2]
+        inside = rays[..., 2] < ring.height_map(0.2 * MM).sample(rays[..., 0], rays[..., 1])
+        last = np.where(inside.any(axis=1), steps[len(steps) - 1 - np.argmax(inside[:, ::-1], axis=1)], 0.0)
+    assert (last > 0).sum() > 50 and h.max() > 1.5 * MM
+    assert np.abs(h - last).max() < 2e-5

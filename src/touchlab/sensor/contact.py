@@ -35,6 +35,7 @@ AXIS_TOLERANCE = 1e-7  # metres: the ray cast along the axis stops when every sa
 #: Half-width of the level depth render a tilted pad's rays are cast against, in pad radii: the rays from a
 #: pad tilted 40° and pressed 6 mm leave its footprint by up to 0.85 of its radius.
 AXIS_RENDER_SCALE = 2.0
+AXIS_MARCH_CELLS = 2  # the ray is marched in steps of this many cells of the height source before refining
 AXIS_ITERATIONS = 16  # at most this many bracketed secant steps (a flat top takes one, a dome three or four)
 
 
@@ -132,18 +133,19 @@ class PadContact:
     def axis_indentation(self, pose: Pose) -> np.ndarray:
         """Penetration (m, float32) along the sensor's axis at each sample, the pad at the 6-DoF ``pose``.
 
-        Each sample's ray runs from its point on the pad's surface up the sensor's z axis; the object's
-        top crosses it at the distance s where the ray's height meets the top's height under it, found
-        by a secant step from the vertical gap, then bracketed secant (Illinois) steps between the pad
-        (inside the object) and where the ray rises above the object's highest point. The penetration
-        is that distance, compliance included: exactly the level pad's where the pose is level.
+        Each sample's ray runs from its point on the pad's surface up the sensor's z axis; the penetration
+        is the distance s at which it last leaves the object (where its height meets the top's height
+        under it, as a depth camera looking down the axis sees the top), compliance included: exactly the
+        level pad's where the pose is level. The ray is marched in steps of two cells of the height source
+        up to the object's highest point, then the step holding the last exit is refined by bracketed
+        secant (Illinois) steps: one for a flat top, three or four for a dome.
         """
         rotation = quaternion_matrix(pose.quaternion())
         axis = rotation[:, 2]
         h = np.zeros(len(self.pad_surface), dtype=np.float32)
         if pose.z - float(np.hypot(axis[0], axis[1])) * self.sample_reach > self.top:
             return h  # the pad's lowest point is above the object's highest: no contact
-        heights = self._world_heights(pose)
+        heights, cell = self._world_heights(pose)
         pad = self.pad_surface.astype(float)
         start = (np.array([pose.x, pose.y, pose.z])[:, None]
                  + rotation @ np.vstack([self.sample_x, self.sample_y, pad])).T  # each sample's pad point
@@ -153,14 +155,26 @@ class PadContact:
             p = start[index] + s[:, None] * axis
             return p[:, 2] - heights(p[:, 0], p[:, 1])
 
-        inside = np.flatnonzero(gap(np.arange(len(pad)), np.zeros(len(pad))) < 0)
+        below = np.flatnonzero(start[:, 2] < self.top)  # rays starting above the object's top meet nothing
+        if len(below) == 0:
+            return h
+        # March up each ray in steps of AXIS_MARCH_CELLS cells to where it last leaves the object (a wall it
+        # passes through lower down is hidden, as from a depth camera looking down the axis), then refine.
+        step = AXIS_MARCH_CELLS * cell
+        reach = float(np.max((self.top - start[below, 2]) / axis[2])) + step
+        marks = np.arange(int(np.ceil(reach / step)) + 2) * step
+        gaps = gap(np.repeat(below, len(marks)), np.tile(marks, len(below))).reshape(len(below), len(marks))
+        met = (gaps < 0).any(axis=1)
+        inside, gaps = below[met], gaps[met]
         if len(inside) == 0:
             return h
-        low, g_low = np.zeros(len(inside)), gap(inside, np.zeros(len(inside)))
-        high = np.maximum((self.top - start[inside, 2]) / axis[2], 0.0) + AXIS_TOLERANCE
-        g_high = gap(inside, high)
-        guess = np.clip(-g_low / axis[2], low, high)  # the answer for a level top
-        s, side = guess, np.zeros(len(inside))
+        count = len(inside)
+        last = len(marks) - 1 - np.argmax(gaps[:, ::-1] < 0, axis=1)
+        rows = np.arange(count)
+        low, g_low = marks[last], gaps[rows, last]
+        high, g_high = marks[last + 1], gaps[rows, last + 1]
+        spread = g_high - g_low
+        s, side = high - g_high * (high - low) / np.where(spread > 0, spread, 1.0), np.zeros(count)
         for _ in range(AXIS_ITERATIONS):
             g = gap(inside, s)
             if np.abs(g).max() < AXIS_TOLERANCE:
@@ -179,12 +193,12 @@ class PadContact:
             h *= np.float32(self.indent_scale)
         return h
 
-    def _world_heights(self, pose: Pose):  # noqa: ANN202 - a (x, y) -> height function
-        """The object's top height at world (x, y) points near the pad: the raster, or a level render of the
-        depth camera around the pose, ``AXIS_RENDER_SCALE`` pad radii wide (the rays of a tilted pad leave
-        its footprint)."""
+    def _world_heights(self, pose: Pose):  # noqa: ANN202 - an (x, y) -> height function and its cell (m)
+        """The object's top height at world (x, y) points near the pad and the cell size it is sampled at:
+        the raster, or a level render of the depth camera around the pose, ``AXIS_RENDER_SCALE`` pad radii
+        wide (the rays of a tilted pad leave its footprint)."""
         if self._height_map is not None:
-            return lambda x, y: self._height_map.sample(x, y).astype(float)
+            return (lambda x, y: self._height_map.sample(x, y).astype(float)), self._height_map.resolution
         radius = AXIS_RENDER_SCALE * self.pad_radius
         key = (pose.x, pose.y, pose.yaw, radius)
         if key != self._local_key:
@@ -201,7 +215,7 @@ class PadContact:
             dx, dy = x - pose.x, y - pose.y
             return local.sample(c * dx + s * dy, -s * dx + c * dy).astype(float)
 
-        return heights
+        return heights, local.resolution
 
     def depth_grid(self, h: np.ndarray) -> np.ndarray:
         """The samples ``h`` laid out on the ``grid_size`` square (row 0 = sensor +y), 0 outside the pad."""
