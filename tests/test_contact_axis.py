@@ -176,3 +176,15 @@ def test_at_a_rims_edge_the_axis_sees_where_each_ray_last_leaves_the_object(tilt
         last = np.where(inside.any(axis=1), steps[len(steps) - 1 - np.argmax(inside[:, ::-1], axis=1)], 0.0)
     assert (last > 0).sum() > 50 and h.max() > 1.5 * MM
     assert np.abs(h - last).max() < 2e-5
+
+
+def test_a_tilt_jitter_on_the_depth_camera_path_leaves_the_world_pose_alone():
+    dome = Dome()
+    with World(dome) as world:
+        sensor = TactipSim(world, noise_std=0.0, height_source="depth_camera", tilt_jitter_deg=2.0)
+        sensor.reset(3)
+        assert sensor.tilt != (0.0, 0.0)
+        pose = Pose(0.01, 0.0, dome.height - 2 * MM, roll=0.1, yaw=0.2)
+        world.set_sensor_pose(pose)
+        h = sensor.indentation(pose)
+        assert world.sensor_pose == pose and h.max() > 1 * MM

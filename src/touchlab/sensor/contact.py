@@ -202,7 +202,8 @@ class PadContact:
         radius = AXIS_RENDER_SCALE * self.pad_radius
         key = (pose.x, pose.y, pose.yaw, radius)
         if key != self._local_key:
-            if self.world.sensor_pose != pose:
+            now = self.world.sensor_pose  # a level render needs only x, y and yaw: a tilt jitter moves nothing
+            if (now.x, now.y, now.z, now.yaw) != (pose.x, pose.y, pose.z, pose.yaw):
                 self.world.set_sensor_pose(pose)
             pixels = int(np.ceil(2 * radius / self.cell))
             image = self.world.render_depth(pixels, level=True, radius=radius)
