@@ -35,8 +35,11 @@ AXIS_TOLERANCE = 1e-7  # metres: the ray cast along the axis stops when every sa
 #: Half-width of the level depth render a tilted pad's rays are cast against, in pad radii: the rays from a
 #: pad tilted 40° and pressed 6 mm leave its footprint by up to 0.85 of its radius.
 AXIS_RENDER_SCALE = 2.0
-AXIS_MARCH_CELLS = 2  # the ray is marched in steps of this many cells of the height source before refining
-AXIS_ITERATIONS = 16  # at most this many bracketed secant steps (a flat top takes one, a dome three or four)
+AXIS_MARCH_STEP = 0.8e-3  # metres: the ray is marched in steps this long before the step holding its exit is refined
+#: The deepest penetration along the axis looked for, in pad radii: a ray still inside the object this far
+#: up from the pad's surface reads this depth (far past the 6 mm a pad is pressed).
+AXIS_REACH = 0.5
+AXIS_ITERATIONS = 16  # at most this many bracketed secant steps after the first (a dome takes one)
 
 
 class PadContact:
@@ -136,47 +139,52 @@ class PadContact:
         Each sample's ray runs from its point on the pad's surface up the sensor's z axis; the penetration
         is the distance s at which it last leaves the object (where its height meets the top's height
         under it, as a depth camera looking down the axis sees the top), compliance included: exactly the
-        level pad's where the pose is level. The ray is marched in steps of two cells of the height source
-        up to the object's highest point, then the step holding the last exit is refined by bracketed
-        secant (Illinois) steps: one for a flat top, three or four for a dome.
+        level pad's where the pose is level. The ray is marched in ``AXIS_MARCH_STEP`` steps up to the
+        object's highest point (at most ``AXIS_REACH`` pad radii), then the step holding the last exit is
+        refined by bracketed secant (Illinois) steps: the first is exact on a flat top, a second on a dome.
         """
         rotation = quaternion_matrix(pose.quaternion())
         axis = rotation[:, 2]
         h = np.zeros(len(self.pad_surface), dtype=np.float32)
         if pose.z - float(np.hypot(axis[0], axis[1])) * self.sample_reach > self.top:
             return h  # the pad's lowest point is above the object's highest: no contact
-        heights, cell = self._world_heights(pose)
+        heights = self._world_heights(pose)
         pad = self.pad_surface.astype(float)
-        start = (np.array([pose.x, pose.y, pose.z])[:, None]
-                 + rotation @ np.vstack([self.sample_x, self.sample_y, pad])).T  # each sample's pad point
-
-        def gap(index: np.ndarray, s: np.ndarray) -> np.ndarray:
-            """Height of the ray above the top, s up the axis from the pad's point (negative: inside)."""
-            p = start[index] + s[:, None] * axis
-            return p[:, 2] - heights(p[:, 0], p[:, 1])
-
-        below = np.flatnonzero(start[:, 2] < self.top)  # rays starting above the object's top meet nothing
+        start = np.array([pose.x, pose.y, pose.z])[:, None] + rotation @ np.vstack([self.sample_x, self.sample_y, pad])
+        below = np.flatnonzero(start[2] < self.top)  # rays starting above the object's top meet nothing
         if len(below) == 0:
             return h
-        # March up each ray in steps of AXIS_MARCH_CELLS cells to where it last leaves the object (a wall it
-        # passes through lower down is hidden, as from a depth camera looking down the axis), then refine.
-        step = AXIS_MARCH_CELLS * cell
-        reach = float(np.max((self.top - start[below, 2]) / axis[2])) + step
+        x0, y0, z0 = start[:, below]
+
+        def gap(s: np.ndarray, rows: np.ndarray | slice = slice(None)) -> np.ndarray:
+            """Height above the top of the rays ``rows`` s up the axis from their pad points (negative: inside);
+            ``s`` (rows,) or (rows, marks)."""
+            ds = s if s.ndim == 1 else s.T
+            x = (x0[rows] + axis[0] * ds).T if s.ndim > 1 else x0[rows] + axis[0] * s
+            y = (y0[rows] + axis[1] * ds).T if s.ndim > 1 else y0[rows] + axis[1] * s
+            z = (z0[rows] + axis[2] * ds).T if s.ndim > 1 else z0[rows] + axis[2] * s
+            return z - heights(x, y)
+
+        # March up each ray in steps of AXIS_MARCH_STEP to where it last leaves the object (a wall it passes
+        # through lower down is hidden, as from a depth camera looking down the axis), then refine.
+        step = AXIS_MARCH_STEP
+        reach = min(float(np.max((self.top - z0) / axis[2])), AXIS_REACH * self.pad_radius) + step
         marks = np.arange(int(np.ceil(reach / step)) + 2) * step
-        gaps = gap(np.repeat(below, len(marks)), np.tile(marks, len(below))).reshape(len(below), len(marks))
-        met = (gaps < 0).any(axis=1)
-        inside, gaps = below[met], gaps[met]
-        if len(inside) == 0:
+        gaps = gap(np.broadcast_to(marks, (len(below), len(marks))))
+        met = np.flatnonzero((gaps < 0).any(axis=1))
+        if len(met) == 0:
             return h
+        inside, gaps = below[met], gaps[met]
         count = len(inside)
         last = len(marks) - 1 - np.argmax(gaps[:, ::-1] < 0, axis=1)
         rows = np.arange(count)
+        last = np.minimum(last, len(marks) - 2)  # still inside at the reach: the bracket's top end reads it
         low, g_low = marks[last], gaps[rows, last]
-        high, g_high = marks[last + 1], gaps[rows, last + 1]
+        high, g_high = marks[last + 1], np.maximum(gaps[rows, last + 1], 0.0)
         spread = g_high - g_low
         s, side = high - g_high * (high - low) / np.where(spread > 0, spread, 1.0), np.zeros(count)
         for _ in range(AXIS_ITERATIONS):
-            g = gap(inside, s)
+            g = gap(s, met)
             if np.abs(g).max() < AXIS_TOLERANCE:
                 break
             above = g > 0
@@ -193,12 +201,12 @@ class PadContact:
             h *= np.float32(self.indent_scale)
         return h
 
-    def _world_heights(self, pose: Pose):  # noqa: ANN202 - an (x, y) -> height function and its cell (m)
-        """The object's top height at world (x, y) points near the pad and the cell size it is sampled at:
-        the raster, or a level render of the depth camera around the pose, ``AXIS_RENDER_SCALE`` pad radii
-        wide (the rays of a tilted pad leave its footprint)."""
+    def _world_heights(self, pose: Pose):  # noqa: ANN202 - an (x, y) -> height function
+        """The object's top height at world (x, y) points near the pad: the raster, or a level render of the
+        depth camera around the pose, ``AXIS_RENDER_SCALE`` pad radii wide (the rays of a tilted pad leave
+        its footprint)."""
         if self._height_map is not None:
-            return (lambda x, y: self._height_map.sample(x, y).astype(float)), self._height_map.resolution
+            return lambda x, y: self._height_map.sample(x, y).astype(float)
         radius = AXIS_RENDER_SCALE * self.pad_radius
         key = (pose.x, pose.y, pose.yaw, radius)
         if key != self._local_key:
@@ -216,7 +224,7 @@ class PadContact:
             dx, dy = x - pose.x, y - pose.y
             return local.sample(c * dx + s * dy, -s * dx + c * dy).astype(float)
 
-        return heights, local.resolution
+        return heights
 
     def depth_grid(self, h: np.ndarray) -> np.ndarray:
         """The samples ``h`` laid out on the ``grid_size`` square (row 0 = sensor +y), 0 outside the pad."""
