@@ -208,6 +208,25 @@ def test_mesh_file_sphere_heights_and_normals_and_given_route(tmp_path):
     assert np.abs(np.einsum("ij,ij->i", route.directions, route.normals)).max() < 1e-9
 
 
+def test_mesh_default_route_keeps_to_the_longest_stretch_of_top(tmp_path):
+    """Two blocks with a gap: the default line along x stays on the longer one, never over the table."""
+    trimesh = pytest.importorskip("trimesh")
+    long_block = trimesh.creation.box(extents=(60.0, 40.0, 10.0))
+    long_block.apply_translation((-20.0, 0.0, 5.0))  # x from −50 to 10 mm
+    short_block = trimesh.creation.box(extents=(20.0, 40.0, 10.0))
+    short_block.apply_translation((40.0, 0.0, 5.0))  # x from 30 to 50 mm
+    path = _mesh_file(tmp_path, trimesh.util.concatenate([long_block, short_block]), "blocks.stl")
+    obj = build_kind("object", compose("show", ["object=mesh", f"object.path={path}",
+                                                "object.route_margin_mm=5"]).object)
+    x = obj.route.points[:, 0]
+    assert np.allclose(obj.route.points[:, 2], 0.01)
+    assert x.min() == pytest.approx(-0.045, abs=6e-4) and x.max() == pytest.approx(0.005, abs=6e-4)
+    hole = build_kind("object", compose("show", ["object=mesh", f"object.path={path}",
+                                                 "object.route_margin_mm=30"]).object)
+    with pytest.raises(TouchlabError, match="route_margin_mm=30 leaves no default route"):
+        hole.route
+
+
 @pytest.mark.parametrize("overrides, match", [
     ([], "set path=FILE"),
     (["object.path=/no/such/file.stl"], "path='/no/such/file.stl' is not a file"),

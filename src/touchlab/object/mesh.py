@@ -1,7 +1,7 @@
 """A user's own object from a mesh file (STL, OBJ, PLY, ... anything ``trimesh`` reads): ``object=mesh
 object.path=FILE``. The mesh's top is ray-cast straight down onto a grid, a height field whose bilinear
 interpolation is the top and whose gradient gives the normals; the route is given in the config as plan
-points (``route_mm``) or defaults to a line along x across the top.
+points (``route_mm``) or defaults to a line along x across the top (its longest stretch along y = 0).
 
 The mesh is placed on the table: its lowest point at z = 0 and its footprint's bounding box centred on
 the origin, after scaling by ``unit_mm`` (the size of one mesh unit in mm: 1 for a file in mm).
@@ -79,15 +79,16 @@ class MeshObject(SolidSurface):
         if self.route_plan is not None:
             return self.polyline_route(self.route_plan)
         xs = np.arange(self.extent[0], self.extent[1], self.resolution)
-        on_top = np.flatnonzero(self.surface_height(xs, np.zeros_like(xs)) > 0)
-        if len(on_top) == 0:
+        on_top = self.surface_height(xs, np.zeros_like(xs)) > 0
+        if not on_top.any():
             raise TouchlabError(f"object {self.name!r}: the mesh has no top along y = 0 for the default route; "
                                 "give route_mm: [[x, y], ...] (mm) over its top")
-        start, end = xs[on_top[0]] + self.margin, xs[on_top[-1]] - self.margin
+        first, last = longest_run(on_top)
+        start, end = xs[first] + self.margin, xs[last] - self.margin
         if end - start < 2 * self.resolution:
             raise TouchlabError(f"object {self.name!r}: route_margin_mm={self.margin * 1e3:g} leaves no default "
-                                f"route across a top {(xs[on_top[-1]] - xs[on_top[0]]) * 1e3:.1f} mm long; lower "
-                                "it or give route_mm")
+                                f"route across a top {(xs[last] - xs[first]) * 1e3:.1f} mm long along y = 0; "
+                                "lower it or give route_mm: [[x, y], ...] (mm) over the top")
         return self.line_route((start, 0.0), (end, 0.0))
 
 
@@ -142,6 +143,14 @@ def _cast(tri: np.ndarray, area: np.ndarray, origin: np.ndarray, resolution: flo
     inside = (w_a >= -1e-9) & (w_b >= -1e-9) & (w_c >= -1e-9)
     z = w_a * a[:, 2] + w_b * b[:, 2] + w_c * c[:, 2]
     np.maximum.at(heights, (i * cols + j)[inside], z[inside])
+
+
+def longest_run(mask: np.ndarray) -> tuple[int, int]:
+    """First and last index of the longest run of True in ``mask`` (which holds at least one)."""
+    edges = np.diff(np.concatenate([[0], mask.astype(np.int8), [0]]))
+    starts, stops = np.flatnonzero(edges == 1), np.flatnonzero(edges == -1) - 1
+    k = int(np.argmax(stops - starts))
+    return int(starts[k]), int(stops[k])
 
 
 def _plan_points(name: str, route_mm: object) -> np.ndarray:
