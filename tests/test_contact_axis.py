@@ -105,11 +105,12 @@ def test_the_dome_presses_less_of_the_pad_than_the_flat_at_the_same_depth(level_
     """The curvature is seen: at the same local depth the 80 mm sphere indents a smaller patch than the flat."""
     dome = Dome()
     with World(dome) as world:
-        image, pins, h = frame(world, TactipSim(world, noise_std=0.0), Pose(z=dome.height - 3 * MM))
+        sensor = TactipSim(world, noise_std=0.0)
+        image, pins, h = frame(world, sensor, Pose(z=dome.height - 3 * MM))
+        rest = sensor.reference_pins
     _, flat_pins, flat_h = level_flat[3 * MM]
     assert h.max() == pytest.approx(flat_h.max(), abs=2e-6)  # the same depth at the tip
     assert 0.5 * flat_h.sum() < h.sum() < 0.95 * flat_h.sum()
-    rest = TactipSim(World(dome), noise_std=0.0).reference_pins
     assert np.linalg.norm(pins - rest, axis=1).mean() < np.linalg.norm(flat_pins - rest, axis=1).mean()
 
 
