@@ -1,7 +1,8 @@
 """Training any edge-pose torch model with Lightning: loss, metrics, the paper's optimiser and callbacks.
 
 MSE on the model's encoded targets, each target weighing the same (for edge_2d: MSE on normalised
-(r, θ), the paper's loss); validation MAE per target in its units; Adam with ``lr_schedule`` ``keras_decay`` (the
+(r, θ), the paper's loss), or a Gaussian head's negative log-likelihood (``model.head=gaussian``, its mean
+predicted σ logged as ``val_std_<key>``); validation MAE per target in its units; Adam with ``lr_schedule`` ``keras_decay`` (the
 paper's: lr / (1 + decay·step), stepped every batch), ``onecycle`` (the fast recipe's) or ``cosine``, the last
 two over all of ``max_epochs`` (conf/recipe holds the recipes); random
 integer shifts (0–2 % of the image) as augmentation; early stopping on ``val_loss``; optionally an
@@ -122,6 +123,10 @@ class EdgePoseRegressor(pl.LightningModule):
         self.log("val_loss", self.model.loss(outputs, targets), on_epoch=True, prog_bar=True, batch_size=n)
         for k, key in enumerate(task.keys):
             self.log(f"val_mae_{key}", error[k], on_epoch=True, batch_size=n)
+        if self.model.has_std:  # a Gaussian head: the σ it predicts, beside the error it makes
+            std = self.model.std(outputs).mean(0)
+            for k, key in enumerate(task.keys):
+                self.log(f"val_std_{key}", std[k], on_epoch=True, batch_size=n)
 
     def configure_optimizers(self) -> dict[str, Any]:
         optimizer = torch.optim.Adam(self.model.parameters(), lr=self.lr)

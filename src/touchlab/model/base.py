@@ -60,6 +60,18 @@ class EdgePoseModel(ABC):
     def predict(self, images: np.ndarray) -> np.ndarray:
         """Predicted targets of the model's task for each image, ``[N, targets]``."""
 
+    @property
+    def has_std(self) -> bool:
+        """Whether :meth:`predict_with_std` gives each prediction its own standard deviation (a Gaussian
+        head, ``model.head=gaussian``, or an ensemble of them)."""
+        return False
+
+    def predict_with_std(self, images: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The predicted targets and each one's standard deviation, both ``[N, targets]`` in the targets' units;
+        only a model whose :attr:`has_std` is true can."""
+        raise TouchlabError(f"model {self._label()} predicts no standard deviation; train one with a Gaussian "
+                            "head (model=cnn_gaussian, or model.head=gaussian on a CNN)")
+
     def predict_members(self, images: np.ndarray) -> np.ndarray:
         """Each member's predictions, ``[members, N, targets]`` (one member unless it is an ensemble)."""
         return np.asarray(self.predict(images), dtype=np.float64)[None]

@@ -3,10 +3,13 @@ dropout, a small dense net, and one output per target of the model's task (two f
 
 ``CnnA`` is the tapping network; ``CnnB`` puts conv stages without pooling in front and is trained
 with random shifts; ``CnnDeep`` is wider and deeper with batch norm, for several targets on real
-images. All carry their task and target normalisation, so a checkpoint predicts real units.
+images. All carry their task and target normalisation, so a checkpoint predicts real units. With
+``head: gaussian`` a network also outputs a variance per target and is trained by Gaussian negative
+log-likelihood (``touchlab.model.gaussian``): ``predict`` gives its means, ``predict_with_std`` their σ too.
 """
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping, Sequence
 from typing import Any
 
@@ -18,6 +21,7 @@ from torch import nn
 from touchlab.device import autocast
 from touchlab.errors import TouchlabError
 from touchlab.model.base import EdgePoseModel, Fitter
+from touchlab.model.gaussian import HEADS, gaussian_nll, variance
 from touchlab.task import Task, task_of
 
 
@@ -28,7 +32,9 @@ class TorchEdgePoseModel(nn.Module, EdgePoseModel):
     it existed load) or e.g. 3 for an RGB sensor; the trainer sets it from the dataset.
 
     Each target is one output, normalised by the training set's mean and standard deviation, except
-    an angle that wraps, which is two outputs (sin, cos) decoded with atan2.
+    an angle that wraps, which is two outputs (sin, cos) decoded with atan2. ``head`` is ``mse`` (the
+    paper's point estimate) or ``gaussian``: then the network outputs one log-variance per target after
+    those ``n_outputs`` (``n_network_outputs`` in all), trained by Gaussian negative log-likelihood.
     """
 
     #: Random-shift augmentation the trainer applies by default (fraction of the image size).
@@ -39,7 +45,7 @@ class TorchEdgePoseModel(nn.Module, EdgePoseModel):
     reads_colour = True
 
     def __init__(self, image_size: Sequence[int] = (128, 128), task: Mapping[str, Any] | Task | None = None,
-                 in_channels: int = 1) -> None:
+                 in_channels: int = 1, head: str = "mse") -> None:
         super().__init__()
         self.image_size = tuple(int(s) for s in image_size)
         self.in_channels = int(in_channels)
@@ -47,9 +53,19 @@ class TorchEdgePoseModel(nn.Module, EdgePoseModel):
             raise TouchlabError(f"model key in_channels={in_channels!r} must be a whole number ≥ 1")
         self._task = None if task is None else task_of(task)
         n = len(self.task.targets)
+        if head not in HEADS:
+            raise TouchlabError(f"model key head={head!r} must be one of {', '.join(HEADS)} (gaussian: a mean "
+                                "and a variance per target, trained by Gaussian negative log-likelihood)")
+        self.head_type = head
         self.n_outputs = sum(t.outputs for t in self.task.targets)
+        self.n_network_outputs = self.n_outputs + (n if head == "gaussian" else 0)
         self.register_buffer("target_mean", torch.zeros(n))
         self.register_buffer("target_std", torch.ones(n))
+
+    @property
+    def has_std(self) -> bool:
+        """A Gaussian head predicts each target's standard deviation."""
+        return self.head_type == "gaussian"
 
     def fit_with(self, fitter: Fitter) -> tuple[EdgePoseModel, dict[str, float]]:
         """Trained as a network with Lightning (``touchlab.training``)."""
@@ -102,7 +118,9 @@ class TorchEdgePoseModel(nn.Module, EdgePoseModel):
         return torch.stack(columns, 1)
 
     def denormalise(self, outputs: torch.Tensor) -> torch.Tensor:
-        """The network's outputs ``[N, n_outputs]`` → targets ``[N, targets]`` in task units."""
+        """The network's outputs ``[N, n_network_outputs]`` → targets ``[N, targets]`` in task units (a Gaussian
+        head's means)."""
+        outputs = outputs[:, :self.n_outputs]
         if self.n_outputs == len(self.task.targets):
             return outputs * self.target_std + self.target_mean
         columns, i = [], 0
@@ -115,18 +133,39 @@ class TorchEdgePoseModel(nn.Module, EdgePoseModel):
                 i += 1
         return torch.stack(columns, 1)
 
+    def std(self, outputs: torch.Tensor) -> torch.Tensor:
+        """A Gaussian head's outputs ``[N, n_network_outputs]`` → each target's standard deviation ``[N, targets]``
+        in task units (a wrapping angle's from its chord, ≈ radians, in degrees)."""
+        wraps = torch.tensor([t.wrap for t in self.task.targets], device=outputs.device)
+        scale = torch.where(wraps, math.degrees(1.0), self.target_std)
+        return variance(outputs[:, self.n_outputs:]).sqrt() * scale
+
     def loss(self, outputs: torch.Tensor, targets: torch.Tensor) -> torch.Tensor:
-        """Mean squared error of the encoded targets, each target weighing the same.
+        """Mean squared error of the encoded targets, each target weighing the same; for a Gaussian head,
+        their Gaussian negative log-likelihood under its predicted variances.
 
         A wrapping angle's (sin, cos) pair counts as one target (the squared chord between the two
         angles); without one this is exactly the MSE over all outputs.
         """
+        if self.has_std:
+            return gaussian_nll(self.task, outputs[:, :self.n_outputs], outputs[:, self.n_outputs:],
+                                self.normalise(targets))
         return F.mse_loss(outputs, self.normalise(targets)) * (self.n_outputs / len(self.task.targets))
 
     def predict(self, images: np.ndarray) -> np.ndarray:
         """The task's targets ``[N, targets]`` (edge_2d: r_mm, theta_deg) for uint8 images ``[N, H, W]``
         (grey) or ``[N, H, W, C]`` (C = ``in_channels``), or one such image without the N axis; on the
         device the network is on, in its ``inference_precision`` (:func:`touchlab.device.place_model`)."""
+        return self._decoded(images)[0]
+
+    def predict_with_std(self, images: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """A Gaussian head's means (as :meth:`predict`) and standard deviations, both ``[N, targets]`` in task units."""
+        if not self.has_std:
+            return super().predict_with_std(images)
+        return self._decoded(images, with_std=True)
+
+    def _decoded(self, images: np.ndarray, with_std: bool = False) -> tuple[np.ndarray, np.ndarray | None]:
+        """The network run on uint8 ``images``: the means in task units, and their σ when ``with_std``."""
         images = np.asarray(images)
         frame = self.image_size if self.in_channels == 1 else (*self.image_size, self.in_channels)
         if images.ndim == len(frame):
@@ -147,8 +186,9 @@ class TorchEdgePoseModel(nn.Module, EdgePoseModel):
                 x = x.unsqueeze(1) if self.in_channels == 1 else x.permute(0, 3, 1, 2)
                 x = x.to(torch.float32).mul_(1.0 / 255.0)
                 with autocast(device, self.inference_precision):
-                    outputs = self(x)
-                return self.denormalise(outputs.float()).cpu().numpy().astype(np.float64)
+                    outputs = self(x).float()
+                mean = self.denormalise(outputs).cpu().numpy().astype(np.float64)
+                return mean, self.std(outputs).cpu().numpy().astype(np.float64) if with_std else None
         finally:
             if was_training:
                 self.train()
@@ -169,8 +209,9 @@ class _EdgeCnn(TorchEdgePoseModel):
         name: str,
         task: Mapping[str, Any] | Task | None = None,
         in_channels: int = 1,
+        head: str = "mse",
     ) -> None:
-        super().__init__(image_size, task, in_channels)
+        super().__init__(image_size, task, in_channels, head)
         self.name = name
         if not conv_channels:
             raise TouchlabError(f"{name}: conv_channels must list at least one stage, got {list(conv_channels)}")
@@ -192,11 +233,11 @@ class _EdgeCnn(TorchEdgePoseModel):
         layers.insert(first_pool + 1, _ChannelsLast())
         self.features = nn.Sequential(*layers)
         widths = [in_channels * size[0] * size[1], *([dense] if isinstance(dense, int) else dense)]
-        head: list[nn.Module] = [nn.Flatten(), nn.Dropout(dropout)]
+        dense_net: list[nn.Module] = [nn.Flatten(), nn.Dropout(dropout)]
         for fan_in, fan_out in zip(widths[:-1], widths[1:]):
-            head += [nn.Linear(fan_in, fan_out), nn.ReLU(inplace=True)]
-        head.append(nn.Linear(widths[-1], self.n_outputs))
-        self.head = nn.Sequential(*head)
+            dense_net += [nn.Linear(fan_in, fan_out), nn.ReLU(inplace=True)]
+        dense_net.append(nn.Linear(widths[-1], self.n_network_outputs))
+        self.head = nn.Sequential(*dense_net)
         glorot_init(self)
 
     @staticmethod
@@ -228,9 +269,10 @@ class CnnA(_EdgeCnn):
         name: str = "cnn_a",
         task: Mapping[str, Any] | Task | None = None,
         in_channels: int = 1,
+        head: str = "mse",
     ) -> None:
         super().__init__((), conv_channels, dense, kernel_size, dropout, batch_norm, image_size, name, task,
-                         in_channels)
+                         in_channels, head)
 
 
 class CnnB(_EdgeCnn):
@@ -250,11 +292,12 @@ class CnnB(_EdgeCnn):
         name: str = "cnn_b",
         task: Mapping[str, Any] | Task | None = None,
         in_channels: int = 1,
+        head: str = "mse",
     ) -> None:
         if not pre_channels:
             raise TouchlabError(f"{name}: pre_channels must list at least one unpooled conv stage")
         super().__init__(pre_channels, conv_channels, dense, kernel_size, dropout, batch_norm, image_size, name,
-                         task, in_channels)
+                         task, in_channels, head)
 
 
 class CnnDeep(_EdgeCnn):
@@ -273,9 +316,10 @@ class CnnDeep(_EdgeCnn):
         name: str = "cnn_deep",
         task: Mapping[str, Any] | Task | None = None,
         in_channels: int = 1,
+        head: str = "mse",
     ) -> None:
         super().__init__((), conv_channels, dense, kernel_size, dropout, batch_norm, image_size, name, task,
-                         in_channels)
+                         in_channels, head)
 
     @staticmethod
     def _pooled_stage(in_channels: int, out_channels: int, kernel_size: int, batch_norm: bool) -> list[nn.Module]:

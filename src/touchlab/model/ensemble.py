@@ -13,7 +13,7 @@ import numpy as np
 
 from touchlab.errors import TouchlabError
 from touchlab.model.base import EdgePoseModel
-from touchlab.task import Task, task_of
+from touchlab.task import Task, task_of, wrap_degrees
 
 if TYPE_CHECKING:
     import torch
@@ -53,6 +53,18 @@ class EnsembleModel(EdgePoseModel):
         """The ensemble's prediction from its members' ``[members, N, targets]``: their mean."""
         return combine_members(member_predictions, self.task)
 
+    @property
+    def has_std(self) -> bool:
+        """Whether every member predicts its own σ (Gaussian heads): then the ensemble gives a mixture's σ."""
+        return all(m.has_std for m in self.members)
+
+    def predict_with_std(self, images: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The members' mixture: their mean prediction and √(mean σ² + the members' spread²) per target."""
+        if not self.has_std:
+            return super().predict_with_std(images)
+        means, stds = zip(*(m.predict_with_std(images) for m in self.members))
+        return mixture(np.stack(means), np.stack(stds), self.task)
+
     def place(self, device: torch.device, precision: str) -> None:
         """Every member predicts on ``device`` in ``precision``."""
         for member in self.members:
@@ -67,3 +79,17 @@ def combine_members(member_predictions: np.ndarray, task: Task | None = None) ->
             angle = np.radians(member_predictions[..., k])
             mean[:, k] = np.degrees(np.arctan2(np.sin(angle).mean(0), np.cos(angle).mean(0)))
     return mean
+
+
+def mixture(means: np.ndarray, stds: np.ndarray, task: Task | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """The mean and standard deviation of an equal mixture of the Gaussians ``means, stds [K, N, targets]``
+    (task units) over K (an ensemble's members, a contact's frames): the mean of the means (a wrapping
+    angle's as a direction) and √(mean σ² + the means' spread about it), the law of total variance."""
+    means, stds = np.asarray(means, dtype=np.float64), np.asarray(stds, dtype=np.float64)
+    task = task_of(task)
+    mean = combine_members(means, task)
+    gap = means - mean[None]
+    for k, target in enumerate(task.targets):
+        if target.wrap:
+            gap[..., k] = wrap_degrees(gap[..., k])
+    return mean, np.sqrt((stds ** 2).mean(axis=0) + (gap ** 2).mean(axis=0))

@@ -38,6 +38,14 @@ class TranslatedModel(EdgePoseModel):
     def predict_members(self, images: np.ndarray) -> np.ndarray:
         return self.model.predict_members(self.translator.translate(images))
 
+    @property
+    def has_std(self) -> bool:
+        """Whether the pose model predicts each target's σ (a Gaussian head)."""
+        return self.model.has_std
+
+    def predict_with_std(self, images: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        return self.model.predict_with_std(self.translator.translate(images))
+
     def combine(self, member_predictions: np.ndarray) -> np.ndarray:
         """The combined prediction from the members' ``[members, N, targets]``: their mean."""
         return combine_members(member_predictions, self.task)
