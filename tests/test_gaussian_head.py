@@ -104,7 +104,7 @@ def test_a_gaussian_model_round_trips_through_model_pt_with_its_sigma(tmp_path):
 
 
 def test_sigma_decodes_to_task_units_and_a_wrapping_angle_to_degrees():
-    """σ is exp(log_var / 2) × the target's training std, and for a wrapping angle (its chord ≈ radians) in degrees."""
+    """σ is exp(log_var / 2) × the target's training std; a wrapping angle's (its chord, ≈ radians) in degrees."""
     task = {"name": "wrapped", "targets": [{"name": "r", "column": "pose_x", "unit": "mm"},
                                            {"name": "theta", "column": "pose_Rz", "unit": "deg", "wrap": True}],
             "central": {"target": "r", "max_abs": 3.0}}

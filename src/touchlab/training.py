@@ -2,8 +2,8 @@
 
 MSE on the model's encoded targets, each target weighing the same (for edge_2d: MSE on normalised
 (r, θ), the paper's loss), or a Gaussian head's negative log-likelihood (``model.head=gaussian``, its mean
-predicted σ logged as ``val_std_<key>``); validation MAE per target in its units; Adam with ``lr_schedule`` ``keras_decay`` (the
-paper's: lr / (1 + decay·step), stepped every batch), ``onecycle`` (the fast recipe's) or ``cosine``, the last
+predicted σ logged as ``val_std_<key>``); validation MAE per target in its units; Adam with ``lr_schedule``
+``keras_decay`` (the paper's: lr / (1 + decay·step), stepped every batch), ``onecycle`` (the fast recipe's) or ``cosine``, the last
 two over all of ``max_epochs`` (conf/recipe holds the recipes); random
 integer shifts (0–2 % of the image) as augmentation; early stopping on ``val_loss``; optionally an
 exponential moving average of the weights (Lightning's ``EMAWeightAveraging``), validated and kept.
