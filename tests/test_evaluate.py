@@ -38,3 +38,17 @@ def test_ensemble_metrics_are_each_members_central_error_and_their_spread():
     assert metrics["member0_central_mae_theta_deg"] == pytest.approx(2.0)
     assert metrics["central_member_spread_r_mm"] == pytest.approx((1.0 + 2.0) / 2)  # std of ±1 and of 1, -3
     assert metrics["central_member_spread_theta_deg"] == pytest.approx(1.0)
+
+
+def test_uncertainty_metrics_are_the_mean_sigma_the_one_sigma_coverage_and_sigmas_correlation_with_the_error():
+    from touchlab.jobs.evaluate import uncertainty_metrics
+    from touchlab.task import builtin_task
+
+    err = np.array([[0.1, 1.0], [-0.3, -2.0], [0.5, 0.5], [-0.05, 4.0]])
+    std = np.array([[0.2, 1.0], [0.2, 1.0], [0.6, 1.0], [0.1, 2.0]])
+    metrics = uncertainty_metrics(err, std, builtin_task("edge_2d"))
+    assert metrics["mean_std_r_mm"] == pytest.approx(0.275) and metrics["mean_std_theta_deg"] == pytest.approx(1.25)
+    assert metrics["coverage_1sigma_r_mm"] == pytest.approx(0.75)  # |−0.3| > 0.2; the rest within σ
+    assert metrics["coverage_1sigma_theta_deg"] == pytest.approx(0.5)  # 1.0 ≤ 1.0 and 0.5 ≤ 1.0
+    assert metrics["std_error_corr_r_mm"] == pytest.approx(np.corrcoef(std[:, 0], np.abs(err[:, 0]))[0, 1])
+    assert metrics["std_error_corr_r_mm"] > 0.5

@@ -1,5 +1,6 @@
 """The Gaussian head (``model.head=gaussian``): trained by Gaussian NLL it beats a constant predictor, its σ grows
-with label noise, it round-trips through model.pt, ensembles mix it, and the train job picks it by config."""
+with label noise, it round-trips through model.pt, ensembles mix it, and the train job picks it by config (and
+evaluate scores its σ)."""
 from __future__ import annotations
 
 import math
@@ -13,7 +14,7 @@ from omegaconf import OmegaConf, open_dict
 from test_follow import job_config, runs
 from touchlab.dataset import DatasetWriter
 from touchlab.errors import TouchlabError
-from touchlab.jobs import train
+from touchlab.jobs import evaluate, train
 from touchlab.model.cnn import CnnA
 from touchlab.model.ensemble import EnsembleModel, mixture
 from touchlab.model.store import load_model, save_model
@@ -171,11 +172,19 @@ def test_train_job_picks_the_gaussian_head_by_config_for_edge_5d_with_a_shear_ta
     cfg = job_config("train", ["task=edge_5d", "model=cnn_gaussian", "model.conv_channels=[4,4]", "model.dense=[8]",
                                "model.batch_norm=false", "model.image_size=[32,32]", f"path={data}", "max_epochs=1",
                                "batch_size=8", "log_mlflow_model=false", "threads=1"])
+    shear_x = {"name": "shear_x", "column": "shear_x", "unit": "mm", "wrap": False}
     with open_dict(cfg):
-        cfg.task.targets.append({"name": "shear_x", "column": "shear_x", "unit": "mm", "wrap": False})
-    model = load_model(train.run(cfg))
+        cfg.task.targets.append(shear_x)
+    model_path = train.run(cfg)
+    model = load_model(model_path)
     assert model.has_std and model.task.keys == ["r_mm", "z_mm", "Rx_deg", "Ry_deg", "theta_deg", "shear_x_mm"]
     mean, std = model.predict_with_std(np.zeros((3, 32, 32), np.uint8))
     assert mean.shape == std.shape == (3, 6) and np.all(std > 0)
     metrics = runs(outputs, "train")[0].data.metrics
     assert {"val_std_shear_x_mm", "val_mae_shear_x_mm", "val_std_theta_deg"} <= set(metrics)
+    cfg = job_config("evaluate", ["task=edge_5d", f"model_path={model_path}", f"path={data}"])
+    with open_dict(cfg):
+        cfg.task.targets.append(shear_x)
+    scores = evaluate.run(cfg)
+    assert 0.0 <= scores["coverage_1sigma_shear_x_mm"] <= 1.0 and scores["mean_std_shear_x_mm"] > 0
+    assert "std_error_corr_z_mm" in scores

@@ -1,7 +1,8 @@
 """``touchlab evaluate``: prediction errors of a trained model on a test dataset, with the paper's plots.
 
 Every number is per target of the task (``task=edge_2d`` by default, the model's task must match):
-``mae_<name>_<unit>`` over all frames and ``central_mae_<name>_<unit>`` in the task's central band.
+``mae_<name>_<unit>`` over all frames and ``central_mae_<name>_<unit>`` in the task's central band. A model
+with a Gaussian head (``model.head=gaussian``) adds how well its σ tells its error (:func:`uncertainty_metrics`).
 """
 from __future__ import annotations
 
@@ -135,6 +136,28 @@ def ensemble_metrics(true: np.ndarray, members: np.ndarray, central_band_mm: flo
     return out
 
 
+def predict_std(model: EdgePoseModel, path: Path, batch_size: int = 512, task: Task | None = None) -> np.ndarray:
+    """A Gaussian model's σ ``[frames, targets]`` for every frame of the dataset at ``path``, in
+    :func:`predict_dataset`'s order."""
+    _, images = load_test_set(path, task)
+    flat = images.reshape(-1, *images.shape[2:])
+    return np.concatenate([model.predict_with_std(flat[i:i + batch_size])[1] for i in range(0, len(flat), batch_size)])
+
+
+def uncertainty_metrics(err: np.ndarray, std: np.ndarray, task: Task) -> dict[str, float]:
+    """How well a predicted σ tells the error ``err`` (both ``[frames, targets]``), per target: ``mean_std_<key>``,
+    ``coverage_1sigma_<key>`` (the fraction of frames with |error| ≤ σ: 0.683 for a calibrated Gaussian) and
+    ``std_error_corr_<key>`` (the correlation of σ with |error| over the frames: > 0 when σ tracks it)."""
+    out = {}
+    for k, key in enumerate(task.keys):
+        abs_err, sigma = np.abs(err[:, k]), std[:, k]
+        varies = len(sigma) > 1 and sigma.std() > 0 and abs_err.std() > 0
+        tracks = np.corrcoef(sigma, abs_err)[0, 1] if varies else float("nan")
+        out |= {f"mean_std_{key}": float(sigma.mean()), f"coverage_1sigma_{key}": float(np.mean(abs_err <= sigma)),
+                f"std_error_corr_{key}": float(tracks)}
+    return out
+
+
 def check_task(model: EdgePoseModel, task: Task) -> None:
     """The model must predict the task's targets: a model of another task is one clear error."""
     if not model.task.same_targets(task):
@@ -161,6 +184,9 @@ def evaluate(model: EdgePoseModel, path: Path, cfg: DictConfig, out: Path) -> di
     metrics = errors.summary()
     if len(members) > 1:
         metrics.update(ensemble_metrics(true, members, band, task))
+    std = predict_std(model, path, int(cfg.batch_size), task) if model.has_std else None
+    if std is not None:
+        metrics.update(uncertainty_metrics(errors.err, std, task))
     for name, values in errors.by_frame().items():
         metrics.update({f"central_{name}_frame{k}": float(v) for k, v in enumerate(values)})
     figures = {
@@ -172,9 +198,10 @@ def evaluate(model: EdgePoseModel, path: Path, cfg: DictConfig, out: Path) -> di
     csv_path = out / "predictions.csv"
     with atomic_open(csv_path, "w", newline="") as fh:
         writer = csv.writer(fh)
-        writer.writerow(["tap", "frame", *(f"true_{k}" for k in task.keys), *(f"pred_{k}" for k in task.keys)])
+        writer.writerow(["tap", "frame", *(f"true_{k}" for k in task.keys), *(f"pred_{k}" for k in task.keys),
+                         *(f"std_{k}" for k in task.keys if std is not None)])
         taps, frame = np.divmod(np.arange(len(true)), frames)
-        rows = np.column_stack([true, pred]).round(4).tolist()
+        rows = np.column_stack([true, pred, *([] if std is None else [std])]).round(4).tolist()
         writer.writerows([[int(t), int(f), *row] for t, f, row in zip(taps, frame, rows)])
     import mlflow
 
@@ -213,6 +240,12 @@ def run(cfg: DictConfig) -> dict[str, float]:
                          for k in range(len(model.members)))
         print(f"[touchlab evaluate] mean of {len(model.members)} models; each alone, central {central.name}: "
               f"{alone} {central.unit}; their spread: {task.format_metrics(metrics, 'central_member_spread_')}")
+    if model.has_std:
+        print(f"[touchlab evaluate] Gaussian σ: mean {task.format_metrics(metrics, 'mean_std_')}; within ±1σ "
+              f"(0.68 if calibrated): " + ", ".join(f"{t.symbol} {metrics[f'coverage_1sigma_{t.key}']:.2f}"
+                                                    for t in task.targets)
+              + "; correlation of σ with |error|: " + ", ".join(f"{t.symbol} {metrics[f'std_error_corr_{t.key}']:.2f}"
+                                                               for t in task.targets))
     if errors_by_frame := {k: v for k, v in metrics.items() if k.startswith(f"central_bias_{central.key}_frame")}:
         print(f"[touchlab evaluate] central {central.name} bias by frame of the tap (first to last kept, "
               f"{central.unit}): " + " ".join(f"{v:+.2f}" for v in errors_by_frame.values()))
