@@ -166,25 +166,49 @@ def edge_5d_shear_dataset(path, n: int = 20):
     return path
 
 
-def test_train_job_picks_the_gaussian_head_by_config_for_edge_5d_with_a_shear_target(tmp_path, outputs, monkeypatch):
-    monkeypatch.chdir(tmp_path)
-    data = edge_5d_shear_dataset(tmp_path / "edge5d.h5")
+SHEAR_X = {"name": "shear_x", "column": "shear_x", "unit": "mm", "wrap": False}
+
+
+def train_edge_5d_with_shear(data) -> object:
+    """``touchlab train task=edge_5d model=cnn_gaussian`` (tiny) with a shear_x target added; its model.pt."""
     cfg = job_config("train", ["task=edge_5d", "model=cnn_gaussian", "model.conv_channels=[4,4]", "model.dense=[8]",
                                "model.batch_norm=false", "model.image_size=[32,32]", f"path={data}", "max_epochs=1",
                                "batch_size=8", "log_mlflow_model=false", "threads=1"])
-    shear_x = {"name": "shear_x", "column": "shear_x", "unit": "mm", "wrap": False}
     with open_dict(cfg):
-        cfg.task.targets.append(shear_x)
-    model_path = train.run(cfg)
-    model = load_model(model_path)
+        cfg.task.targets.append(SHEAR_X)
+    return train.run(cfg)
+
+
+def test_train_job_picks_the_gaussian_head_by_config_for_edge_5d_with_a_shear_target(tmp_path, outputs, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    data = edge_5d_shear_dataset(tmp_path / "edge5d.h5")
+    model = load_model(train_edge_5d_with_shear(data))
     assert model.has_std and model.task.keys == ["r_mm", "z_mm", "Rx_deg", "Ry_deg", "theta_deg", "shear_x_mm"]
     mean, std = model.predict_with_std(np.zeros((3, 32, 32), np.uint8))
     assert mean.shape == std.shape == (3, 6) and np.all(std > 0)
     metrics = runs(outputs, "train")[0].data.metrics
     assert {"val_std_shear_x_mm", "val_mae_shear_x_mm", "val_std_theta_deg"} <= set(metrics)
-    cfg = job_config("evaluate", ["task=edge_5d", f"model_path={model_path}", f"path={data}"])
+    frames_std = evaluate.predict_std(model, data, 8, model.task)  # what evaluate scores, frame by frame
+    np.testing.assert_allclose(frames_std[:1], model.predict_with_std(load_frames(data)[:1])[1], rtol=1e-6)
+
+
+def load_frames(path) -> np.ndarray:
+    from touchlab.dataset import open_dataset
+
+    with open_dataset(path) as data:
+        images = data.load_images()
+    return images.reshape(-1, *images.shape[2:])
+
+
+@pytest.mark.slow  # evaluate's plots of six targets take about a minute
+def test_evaluate_scores_a_gaussian_models_sigma(tmp_path, outputs, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    data = edge_5d_shear_dataset(tmp_path / "edge5d.h5")
+    cfg = job_config("evaluate", ["task=edge_5d", f"model_path={train_edge_5d_with_shear(data)}", f"path={data}"])
     with open_dict(cfg):
-        cfg.task.targets.append(shear_x)
+        cfg.task.targets.append(SHEAR_X)
     scores = evaluate.run(cfg)
     assert 0.0 <= scores["coverage_1sigma_shear_x_mm"] <= 1.0 and scores["mean_std_shear_x_mm"] > 0
     assert "std_error_corr_z_mm" in scores
+    header = (tmp_path / "predictions.csv").read_text().splitlines()[0]  # run_dir(): the cwd outside Hydra
+    assert header.endswith("std_theta_deg,std_shear_x_mm")
