@@ -10,8 +10,32 @@ from scipy.spatial import cKDTree
 from touchlab.errors import TouchlabError
 
 
+class Polyline:
+    """Lengths along a sampled path of ``points`` (n, 2 or 3), m; ``closed`` adds the segment back to the start.
+    Shared by the planar :class:`Contour` and the 3-D route of ``touchlab.object.surface``."""
+
+    points: np.ndarray
+    closed: bool
+
+    @cached_property
+    def segment_lengths(self) -> np.ndarray:
+        nxt = np.roll(self.points, -1, axis=0) if self.closed else self.points[1:]
+        cur = self.points if self.closed else self.points[:-1]
+        return np.linalg.norm(nxt - cur, axis=1)
+
+    @property
+    def length(self) -> float:
+        """Total length in metres (a closed path includes the closing segment)."""
+        return float(self.segment_lengths.sum())
+
+    @cached_property
+    def arc_length(self) -> np.ndarray:
+        """Cumulative distance along the path at each point, starting at 0."""
+        return np.concatenate([[0.0], np.cumsum(self.segment_lengths)])[: len(self.points)]
+
+
 @dataclass(frozen=True, eq=False)
-class Contour:
+class Contour(Polyline):
     """An object's edge in its own frame (metres), traversed in the direction of ``tangents``.
 
     ``normals`` point away from the object (into free space), so a positive radial offset r puts
@@ -52,22 +76,6 @@ class Contour:
         tangents = diff / norm
         normals = outward_side * np.stack([tangents[:, 1], -tangents[:, 0]], axis=1)
         return cls(pts, tangents, normals, closed)
-
-    @cached_property
-    def segment_lengths(self) -> np.ndarray:
-        nxt = np.roll(self.points, -1, axis=0) if self.closed else self.points[1:]
-        cur = self.points if self.closed else self.points[:-1]
-        return np.linalg.norm(nxt - cur, axis=1)
-
-    @property
-    def length(self) -> float:
-        """Total length in metres (closed contours include the closing segment)."""
-        return float(self.segment_lengths.sum())
-
-    @cached_property
-    def arc_length(self) -> np.ndarray:
-        """Cumulative distance along the contour at each point, starting at 0."""
-        return np.concatenate([[0.0], np.cumsum(self.segment_lengths)])[: len(self.points)]
 
     @cached_property
     def _tree(self) -> cKDTree:

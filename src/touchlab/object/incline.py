@@ -11,7 +11,7 @@ import math
 import numpy as np
 
 from touchlab.errors import TouchlabError
-from touchlab.object.solid import SolidSurface, check_number
+from touchlab.object.solid import SolidSurface, check_number, check_route_margin
 from touchlab.object.surface import Route3D
 
 
@@ -31,10 +31,7 @@ class Incline(SolidSurface):
         if drop >= self.mid_height:
             raise TouchlabError(f"object {name!r}: slope_deg={slope_deg} takes the top below the table over "
                                 f"length_mm={length_mm}; raise height_mm above {drop * 1e3:.1f} or lower the slope")
-        self.margin = check_number(name, "route_margin_mm", route_margin_mm, 0.0, length_mm / 2, low_open=False) * 1e-3
-        if 2 * self.margin >= self.length:
-            raise TouchlabError(f"object {name!r}: route_margin_mm={route_margin_mm} leaves no route on "
-                                f"length_mm={length_mm}; lower it below {length_mm / 2:g}")
+        self.margin = check_route_margin(name, route_margin_mm, float(length_mm))
         super().__init__(name, compliance)
 
     @property

@@ -44,6 +44,16 @@ def check_number(obj_name: str, key: str, value: object, low: float = -math.inf,
     return number
 
 
+def check_route_margin(obj_name: str, route_margin_mm: object, length_mm: float) -> float:
+    """``route_margin_mm`` (the route's clearance from each end of a ``length_mm`` top) in metres, refused when
+    negative or when it leaves no route."""
+    margin = check_number(obj_name, "route_margin_mm", route_margin_mm, 0.0, length_mm / 2)
+    if 2 * margin >= length_mm:
+        raise TouchlabError(f"object {obj_name!r}: route_margin_mm={route_margin_mm} leaves no route on "
+                            f"length_mm={length_mm}; lower it below {length_mm / 2:g}")
+    return margin * 1e-3
+
+
 def check_name(name: object) -> str:
     """The object's name, refused unless a non-empty string."""
     if not isinstance(name, str) or not name:

@@ -17,7 +17,7 @@ from typing import ClassVar
 import numpy as np
 from scipy.spatial import cKDTree
 
-from touchlab.contour import Contour
+from touchlab.contour import Contour, Polyline
 from touchlab.errors import TouchlabError
 from touchlab.heightmap import HeightMap
 from touchlab.object.base import TactileObject
@@ -35,7 +35,7 @@ def unit_rows(vectors: np.ndarray) -> np.ndarray:
 
 
 @dataclass(frozen=True, eq=False)
-class Route3D:
+class Route3D(Polyline):
     """A route in the object's frame (m): ``points`` (n, 3) on the surface, unit ``directions`` (n, 3) of
     travel (tangent to the surface), unit outward surface ``normals`` (n, 3) and, for an edge, unit
     ``edge_normals`` (n, 3): the direction in the top's tangent plane pointing off the object across the
@@ -68,22 +68,6 @@ class Route3D:
         diff = (np.roll(pts, -1, axis=0) - np.roll(pts, 1, axis=0)) if closed else np.gradient(pts, axis=0)
         diff = diff - np.einsum("ij,ij->i", diff, normals)[:, None] * normals
         return cls(pts, unit_rows(diff), normals, closed, None if edge_normals is None else unit_rows(edge_normals))
-
-    @cached_property
-    def segment_lengths(self) -> np.ndarray:
-        nxt = np.roll(self.points, -1, axis=0) if self.closed else self.points[1:]
-        cur = self.points if self.closed else self.points[:-1]
-        return np.linalg.norm(nxt - cur, axis=1)
-
-    @property
-    def length(self) -> float:
-        """Total length in metres along the route (a closed route includes the closing segment)."""
-        return float(self.segment_lengths.sum())
-
-    @cached_property
-    def arc_length(self) -> np.ndarray:
-        """Cumulative distance along the route at each point, starting at 0."""
-        return np.concatenate([[0.0], np.cumsum(self.segment_lengths)])[: len(self.points)]
 
     @cached_property
     def _tree(self) -> cKDTree:

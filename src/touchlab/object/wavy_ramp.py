@@ -8,7 +8,7 @@ import math
 import numpy as np
 
 from touchlab.errors import TouchlabError
-from touchlab.object.solid import SolidSurface, check_number
+from touchlab.object.solid import SolidSurface, check_number, check_route_margin
 from touchlab.object.surface import Route3D
 
 
@@ -30,10 +30,7 @@ class WavyRamp(SolidSurface):
         if lowest <= 0:
             raise TouchlabError(f"object {name!r}: slope_deg={slope_deg} and amplitude_mm={amplitude_mm} take the "
                                 f"top below the table; raise height_mm by more than {-lowest * 1e3:.1f}")
-        self.margin = check_number(name, "route_margin_mm", route_margin_mm, 0.0, length_mm / 2) * 1e-3
-        if 2 * self.margin >= self.length:
-            raise TouchlabError(f"object {name!r}: route_margin_mm={route_margin_mm} leaves no route on "
-                                f"length_mm={length_mm}; lower it below {length_mm / 2:g}")
+        self.margin = check_route_margin(name, route_margin_mm, float(length_mm))
         super().__init__(name, compliance)
 
     @property
