@@ -71,8 +71,8 @@ import os, signal, sys, time
 from touchlab import interrupts
 interrupts.install()
 class Freed:
-    def __del__(self):  # SIGTERM's handler runs inside this finaliser, where Python drops what it raises
-        os.kill(os.getpid(), signal.SIGTERM)
+    def __del__(self):
+        os.kill(os.getpid(), signal.SIGNUM)  # its handler runs here, where Python drops what it raises
         time.sleep(0.05)
 try:
     Freed()
@@ -84,6 +84,8 @@ except KeyboardInterrupt:
 """
 
 
-def test_an_interrupt_dropped_in_a_finaliser_stops_the_job_later_and_prints_nothing() -> None:
-    done = subprocess.run([sys.executable, "-c", FINALISER_STOP], capture_output=True, text=True, timeout=60)
+@pytest.mark.parametrize("name", ["SIGTERM", "SIGINT"])
+def test_an_interrupt_dropped_in_a_finaliser_stops_the_job_later_and_prints_nothing(name: str) -> None:
+    done = subprocess.run([sys.executable, "-c", FINALISER_STOP.replace("SIGNUM", name)], capture_output=True,
+                          text=True, timeout=60)
     assert done.stdout == "" and done.stderr == "stopped\n", done.stderr[-3000:]

@@ -1,7 +1,7 @@
 """SIGTERM as a reliable Ctrl-C: the job unwinds, its MLflow run ends KILLED, its data are kept.
 
 A KeyboardInterrupt raised from a signal handler can land inside a finaliser (an h5py object
-being freed, say), where Python prints and drops it and the job runs on. So the first SIGTERM also
+being freed, say), where Python prints and drops it and the job runs on. So the first SIGTERM or Ctrl-C also
 starts a thread that repeats the signal every few seconds until the interrupt is acknowledged by
 the code that handles it (:func:`acknowledge`, called by ``tracked_run`` and the CLI). The dropped
 interrupt is not printed (``sys.unraisablehook``): the repeat carries it, and a stop prints one line.
@@ -29,9 +29,9 @@ _killed_run: tuple[str, str] | None = None
 
 def install() -> None:
     """Turn SIGTERM into KeyboardInterrupt in this (main-thread) process, and note Ctrl-C too."""
-    signal.signal(signal.SIGTERM, _on_sigterm)
+    signal.signal(signal.SIGTERM, _on_stop)
     if signal.getsignal(signal.SIGINT) is signal.default_int_handler:
-        signal.signal(signal.SIGINT, _on_sigint)
+        signal.signal(signal.SIGINT, _on_stop)
     if sys.unraisablehook is not _quiet_interrupts:
         _quiet_interrupts.previous = sys.unraisablehook  # type: ignore[attr-defined]
         sys.unraisablehook = _quiet_interrupts
@@ -71,12 +71,9 @@ def acknowledge() -> None:
     _acknowledged.set()
 
 
-def _on_sigint(signum: int, frame: object) -> None:
-    _note_signal(signum)
-    signal.default_int_handler(signum, frame)
-
-
-def _on_sigterm(signum: int, frame: object) -> None:
+def _on_stop(signum: int, frame: object) -> None:
+    """Ctrl-C and SIGTERM alike: note the signal, raise KeyboardInterrupt, and repeat it until acknowledged
+    (a dropped interrupt would otherwise leave the job running)."""
     global _resender
     _note_signal(signum)
     if _acknowledged.is_set():
@@ -84,7 +81,7 @@ def _on_sigterm(signum: int, frame: object) -> None:
     if _resender is None:
         _resender = threading.Thread(target=_repeat, args=(signum,), daemon=True)
         _resender.start()
-    raise KeyboardInterrupt(f"terminated by signal {signum}")
+    raise KeyboardInterrupt(f"stopped by signal {signum}")
 
 
 def _note_signal(signum: int) -> None:
