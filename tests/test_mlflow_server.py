@@ -72,6 +72,7 @@ def check_sweep(outputs: Path, uri: str, sweeps_before: int = 0) -> None:
         assert {"steps.csv", "trajectory.png", "config.yaml"} <= {a.path for a in client.list_artifacts(child.info.run_id)}
 
 
+@pytest.mark.slow  # a server and a 2-worker sweep: over a minute (CI runs the slow tier)
 def test_a_parallel_sweep_against_a_server_loses_no_run(outputs, mlflow_server):
     check_sweep(outputs, mlflow_server)
 

@@ -44,6 +44,7 @@ def wait_for_taps(path: Path, taps: int, proc: subprocess.Popen, timeout: float 
     return written
 
 
+@pytest.mark.slow  # minutes: a real 25-epoch training (CI runs the slow tier; test_training has a tiny fit)
 def test_collect_train_evaluate_beats_constant_predictor(outputs):
     touchlab(outputs, "collect", "taps=120", "dataset=train")
     touchlab(outputs, "collect", "taps=40", "dataset=test", "seed=1")
