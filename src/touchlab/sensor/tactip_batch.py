@@ -1,0 +1,279 @@
+"""N simulated TacTips forming their frames in one call: ``TactipSim``'s model vectorised over sensors.
+
+A :class:`TactipBatch` is built from one :class:`~touchlab.sensor.tactip_sim.TactipSim` (its pins,
+membrane operator, drape, camera and object raster) and holds N independent sensor states: each
+member's shear, press and edge shear, motion history, tilt jitter and noise generator, exactly as a
+``TactipSim`` of its own would. ``read(poses)`` forms the N frames at N sensor poses: the object's
+height under each pad (one raster lookup for all), the drape (one OpenCV distance transform over
+a mosaic of the contact grids), the membrane field (one sparse matrix product), the shear updates
+and pin tips in numpy, and the pin images through :class:`~touchlab.sensor.batch_draw.BatchDrawer`.
+
+Member i's frames equal those of a ``TactipSim`` reset with the same seed and read at the same
+poses: the pins to floating-point rounding, the pixels but where dots overlap or the uint8
+rounding of OpenCV's blending differs (tests/test_tactip_batch.py states the tolerance).
+"""
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import cv2
+import numpy as np
+
+from touchlab.errors import TouchlabError
+from touchlab.pose import wrap_angle
+from touchlab.sensor.batch_draw import BatchDrawer
+from touchlab.sensor.tactip_sim import CONTACT_UPLIFT, MAX_TILT_DEG, TactipSim
+
+POSE_FIELDS = ("x", "y", "z", "roll", "pitch", "yaw")  # the columns of a poses array, as Pose.as_array
+
+
+class DrapeBatch:
+    """``membrane.Drape`` for many indentations at once: their grids stacked into one tall mosaic.
+
+    Each grid is followed by ``gap`` free rows, more than the farthest any sample of a pad can be
+    from that pad's own contact, so every sample's nearest contact (and the label OpenCV finds for
+    it) is its own grid's, as when the grid is draped alone.
+    """
+
+    def __init__(self, inside: np.ndarray, cell: float, length: float) -> None:
+        self.inside = inside
+        self.length = float(length)
+        self._decay = np.float32(-cell / length) if length > 0 else np.float32(0)
+        self.gap = int(np.ceil(1.1 * max(inside.shape))) + 2  # a pad's samples lie within its diameter; chamfer ≤ 1.1 × Euclid
+        self.pitch = inside.shape[0] + self.gap
+
+    def __call__(self, h: np.ndarray) -> np.ndarray:
+        """Draped ``h`` ``[N, samples]`` (each row as ``Drape`` gives it; rows with no contact unchanged)."""
+        if self.length <= 0 or not len(h):
+            return h
+        rows, cols = self.inside.shape
+        count = len(h)
+        mosaic = np.zeros((count, self.pitch, cols), dtype=np.float32)
+        mosaic[:, :rows][:, self.inside] = h
+        grid = mosaic.reshape(count * self.pitch, cols)
+        free = (grid <= 0).view(np.uint8)
+        distance, nearest = cv2.distanceTransformWithLabels(free, cv2.DIST_L2, cv2.DIST_MASK_5,
+                                                           labelType=cv2.DIST_LABEL_PIXEL)
+        touching = free == 0
+        depth_of = np.zeros(grid.size + 1, dtype=np.float32)
+        depth_of[nearest[touching]] = grid[touching]
+        draped = depth_of[nearest]
+        draped *= np.exp(distance * self._decay)
+        np.maximum(draped, grid, out=draped)
+        out = draped.reshape(count, self.pitch, cols)[:, :rows][:, self.inside]
+        none = ~h.any(axis=1)
+        out[none] = h[none]  # no contact: Drape returns the (zero) indentation itself
+        return out
+
+
+class TactipBatch:
+    """``count`` independent copies of ``sensor`` (a :class:`TactipSim` with ``height_source=raster`` and
+    ``output=pins``) that form their frames together.
+
+    Per-member state (first axis: member): ``shear``, ``press_shear``, ``edge_shear`` ``[N, pins, 2]`` (m),
+    ``tilt`` ``[N, 2]`` (rad), ``last_pins`` ``[N, pins, 2]`` (pixels), ``last_uplift`` ``[N, pins]`` (m).
+    ``reset(seeds)`` starts members afresh as ``TactipSim.reset(seed)`` does; ``read(poses)`` takes
+    ``[N, 6]`` poses (columns ``POSE_FIELDS``, m and rad) and returns ``[N, H, W]`` uint8 frames.
+    """
+
+    def __init__(self, sensor: TactipSim, count: int, seeds: Sequence[int] | None = None) -> None:
+        if sensor.height_source != "raster" or sensor.output != "pins":
+            raise TouchlabError(f"sensor {sensor.name}: the batched renderer needs sensor.height_source=raster and "
+                                f"sensor.output=pins (got {sensor.height_source}, {sensor.output})")
+        if sensor.release_length > 0:
+            raise TouchlabError(f"sensor {sensor.name}: the batched renderer does not model release_length_mm; "
+                                "set sensor.release_length_mm=0 or read the sensors one by one")
+        if int(count) < 1:
+            raise TouchlabError(f"a sensor batch needs at least one member, got count={count!r}")
+        self.sensor = sensor
+        self.count = int(count)
+        self.image_shape = sensor.image_shape
+        pins = len(sensor.lattice)
+        self._contact = sensor.contact
+        self._height_map = sensor.contact._height_map
+        self._drape = DrapeBatch(sensor.contact.inside, sensor.contact.cell, sensor._drape.length)
+        self._drawer = BatchDrawer(sensor.camera)
+        self._reference = sensor.reference_image()
+        self.shear = np.zeros((self.count, pins, 2))
+        self.press_shear = np.zeros((self.count, pins, 2))
+        self.edge_shear = np.zeros((self.count, pins, 2))
+        self.tilt = np.zeros((self.count, 2))
+        self.last_pins = np.repeat(sensor.reference_pins[None], self.count, axis=0)
+        self.last_uplift = np.zeros((self.count, pins))
+        self._prev = np.zeros((self.count, 6))
+        self._has_prev = np.zeros(self.count, dtype=bool)
+        self._heights = np.zeros((self.count, len(sensor.contact)), dtype=np.float32)
+        self._heights_key = np.full((self.count, 3), np.nan)
+        self._rngs = [np.random.default_rng(0) for _ in range(self.count)]
+        self.reset(list(range(self.count)) if seeds is None else seeds)
+
+    def reset(self, seeds: Sequence[int | None], members: Sequence[int] | np.ndarray | None = None) -> None:
+        """Start ``members`` (default all) afresh, each with its seed (None: keep its noise stream), as
+        ``TactipSim.reset``: no shear or motion history, a new tilt jitter."""
+        members = np.arange(self.count) if members is None else np.asarray(members, dtype=int).reshape(-1)
+        if len(seeds) != len(members):
+            raise TouchlabError(f"reset got {len(seeds)} seeds for {len(members)} members")
+        jitter = self.sensor.tilt_jitter
+        for member, seed in zip(members.tolist(), seeds):
+            if seed is not None:
+                self._rngs[member] = np.random.default_rng(seed)
+            self.tilt[member] = self._rngs[member].uniform(-jitter, jitter, size=2)
+        self.shear[members] = 0.0
+        self.press_shear[members] = 0.0
+        self.edge_shear[members] = 0.0
+        self._has_prev[members] = False
+
+    def _object_heights(self, poses: np.ndarray) -> np.ndarray:
+        """Object heights under each pad ``[N, samples]``, sampled again only for members whose x, y or yaw moved."""
+        key = poses[:, [0, 1, 5]]
+        moved = np.flatnonzero(~(key == self._heights_key).all(axis=1))
+        if len(moved):
+            x, y, yaw = key[moved, 0, None], key[moved, 1, None], key[moved, 2, None]
+            c, s = np.cos(yaw), np.sin(yaw)
+            sx, sy = self._contact.sample_x, self._contact.sample_y
+            self._heights[moved] = self._height_map.sample(x + c * sx - s * sy, y + s * sx + c * sy)
+            self._heights_key[moved] = key[moved]
+        return self._heights
+
+    def indentation(self, poses: np.ndarray) -> np.ndarray:
+        """Penetration ``[N, samples]`` (m, float32) of the object into each pad, as ``TactipSim.indentation``."""
+        roll = poses[:, 3] + self.tilt[:, 0]
+        pitch = poses[:, 4] + self.tilt[:, 1]
+        too_far = np.hypot(roll, pitch) > self.sensor.max_tilt + 1e-12
+        if too_far.any():
+            member = int(np.flatnonzero(too_far)[0])
+            raise TouchlabError(
+                f"sensor {self.sensor.name} (batch member {member}): a tilt of roll {np.degrees(roll[member]):.1f}°, "
+                f"pitch {np.degrees(pitch[member]):.1f}° exceeds the {MAX_TILT_DEG:g}° the simulated pad represents")
+        contact = self._contact
+        h = np.zeros((self.count, len(contact)), dtype=np.float32)
+        near = np.flatnonzero(~(poses[:, 2] - (np.abs(roll) + np.abs(pitch)) * contact.sample_reach > contact.top))
+        if len(near):
+            pad = contact.pad_surface[None] + poses[near, 2, None].astype(np.float32)
+            pad = pad + (roll[near, None] * contact.sample_y - pitch[near, None] * contact.sample_x).astype(np.float32)
+            pressed = self._object_heights(poses)[near] - pad
+            np.maximum(pressed, 0.0, out=pressed)
+            if contact.indent_scale != 1.0:
+                pressed *= np.float32(contact.indent_scale)
+            h[near] = pressed
+        return h
+
+    def read(self, poses: np.ndarray) -> np.ndarray:
+        """The frames ``[N, H, W]`` uint8 at ``poses`` ``[N, 6]``; updates each member's shear from its last read's pose."""
+        poses = np.asarray(poses, dtype=float)
+        if poses.shape != (self.count, 6):
+            raise TouchlabError(f"read needs poses of shape ({self.count}, 6) (columns {', '.join(POSE_FIELDS)}), "
+                                f"got {poses.shape}")
+        h = self.indentation(poses)
+        sheared = (self.shear.any(axis=(1, 2)) | self.press_shear.any(axis=(1, 2)) | self.edge_shear.any(axis=(1, 2)))
+        touched = np.flatnonzero(h.any(axis=1) | sheared)
+        images = np.empty((self.count, *self.image_shape), dtype=np.uint8)
+        images[:] = self._reference
+        self.last_pins[:] = self.sensor.reference_pins
+        self.last_uplift[:] = 0.0
+        if len(touched):
+            ht = h[touched]
+            field = np.asarray(self.sensor._operator @ self._drape(ht).T).T.astype(float)
+            pins = len(self.sensor.lattice)
+            uplift = field[:, :pins]
+            self._update_shear(touched, poses[touched], np.clip(uplift / CONTACT_UPLIFT, 0.0, 1.0), ht)
+            uv, radius = self._project(self.pin_tips(field, touched))
+            self.last_uplift[touched] = uplift
+            self.last_pins[touched] = uv
+            images[touched] = self._drawer.clean(uv, radius)
+        self._prev[:] = poses
+        self._has_prev[:] = True
+        if self.sensor.camera.noise_std > 0:
+            images = self._drawer.add_noise(images, self._drawer.noise_offsets(self._rngs))
+        return images
+
+    def _project(self, tips: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """``PinCamera.project`` for ``[M, pins, 3]`` tips: pixels ``[M, pins, 2]`` and dot radii ``[M, pins]``."""
+        camera = self.sensor.camera
+        scale = camera.focal_px / (camera.camera_height - tips[..., 2])
+        x, y = tips[..., 0], tips[..., 1]
+        if camera.rotation:
+            c, s = np.cos(camera.rotation), np.sin(camera.rotation)
+            x, y = c * x - s * y, s * x + c * y
+        uv = np.empty(tips.shape[:-1] + (2,))
+        uv[..., 0] = camera.centre[0] + scale * x
+        uv[..., 1] = camera.centre[1] - scale * y
+        return uv, scale * camera.dot_radius
+
+    def pin_tips(self, field: np.ndarray, members: np.ndarray) -> np.ndarray:
+        """``TactipSim.pin_tips`` for the ``members``' fields ``[M, 3·pins]``: tips ``[M, pins, 3]`` (m)."""
+        lattice, push = self.sensor.lattice, self.sensor.normal_push
+        n = len(lattice)
+        w, grad_x, grad_y = field[:, :n], field[:, n:2 * n], field[:, 2 * n:]
+        normal = np.repeat(lattice.normal[None], len(field), axis=0)
+        normal[..., 0] -= grad_x
+        normal[..., 1] -= grad_y
+        normal /= np.linalg.norm(normal, axis=2, keepdims=True)
+        tips = lattice.base[None] + lattice.length * normal
+        tips += (w * push)[..., None] * lattice.normal[None]
+        tips[..., 2] += w * (1.0 - push)
+        tips[..., :2] += self.shear[members] + self.press_shear[members] + self.edge_shear[members]
+        return tips
+
+    def _asymmetry(self, h: np.ndarray) -> np.ndarray:
+        """``TactipSim.contact_asymmetry`` of each row of ``h`` ``[M, samples]``: ``[M, 2]``."""
+        total = h.sum(axis=1).astype(float)
+        centroid = np.column_stack([h @ self._contact.sample_x, h @ self._contact.sample_y])
+        out = np.zeros((len(h), 2))
+        some = total > 0
+        centroid = centroid[some] / total[some, None]
+        out[some] = centroid / np.maximum(np.hypot(centroid[:, 0], centroid[:, 1]), self.sensor._asymmetry_scale)[:, None]
+        return out
+
+    def _update_shear(self, members: np.ndarray, poses: np.ndarray, contact: np.ndarray, h: np.ndarray) -> None:
+        """``TactipSim._update_shear`` for ``members`` at their ``poses`` with their pins' ``contact`` [M, pins]."""
+        sim = self.sensor
+        shear, press, edge = self.shear[members], self.press_shear[members], self.edge_shear[members]
+        has_prev, prev = self._has_prev[members], self._prev[members]
+        rise = np.where(has_prev, poses[:, 2] - prev[:, 2], 0.0)
+        rising = rise != 0
+        if sim.press_shear_max > 0:
+            press = self._vertical_lag(press, sim.press_shear_max, sim._outward[None], rise, rising,
+                                       sim.press_shear_length, contact)
+        if sim.edge_shear_max > 0:
+            direction = np.where(rising[:, None], self._asymmetry(h), 0.0)[:, None, :]
+            edge = self._vertical_lag(edge, sim.edge_shear_max, direction, rise, rising, sim.edge_shear_length, contact)
+        dx, dy = poses[:, 0] - prev[:, 0], poses[:, 1] - prev[:, 1]
+        c, s = np.cos(poses[:, 5]), np.sin(poses[:, 5])
+        local = np.column_stack([c * dx + s * dy, -s * dx + c * dy])
+        distance = np.hypot(local[:, 0], local[:, 1])
+        twist = wrap_angle(poses[:, 5] - prev[:, 5])
+        twisting = has_prev & (twist != 0)
+        sliding = has_prev & ~twisting & (distance > 0)
+        if twisting.any():
+            t = np.flatnonzero(twisting)
+            moves = local[t, None, :] + twist[t, None, None] * sim._twist_arm[None]
+            step = np.hypot(moves[..., 0], moves[..., 1])
+            moving = step > 0
+            way = np.divide(moves, step[..., None], out=np.zeros_like(moves), where=moving[..., None])
+            target = -sim.shear_max * contact[t, :, None] * way
+            fade = np.exp(-step / sim.shear_length)[..., None]
+            shear[t] = np.where(moving[..., None], target + (shear[t] - target) * fade, shear[t])
+            press[t] *= fade
+            edge[t] *= fade
+        if sliding.any():
+            m = np.flatnonzero(sliding)
+            target = -sim.shear_max * contact[m, :, None] * (local[m] / distance[m, None])[:, None, :]
+            fade = np.exp(-distance[m] / sim.shear_length)[:, None, None]
+            shear[m] = target + (shear[m] - target) * fade
+            press[m] *= fade
+            edge[m] *= fade
+        shear[contact <= 0] = 0.0
+        self.shear[members], self.press_shear[members], self.edge_shear[members] = shear, press, edge
+
+    @staticmethod
+    def _vertical_lag(shear: np.ndarray, peak: float, direction: np.ndarray, rise: np.ndarray, rising: np.ndarray,
+                      length: float, contact: np.ndarray) -> np.ndarray:
+        """``tactip_sim._vertical_lag`` for ``[M, pins, 2]`` shears with one rise per member."""
+        if rising.any():
+            r = np.flatnonzero(rising)
+            dirs = direction if len(direction) == 1 else direction[r]
+            target = -np.sign(rise[r])[:, None, None] * peak * contact[r, :, None] * dirs
+            shear[r] = target + (shear[r] - target) * np.exp(-np.abs(rise[r]) / length)[:, None, None]
+        shear[contact <= 0] = 0.0
+        return shear
