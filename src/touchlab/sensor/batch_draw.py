@@ -4,13 +4,15 @@
 OpenCV rasterises a dot from its centre and radius in 1/16 pixel (``draw.SHIFT``), and the
 result moved by whole pixels is the same dot moved, so a dot is fully given by its radius and
 the centre's sub-pixel phase (16 × 16). :class:`DotSprites` draws each (radius, phase) dot once
-with ``cv2.circle`` and :meth:`BatchDrawer.draw` pastes them (``np.maximum.at``) into a stack of
-images, blurs the stack with one ``cv2.GaussianBlur`` and adds noise windows of the camera's bank.
-Where two dots overlap the brighter pixel wins (OpenCV blends the second over the first), and
-images are blurred as one tall mosaic (each image's border rows see its neighbour's, not a mirror
-of its own): both change only pixels where dots touch each other or the image border.
+with ``cv2.circle``; :meth:`BatchDrawer.clean` pastes them (``np.multiply.at`` of the background
+each leaves showing, as OpenCV blends one dot over another) into one tall mosaic of the images,
+mirrors each image's border into its frame and blurs the mosaic with one ``cv2.GaussianBlur``;
+:meth:`BatchDrawer.add_noise` adds windows of the camera's noise bank. The result differs from
+``PinCamera.draw`` only by uint8 rounding where two dots' edges overlap.
 """
 from __future__ import annotations
+
+import functools
 
 import cv2
 import numpy as np
@@ -19,6 +21,7 @@ from touchlab.errors import TouchlabError
 from touchlab.sensor.draw import NOISE_BANK, SCALE, SHIFT, PinCamera
 
 SPRITE_MARGIN = 2  # pixels around a dot's radius that its anti-aliased edge may reach
+CHUNK = 64  # images handled together: their float buffers stay in the cache
 MAX_DOT_RADIUS = 6.0  # pixels: the largest dot drawn (a pin tip pressed far towards the camera)
 
 
@@ -28,24 +31,25 @@ def sprite_half(radius_px: float) -> int:
 
 
 class DotSprites:
-    """Every dot ``camera`` can draw, by radius (1/16 px) and centre phase, as its drawn pixels only.
+    """Every dot of grey ``dot_level`` on ``background`` a camera draws, by radius (1/16 px) and centre phase:
+    its drawn pixels only.
 
     A sprite is the pixels a dot changes from the background: their flat offsets in an image ``cols``
     wide from the dot's whole-pixel centre, and how much of the background each leaves showing
     (``clear``: 1 − OpenCV's coverage), padded to one length per table with 1 (changes nothing).
     Dots drawn over each other multiply their ``clear``, as OpenCV's blending of one over the
-    other does. Radii are drawn
-    as they are first asked for (:meth:`ensure`), so the table covers the radii seen so far.
+    other does. Radii are drawn as they are first asked for (:meth:`ensure`), so the table covers the radii seen so far.
     """
 
-    def __init__(self, camera: PinCamera, cols: int) -> None:
-        self.background, self.dot_level = camera.background, camera.dot_level
+    def __init__(self, background: int, dot_level: int, cols: int) -> None:
+        self.background, self.dot_level = background, dot_level
         self.cols = cols
         self.half = sprite_half(MAX_DOT_RADIUS)
         self.size = 2 * self.half + 1
         self.offsets = np.zeros((0, SCALE * SCALE, 0), dtype=np.int64)  # [radius, phase, pixel]
         self.clear = np.zeros((0, SCALE * SCALE, 0), dtype=np.float32)
         self.lengths = np.zeros(0, dtype=np.int64)  # drawn pixels of the largest sprite of each radius
+        self._drawn: list[list[tuple[np.ndarray, np.ndarray]]] = []  # (offsets, values) by radius and phase
 
     def ensure(self, max_radius_q: int) -> None:
         """Draw the sprites of every radius up to ``max_radius_q`` (1/16 px) not drawn yet."""
@@ -58,9 +62,9 @@ class DotSprites:
         patch = np.empty((self.size, self.size), dtype=np.uint8)
         rows, cols = np.mgrid[-self.half:self.half + 1, -self.half:self.half + 1]
         flat = (rows * self.cols + cols).ravel()
-        drawn: list[list[tuple[np.ndarray, np.ndarray]]] = []
+        drawn = self._drawn
         base = self.half * SCALE
-        for radius in range(max_radius_q + 1):
+        for radius in range(len(drawn), max_radius_q + 1):
             phases = []
             for phase in range(SCALE * SCALE):
                 patch[:] = self.background
@@ -82,6 +86,13 @@ class DotSprites:
         self.reach = [int(np.ceil(r / SCALE)) + SPRITE_MARGIN for r in range(len(drawn))]
 
 
+@functools.cache
+def dot_sprites(background: int, dot_level: int, cols: int) -> DotSprites:
+    """The sprites of dots of ``dot_level`` on ``background`` in images ``cols`` wide, shared by every drawer
+    (a batch per episode or per tap draws them once per process)."""
+    return DotSprites(background, dot_level, cols)
+
+
 class BatchDrawer:
     """Draws ``[N, H, W]`` pin images as ``PinCamera.draw`` does one, blur and bank noise included."""
 
@@ -90,7 +101,7 @@ class BatchDrawer:
         self._blur_half = camera._blur_kernel // 2 if camera.blur_px > 0 else 0
         self.margin = max(sprite_half(MAX_DOT_RADIUS), 2 * self._blur_half)
         self._canvas = np.empty(0, dtype=np.float32)
-        self.sprites = DotSprites(camera, camera.image_shape[1] + 2 * self.margin)
+        self.sprites = dot_sprites(camera.background, camera.dot_level, camera.image_shape[1] + 2 * self.margin)
         self._bank = camera._bank
 
     def clean(self, uv: np.ndarray, radius_px: np.ndarray) -> np.ndarray:
@@ -151,13 +162,15 @@ class BatchDrawer:
 
     def add_noise(self, images: np.ndarray, offsets: np.ndarray | None) -> np.ndarray:
         """``images`` ``[N, H, W]`` plus the bank's noise window starting at each of ``offsets`` (as
-        ``PinCamera.add_noise``); unchanged when ``offsets`` is None or the camera has no noise."""
+        ``PinCamera.add_noise``, in place); unchanged when ``offsets`` is None or the camera has no noise."""
         if offsets is None or self.camera.noise_std <= 0 or not len(images):
             return images
         count, rows, cols = images.shape
         size = rows * cols
-        noise = np.empty((count, size), dtype=np.float32)
-        for i, start in enumerate(offsets.tolist()):
-            noise[i] = self._bank[start:start + size]
-        noisy = cv2.scaleAdd(noise, self.camera.noise_std, images.reshape(count, size).astype(np.float32) + 0.5)
-        return np.clip(noisy, 0, 255, out=noisy).astype(np.uint8).reshape(count, rows, cols)
+        flat = images.reshape(count, size)
+        windows = np.lib.stride_tricks.sliding_window_view(self._bank, size)
+        for start in range(0, count, CHUNK):
+            part = slice(start, min(start + CHUNK, count))
+            noisy = cv2.scaleAdd(windows[offsets[part]], self.camera.noise_std, flat[part].astype(np.float32) + 0.5)
+            flat[part] = np.clip(noisy, 0, 255, out=noisy)
+        return images

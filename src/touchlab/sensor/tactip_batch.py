@@ -4,8 +4,8 @@ A :class:`TactipBatch` is built from one :class:`~touchlab.sensor.tactip_sim.Tac
 membrane operator, drape, camera and object raster) and holds N independent sensor states: each
 member's shear, press and edge shear, motion history, tilt jitter and noise generator, exactly as a
 ``TactipSim`` of its own would. ``read(poses)`` forms the N frames at N sensor poses: the object's
-height under each pad (one raster lookup for all), the drape (one OpenCV distance transform over
-a mosaic of the contact grids), the membrane field (one sparse matrix product), the shear updates
+height under each pad (one raster lookup for all), the drape (OpenCV's distance transform per pad,
+the rest vectorised), the membrane field (one sparse matrix product), the shear updates
 and pin tips in numpy, and the pin images through :class:`~touchlab.sensor.batch_draw.BatchDrawer`.
 
 Member i's frames equal those of a ``TactipSim`` reset with the same seed and read at the same
@@ -21,49 +21,45 @@ import numpy as np
 
 from touchlab.errors import TouchlabError
 from touchlab.pose import wrap_angle
-from touchlab.sensor.batch_draw import BatchDrawer
+from touchlab.sensor.batch_draw import CHUNK, BatchDrawer
 from touchlab.sensor.tactip_sim import CONTACT_UPLIFT, MAX_TILT_DEG, TactipSim
 
 POSE_FIELDS = ("x", "y", "z", "roll", "pitch", "yaw")  # the columns of a poses array, as Pose.as_array
 
 
 class DrapeBatch:
-    """``membrane.Drape`` for many indentations at once: their grids stacked into one tall mosaic.
-
-    Each grid is followed by ``gap`` free rows, more than the farthest any sample of a pad can be
-    from that pad's own contact, so every sample's nearest contact (and the label OpenCV finds for
-    it) is its own grid's, as when the grid is draped alone.
-    """
+    """``membrane.Drape`` for many indentations at once: OpenCV's labelled distance transform per pad (as
+    ``Drape`` calls it: a mosaic of the grids is slower, its free rows between grids cost the most),
+    everything around it vectorised over the pads."""
 
     def __init__(self, inside: np.ndarray, cell: float, length: float) -> None:
         self.inside = inside
         self.length = float(length)
         self._decay = np.float32(-cell / length) if length > 0 else np.float32(0)
-        self.gap = int(np.ceil(1.1 * max(inside.shape))) + 2  # a pad's samples lie within its diameter; chamfer ≤ 1.1 × Euclid
-        self.pitch = inside.shape[0] + self.gap
 
     def __call__(self, h: np.ndarray) -> np.ndarray:
         """Draped ``h`` ``[N, samples]`` (each row as ``Drape`` gives it; rows with no contact unchanged)."""
         if self.length <= 0 or not len(h):
             return h
-        rows, cols = self.inside.shape
-        count = len(h)
-        mosaic = np.zeros((count, self.pitch, cols), dtype=np.float32)
-        mosaic[:, :rows][:, self.inside] = h
-        grid = mosaic.reshape(count * self.pitch, cols)
+        count, (rows, cols) = len(h), self.inside.shape
+        grid = np.zeros((count, rows, cols), dtype=np.float32)
+        grid[:, self.inside] = h
         free = (grid <= 0).view(np.uint8)
-        distance, nearest = cv2.distanceTransformWithLabels(free, cv2.DIST_L2, cv2.DIST_MASK_5,
-                                                           labelType=cv2.DIST_LABEL_PIXEL)
+        distance = np.empty((count, rows, cols), dtype=np.float32)
+        labels = np.empty((count, rows, cols), dtype=np.int32)
+        for i in range(count):
+            cv2.distanceTransformWithLabels(free[i], cv2.DIST_L2, cv2.DIST_MASK_5, dst=distance[i], labels=labels[i],
+                                            labelType=cv2.DIST_LABEL_PIXEL)
+        labels += (np.arange(count, dtype=np.int32) * (rows * cols + 1))[:, None, None]  # one label range per pad
         touching = free == 0
-        depth_of = np.zeros(grid.size + 1, dtype=np.float32)
-        depth_of[nearest[touching]] = grid[touching]
-        draped = depth_of[nearest]
-        draped *= np.exp(distance * self._decay)
-        np.maximum(draped, grid, out=draped)
-        out = draped.reshape(count, self.pitch, cols)[:, :rows][:, self.inside]
+        depth_of = np.zeros(count * (rows * cols + 1), dtype=np.float32)
+        depth_of[labels[touching]] = grid[touching]
+        draped = depth_of[labels[:, self.inside]]
+        draped *= np.exp(distance[:, self.inside] * self._decay)
+        np.maximum(draped, h, out=draped)
         none = ~h.any(axis=1)
-        out[none] = h[none]  # no contact: Drape returns the (zero) indentation itself
-        return out
+        draped[none] = h[none]  # no contact: Drape returns the (zero) indentation itself
+        return draped
 
 
 class TactipBatch:
@@ -171,16 +167,16 @@ class TactipBatch:
         images[:] = self._reference
         self.last_pins[:] = self.sensor.reference_pins
         self.last_uplift[:] = 0.0
-        if len(touched):
-            ht = h[touched]
+        for start in range(0, len(touched), CHUNK):  # a chunk's buffers stay in the cache
+            chunk = touched[start:start + CHUNK]
+            ht = h[chunk]
             field = np.asarray(self.sensor._operator @ self._drape(ht).T).T.astype(float)
-            pins = len(self.sensor.lattice)
-            uplift = field[:, :pins]
-            self._update_shear(touched, poses[touched], np.clip(uplift / CONTACT_UPLIFT, 0.0, 1.0), ht)
-            uv, radius = self._project(self.pin_tips(field, touched))
-            self.last_uplift[touched] = uplift
-            self.last_pins[touched] = uv
-            images[touched] = self._drawer.clean(uv, radius)
+            uplift = field[:, :len(self.sensor.lattice)]
+            self._update_shear(chunk, poses[chunk], np.clip(uplift / CONTACT_UPLIFT, 0.0, 1.0), ht)
+            uv, radius = self._project(self.pin_tips(field, chunk))
+            self.last_uplift[chunk] = uplift
+            self.last_pins[chunk] = uv
+            images[chunk] = self._drawer.clean(uv, radius)
         self._prev[:] = poses
         self._has_prev[:] = True
         if self.sensor.camera.noise_std > 0:
