@@ -103,6 +103,7 @@ class BatchDrawer:
         self._canvas = np.empty(0, dtype=np.float32)
         self.sprites = dot_sprites(camera.background, camera.dot_level, camera.image_shape[1] + 2 * self.margin)
         self._bank = camera._bank
+        self._noise_steps: tuple[np.ndarray, np.ndarray] | None = None
 
     def clean(self, uv: np.ndarray, radius_px: np.ndarray) -> np.ndarray:
         """Blurred noise-free images ``[N, H, W]`` uint8 of dots at ``uv`` ``[N, pins, 2]`` (column, row) with
@@ -162,15 +163,27 @@ class BatchDrawer:
 
     def add_noise(self, images: np.ndarray, offsets: np.ndarray | None) -> np.ndarray:
         """``images`` ``[N, H, W]`` plus the bank's noise window starting at each of ``offsets`` (as
-        ``PinCamera.add_noise``, in place); unchanged when ``offsets`` is None or the camera has no noise."""
+        ``PinCamera.add_noise``, in place); unchanged when ``offsets`` is None or the camera has no noise.
+
+        For a whole grey level g, ⌊g + 0.5 + σ·n⌋ = g + ⌊0.5 + σ·n⌋: the bank is scaled and rounded
+        once, split into its rises and falls (uint8), and a frame adds its window's rises and subtracts
+        its falls, both saturating (float32 rounding aside, the single sensor's clipped sum).
+        """
         if offsets is None or self.camera.noise_std <= 0 or not len(images):
             return images
         count, rows, cols = images.shape
         size = rows * cols
         flat = images.reshape(count, size)
-        windows = np.lib.stride_tricks.sliding_window_view(self._bank, size)
-        for start in range(0, count, CHUNK):
-            part = slice(start, min(start + CHUNK, count))
-            noisy = cv2.scaleAdd(windows[offsets[part]], self.camera.noise_std, flat[part].astype(np.float32) + 0.5)
-            flat[part] = np.clip(noisy, 0, 255, out=noisy)
+        rises, falls = self._steps()
+        for i, start in enumerate(offsets.tolist()):
+            cv2.add(flat[i], rises[start:start + size], dst=flat[i])
+            cv2.subtract(flat[i], falls[start:start + size], dst=flat[i])
         return images
+
+    def _steps(self) -> tuple[np.ndarray, np.ndarray]:
+        """The camera's noise bank in whole grey levels, ⌊0.5 + noise_std·n⌋, as its positive and negative
+        parts (uint8, saturated), computed once per drawer."""
+        if self._noise_steps is None:
+            steps = np.floor(np.float32(self.camera.noise_std) * self._bank + np.float32(0.5))
+            self._noise_steps = (np.clip(steps, 0, 255).astype(np.uint8), np.clip(-steps, 0, 255).astype(np.uint8))
+        return self._noise_steps

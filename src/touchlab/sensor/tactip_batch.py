@@ -36,28 +36,34 @@ class DrapeBatch:
         self.inside = inside
         self.length = float(length)
         self._decay = np.float32(-cell / length) if length > 0 else np.float32(0)
+        self._at = np.flatnonzero(inside.ravel())  # the samples' cells in the grid
 
     def __call__(self, h: np.ndarray) -> np.ndarray:
-        """Draped ``h`` ``[N, samples]`` (each row as ``Drape`` gives it; rows with no contact unchanged)."""
+        """Draped ``h`` ``[N, samples]`` (each row as ``Drape`` gives it; rows with no contact unchanged).
+
+        Contact cells are inside the pad, and each is its own nearest contact (its own label), so
+        only the samples' cells are read back.
+        """
         if self.length <= 0 or not len(h):
             return h
         count, (rows, cols) = len(h), self.inside.shape
-        grid = np.zeros((count, rows, cols), dtype=np.float32)
-        grid[:, self.inside] = h
-        free = (grid <= 0).view(np.uint8)
+        free = np.ones((count, rows * cols), dtype=np.uint8)
+        touching = h > 0
+        free[:, self._at] = ~touching
+        free = free.reshape(count, rows, cols)
         distance = np.empty((count, rows, cols), dtype=np.float32)
         labels = np.empty((count, rows, cols), dtype=np.int32)
         for i in range(count):
             cv2.distanceTransformWithLabels(free[i], cv2.DIST_L2, cv2.DIST_MASK_5, dst=distance[i], labels=labels[i],
                                             labelType=cv2.DIST_LABEL_PIXEL)
-        labels += (np.arange(count, dtype=np.int32) * (rows * cols + 1))[:, None, None]  # one label range per pad
-        touching = free == 0
+        label = labels.reshape(count, -1)[:, self._at]
+        label += (np.arange(count, dtype=np.int32) * (rows * cols + 1))[:, None]  # one label range per pad
         depth_of = np.zeros(count * (rows * cols + 1), dtype=np.float32)
-        depth_of[labels[touching]] = grid[touching]
-        draped = depth_of[labels[:, self.inside]]
-        draped *= np.exp(distance[:, self.inside] * self._decay)
+        depth_of[label[touching]] = h[touching]
+        draped = depth_of[label]
+        draped *= np.exp(distance.reshape(count, -1)[:, self._at] * self._decay)
         np.maximum(draped, h, out=draped)
-        none = ~h.any(axis=1)
+        none = ~touching.any(axis=1)
         draped[none] = h[none]  # no contact: Drape returns the (zero) indentation itself
         return draped
 
@@ -146,7 +152,10 @@ class TactipBatch:
         near = np.flatnonzero(~(poses[:, 2] - (np.abs(roll) + np.abs(pitch)) * contact.sample_reach > contact.top))
         if len(near):
             pad = contact.pad_surface[None] + poses[near, 2, None].astype(np.float32)
-            pad = pad + (roll[near, None] * contact.sample_y - pitch[near, None] * contact.sample_x).astype(np.float32)
+            tilted = np.flatnonzero((roll[near] != 0) | (pitch[near] != 0))
+            if len(tilted):  # as PadContact: the tilt's plane is added only to a tilted pad
+                t = near[tilted]
+                pad[tilted] += (roll[t, None] * contact.sample_y - pitch[t, None] * contact.sample_x).astype(np.float32)
             pressed = self._object_heights(poses)[near] - pad
             np.maximum(pressed, 0.0, out=pressed)
             if contact.indent_scale != 1.0:
