@@ -3,6 +3,10 @@
 * ``touchlab/EdgeFollow-v0``: follow an object's edge by tapping (``conf/env.yaml``, motion=tap)
 * ``touchlab/EdgeFollowSlide-v0``: the same by sliding (motion=slide)
 
+``gymnasium.make_vec("touchlab/EdgeFollow-v0", num_envs=N)`` gives the batched-rendering vector env
+(:class:`~touchlab.envs.edge_follow_vector.EdgeFollowVectorEnv`); ``vectorization_mode="sync"`` or
+``"async"`` give Gymnasium's own vectors of single envs.
+
     import gymnasium, touchlab.envs
     env = gymnasium.make("touchlab/EdgeFollow-v0", overrides=["object=brick"], observe_pose=True)
 """
@@ -13,9 +17,11 @@ from gymnasium.envs.registration import register, registry
 from touchlab.envs.edge_follow import EdgeFollowEnv, env_config, plan_in_sensor_frame
 
 ENV_IDS = {"touchlab/EdgeFollow-v0": {}, "touchlab/EdgeFollowSlide-v0": {"motion": "slide"}}
+VECTOR_ENTRY_POINTS = {"touchlab/EdgeFollow-v0": "touchlab.envs.edge_follow_vector:EdgeFollowVectorEnv"}
 
 for _env_id, _kwargs in ENV_IDS.items():
     if _env_id not in registry:
-        register(id=_env_id, entry_point="touchlab.envs.edge_follow:EdgeFollowEnv", kwargs=_kwargs)
+        register(id=_env_id, entry_point="touchlab.envs.edge_follow:EdgeFollowEnv", kwargs=_kwargs,
+                 vector_entry_point=VECTOR_ENTRY_POINTS.get(_env_id))
 
 __all__ = ["ENV_IDS", "EdgeFollowEnv", "env_config", "plan_in_sensor_frame"]
