@@ -7,8 +7,15 @@ untimed and the count goes on. Prints the median steps/s over the repeats with m
 measured in the same process for scale, the follow loop's own step with the same oracle servo
 (``bench_follow.time_steps``: sense + perceive + plan, the tracker and stop checks outside its timing).
 
+The vector env (``touchlab.envs.edge_follow_vector.EdgeFollowVectorEnv``, tapping) is timed after,
+the same way: ``--vector-envs`` members, each repeat ``--vector-steps`` timed ``step`` calls of random
+actions in [-0.3, 0.3]² (members that end are autoreset inside ``step``, which is timed: that is how a
+trainer sees it), counting one env step per member per call; beside it the single tapping env with
+the same random actions, in the same run, and their ratio. OpenCV is held to one thread for both.
+
     .venv/bin/python benchmarks/bench_env.py                      # 5 repeats x 200 steps, disk
     .venv/bin/python benchmarks/bench_env.py --repeats 3 --steps 100 --override object=brick
+    .venv/bin/python benchmarks/bench_env.py --vector-envs 128 --vector-steps 20
 """
 from __future__ import annotations
 
@@ -17,6 +24,7 @@ import os
 import platform
 import time
 
+import cv2
 import gymnasium as gym
 import numpy as np
 import torch
@@ -24,6 +32,8 @@ import torch
 import touchlab.envs  # noqa: F401 - registers the ids
 from bench_follow import time_steps
 from touchlab.envs.agents import OracleServoAgent
+from touchlab.envs.edge_follow_vector import EdgeFollowVectorEnv
+from touchlab.envs.vector_workers import EdgeFollowVectorWorkers
 
 
 def steps_per_second(motion: str, overrides: list[str], steps: int, repeats: int) -> list[float]:
@@ -46,11 +56,55 @@ def steps_per_second(motion: str, overrides: list[str], steps: int, repeats: int
     return rates
 
 
+def random_actions(rng: np.random.Generator, count: int) -> np.ndarray:
+    """``count`` random actions in [-0.3, 0.3]²: the sensor wanders near the edge, episodes end and reset."""
+    return rng.uniform(-0.3, 0.3, (count, 2)).astype(np.float32)
+
+
+def single_random_rate(overrides: list[str], steps: int, repeats: int) -> list[float]:
+    """Steps/s of one tapping env stepped with random actions (resets untimed), per repeat."""
+    env = gym.make("touchlab/EdgeFollow-v0", overrides=overrides)
+    rng, rates = np.random.default_rng(0), []
+    for repeat in range(repeats):
+        env.reset(seed=repeat)
+        elapsed = 0.0
+        for action in random_actions(rng, steps):
+            began = time.perf_counter()
+            _, _, terminated, truncated, _ = env.step(action)
+            elapsed += time.perf_counter() - began
+            if terminated or truncated:
+                env.reset()
+        rates.append(steps / elapsed)
+    env.close()
+    return rates
+
+
+def vector_rate(overrides: list[str], members: int, steps: int, repeats: int, workers: int = 1) -> list[float]:
+    """Env steps/s (members x calls / time) of the vector env stepped with random actions, per repeat; with
+    ``workers`` > 1 its members split over that many processes (``EdgeFollowVectorWorkers``)."""
+    vector = (EdgeFollowVectorEnv(members, overrides) if workers == 1
+              else EdgeFollowVectorWorkers(members, workers=workers, overrides=overrides))
+    rng, rates = np.random.default_rng(0), []
+    vector.reset(seed=0)
+    vector.step(random_actions(rng, members))  # warms up (the batch's dot sprites)
+    for repeat in range(repeats):
+        vector.reset(seed=repeat)
+        began = time.perf_counter()
+        for _ in range(steps):
+            vector.step(random_actions(rng, members))
+        rates.append(members * steps / (time.perf_counter() - began))
+    vector.close()
+    return rates
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--steps", type=int, default=200, help="timed steps per repeat")
     parser.add_argument("--repeats", type=int, default=5)
     parser.add_argument("--override", action="append", default=[], help="a conf/env.yaml override (repeatable)")
+    parser.add_argument("--vector-envs", type=int, default=64, help="members of the vector env (0 = skip it)")
+    parser.add_argument("--vector-steps", type=int, default=20, help="timed vector steps per repeat")
+    parser.add_argument("--workers", type=int, default=2, help="processes of the split vector env (1 = skip it)")
     args = parser.parse_args()
     torch.set_num_threads(1)
     print(f"{platform.machine()}, {os.cpu_count()} cores, gymnasium {gym.__version__}; one env, one process; "
@@ -61,6 +115,20 @@ def main() -> None:
         median = float(np.median(rates))
         loop = time_steps(motion, None, max(30, args.steps // 2))["total"] if not args.override else float("nan")
         print(f"{motion:<7}{median:>17.0f}{min(rates):>8.0f}{max(rates):>8.0f}{1e3 / median:>9.2f}{loop:>21.2f}")
+    if args.vector_envs > 0:
+        cv2.setNumThreads(1)
+        single = single_random_rate(args.override, args.steps, args.repeats)
+        rows = [("single", single),
+                (f"vector x{args.vector_envs}", vector_rate(args.override, args.vector_envs, args.vector_steps,
+                                                           args.repeats))]
+        if args.workers > 1:
+            rows.append((f"vector x{args.vector_envs}, {args.workers} procs",
+                         vector_rate(args.override, args.vector_envs, args.vector_steps, args.repeats, args.workers)))
+        print(f"\ntapping, random actions, OpenCV 1 thread per process; {args.repeats} repeats")
+        print(f"{'env':<26}{'steps/s (median)':>17}{'min':>8}{'max':>8}{'x single':>10}")
+        for label, rates in rows:
+            print(f"{label:<26}{np.median(rates):>17.0f}{min(rates):>8.0f}{max(rates):>8.0f}"
+                  f"{np.median(rates) / np.median(single):>10.1f}")
 
 
 if __name__ == "__main__":

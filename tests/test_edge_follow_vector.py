@@ -9,6 +9,7 @@ from gymnasium.utils.env_checker import check_env
 import touchlab.envs  # noqa: F401 - registers the ids
 from touchlab.envs.edge_follow import EdgeFollowEnv
 from touchlab.envs.edge_follow_vector import EdgeFollowVectorEnv
+from touchlab.envs.vector_workers import EdgeFollowVectorWorkers
 from touchlab.errors import TouchlabError
 
 # Short episodes that start at random points and offsets, so members truncate, get lost and autoreset in the run.
@@ -82,3 +83,21 @@ def test_vector_env_refuses_what_it_cannot_batch() -> None:
         EdgeFollowVectorEnv(2, motion="slide")
     with pytest.raises(TouchlabError, match="height_source=raster"):
         EdgeFollowVectorEnv(2, ["sensor.height_source=depth_camera"])
+
+
+def test_workers_give_the_vector_env_of_all_members() -> None:
+    """Members split over two processes: the same observations, rewards, ends and infos as one process."""
+    one = EdgeFollowVectorEnv(MEMBERS, OVERRIDES)
+    split = EdgeFollowVectorWorkers(MEMBERS, workers=2, overrides=OVERRIDES)
+    assert split.observation_space == one.observation_space and split.action_space == one.action_space
+    got, want = split.reset(seed=7), one.reset(seed=7)
+    np.testing.assert_array_equal(got[0], want[0])
+    for action in actions(6):
+        got, want = split.step(action), one.step(action)
+        for part, expected in zip(got[:4], want[:4]):
+            np.testing.assert_array_equal(part, expected)
+        assert sorted(got[4]) == sorted(want[4])
+        for key, value in want[4].items():
+            np.testing.assert_array_equal(got[4][key], value, err_msg=key)
+    split.close()
+    one.close()
