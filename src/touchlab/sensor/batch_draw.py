@@ -22,7 +22,8 @@ from touchlab.sensor.draw import NOISE_BANK, SCALE, SHIFT, PinCamera
 
 SPRITE_MARGIN = 2  # pixels around a dot's radius that its anti-aliased edge may reach
 CHUNK = 64  # images handled together: their float buffers stay in the cache
-MAX_DOT_RADIUS = 6.0  # pixels: the largest dot drawn (a pin tip pressed far towards the camera)
+MIN_DOT_RADIUS = 6.0  # pixels: the largest dot drawn is at least this (a pin tip pressed far towards the camera)
+DOT_GROWTH = 2.5  # ... and at least this times the largest dot with no contact
 
 
 def sprite_half(radius_px: float) -> int:
@@ -38,70 +39,79 @@ class DotSprites:
     wide from the dot's whole-pixel centre, and how much of the background each leaves showing
     (``clear``: 1 − OpenCV's coverage), padded to one length per table with 1 (changes nothing).
     Dots drawn over each other multiply their ``clear``, as OpenCV's blending of one over the
-    other does. Radii are drawn as they are first asked for (:meth:`ensure`), so the table covers the radii seen so far.
+    other does. The table holds the radii from ``low`` up, drawn as they are first asked for
+    (:meth:`ensure`), dots up to ``max_radius_px``.
     """
 
-    def __init__(self, background: int, dot_level: int, cols: int) -> None:
+    def __init__(self, background: int, dot_level: int, cols: int, max_radius_px: float) -> None:
         self.background, self.dot_level = background, dot_level
         self.cols = cols
-        self.half = sprite_half(MAX_DOT_RADIUS)
+        self.max_radius_px = float(max_radius_px)
+        self.half = sprite_half(max_radius_px)
         self.size = 2 * self.half + 1
-        self.offsets = np.zeros((0, SCALE * SCALE, 0), dtype=np.int64)  # [radius, phase, pixel]
+        self.low = 0  # the table's first radius (1/16 px)
+        self.offsets = np.zeros((0, SCALE * SCALE, 0), dtype=np.int64)  # [radius - low, phase, pixel]
         self.clear = np.zeros((0, SCALE * SCALE, 0), dtype=np.float32)
         self.lengths = np.zeros(0, dtype=np.int64)  # drawn pixels of the largest sprite of each radius
-        self._drawn: list[list[tuple[np.ndarray, np.ndarray]]] = []  # (offsets, values) by radius and phase
+        self._drawn: dict[int, list[tuple[np.ndarray, np.ndarray]]] = {}  # (offsets, values) by radius, phase
 
-    def ensure(self, max_radius_q: int) -> None:
-        """Draw the sprites of every radius up to ``max_radius_q`` (1/16 px) not drawn yet."""
-        have = len(self.offsets)
-        if max_radius_q < have:
+    def ensure(self, smallest: int, largest: int) -> None:
+        """Have the sprites of every radius from ``smallest`` to ``largest`` (1/16 px, ≥ 1) in the table."""
+        if self._drawn and smallest >= self.low and largest < self.low + len(self.offsets):
             return
-        if max_radius_q / SCALE + SPRITE_MARGIN > self.half:
-            raise TouchlabError(f"a pin dot of radius {max_radius_q / SCALE:.2f} px is larger than the batched "
-                                f"renderer draws ({MAX_DOT_RADIUS:g} px); lower the sensor's dot_radius_mm or image_scale")
+        if largest / SCALE > self.max_radius_px:
+            raise TouchlabError(f"a pin dot of radius {largest / SCALE:.2f} px is larger than the batched renderer "
+                                f"draws ({self.max_radius_px:g} px); lower the sensor's dot_radius_mm or image_scale")
+        low = min(smallest, self.low) if self._drawn else smallest
+        high = max(largest, self.low + len(self.offsets) - 1) if self._drawn else largest
         patch = np.empty((self.size, self.size), dtype=np.uint8)
         rows, cols = np.mgrid[-self.half:self.half + 1, -self.half:self.half + 1]
         flat = (rows * self.cols + cols).ravel()
-        drawn = self._drawn
         base = self.half * SCALE
-        for radius in range(len(drawn), max_radius_q + 1):
+        for radius in range(low, high + 1):
+            if radius in self._drawn:
+                continue
             phases = []
             for phase in range(SCALE * SCALE):
                 patch[:] = self.background
-                if radius:
-                    cv2.circle(patch, (base + phase % SCALE, base + phase // SCALE), radius, self.dot_level, -1,
-                               cv2.LINE_AA, SHIFT)
+                cv2.circle(patch, (base + phase % SCALE, base + phase // SCALE), radius, self.dot_level, -1,
+                           cv2.LINE_AA, SHIFT)
                 changed = np.flatnonzero(patch.ravel() != self.background)
                 phases.append((flat[changed], patch.ravel()[changed]))
-            drawn.append(phases)
+            self._drawn[radius] = phases
+        drawn = [self._drawn[radius] for radius in range(low, high + 1)]
         self.lengths = np.array([max(len(o) for o, _ in phases) for phases in drawn], dtype=np.int64)
-        width = int(self.lengths.max())
+        width = max(int(self.lengths.max()), 1)
         self.offsets = np.zeros((len(drawn), SCALE * SCALE, width), dtype=np.int64)
         self.clear = np.ones((len(drawn), SCALE * SCALE, width), dtype=np.float32)
         span = max(self.dot_level - self.background, 1)
-        for radius, phases in enumerate(drawn):
+        for k, phases in enumerate(drawn):
             for phase, (offsets, values) in enumerate(phases):
-                self.offsets[radius, phase, :len(offsets)] = offsets
-                self.clear[radius, phase, :len(values)] = (self.dot_level - values.astype(np.float32)) / span
-        self.reach = [int(np.ceil(r / SCALE)) + SPRITE_MARGIN for r in range(len(drawn))]
+                self.offsets[k, phase, :len(offsets)] = offsets
+                self.clear[k, phase, :len(values)] = (self.dot_level - values.astype(np.float32)) / span
+        self.low = low
 
 
 @functools.cache
-def dot_sprites(background: int, dot_level: int, cols: int) -> DotSprites:
+def dot_sprites(background: int, dot_level: int, cols: int, max_radius_px: float) -> DotSprites:
     """The sprites of dots of ``dot_level`` on ``background`` in images ``cols`` wide, shared by every drawer
     (a batch per episode or per tap draws them once per process)."""
-    return DotSprites(background, dot_level, cols)
+    return DotSprites(background, dot_level, cols, max_radius_px)
 
 
 class BatchDrawer:
     """Draws ``[N, H, W]`` pin images as ``PinCamera.draw`` does one, blur and bank noise included."""
 
-    def __init__(self, camera: PinCamera) -> None:
+    def __init__(self, camera: PinCamera, rest_radius_px: float = 2.5) -> None:
+        """``rest_radius_px``: the largest dot with no contact; dots up to ``DOT_GROWTH`` times it (at least
+        ``MIN_DOT_RADIUS`` px) are drawn."""
         self.camera = camera
         self._blur_half = camera._blur_kernel // 2 if camera.blur_px > 0 else 0
-        self.margin = max(sprite_half(MAX_DOT_RADIUS), 2 * self._blur_half)
+        largest = max(MIN_DOT_RADIUS, DOT_GROWTH * float(rest_radius_px))
+        self.margin = max(sprite_half(largest), 2 * self._blur_half)
         self._canvas = np.empty(0, dtype=np.float32)
-        self.sprites = dot_sprites(camera.background, camera.dot_level, camera.image_shape[1] + 2 * self.margin)
+        self.sprites = dot_sprites(camera.background, camera.dot_level, camera.image_shape[1] + 2 * self.margin,
+                                   largest)
         self._bank = camera._bank
         self._noise_steps: tuple[np.ndarray, np.ndarray] | None = None
 
@@ -126,19 +136,20 @@ class BatchDrawer:
         if count:
             centres = np.rint(uv * SCALE).astype(np.int64)
             radii = np.maximum(np.rint(radius_px * SCALE), 1).astype(np.int64)
-            largest = int(radii.max())
+            smallest, largest = int(radii.min()), int(radii.max())
             sprites = self.sprites
-            sprites.ensure(largest)
-            length = int(sprites.lengths[:largest + 1].max())
+            sprites.ensure(smallest, largest)
+            length = int(sprites.lengths[smallest - sprites.low:largest - sprites.low + 1].max())
             col, row = (centres[..., 0] >> SHIFT) + margin, (centres[..., 1] >> SHIFT) + margin
             phase = (centres[..., 1] & (SCALE - 1)) * SCALE + (centres[..., 0] & (SCALE - 1))
-            index = sprites.offsets[radii, phase, :length]
+            table_row = radii - sprites.low
+            index = sprites.offsets[table_row, phase, :length]
             index += ((np.arange(count)[:, None] * pitch + row) * width + col)[..., None]
-            reach = sprites.reach[largest]
+            reach = int(np.ceil(largest / SCALE)) + SPRITE_MARGIN
             if min(row.min(), col.min()) < reach or row.max() + reach >= pitch or col.max() + reach >= width:
                 far = (row < reach) | (row + reach >= pitch + margin) | (col < reach) | (col + reach >= width)
                 index[far] = size - 1  # a dot beyond the frame around its image is not drawn
-            np.multiply.at(canvas, index.ravel(), sprites.clear[radii, phase, :length].ravel())
+            np.multiply.at(canvas, index.ravel(), sprites.clear[table_row, phase, :length].ravel())
         dot, background = self.camera.dot_level, self.camera.background
         mosaic = cv2.convertScaleAbs(canvas[:-1].reshape(count * pitch + margin, width),
                                      alpha=-(dot - background), beta=dot)  # dot − (dot − background)·clear

@@ -94,7 +94,7 @@ class TactipBatch:
         self._contact = sensor.contact
         self._height_map = sensor.contact._height_map
         self._drape = DrapeBatch(sensor.contact.inside, sensor.contact.cell, sensor._drape.length)
-        self._drawer = BatchDrawer(sensor.camera)
+        self._drawer = BatchDrawer(sensor.camera, float(sensor.reference_dot_radii.max()))
         self._reference = sensor.reference_image()
         self.shear = np.zeros((self.count, pins, 2))
         self.press_shear = np.zeros((self.count, pins, 2))
