@@ -1,7 +1,7 @@
 """Images per second of the simulated TacTip during taps on the disk's 12 o'clock edge.
 
 Usage: .venv/bin/python benchmarks/bench_sensor.py [--taps 50] [--repeats 7] [--flex-taps 10] [--flex-repeats 3]
-                                                   [--sensor gelsight_sim ...] [--batch 256] [--batch-repeats 5]
+                                                   [--sensor gelsight_sim ...] [--batch 128] [--batch-repeats 3]
 Each repeat runs ``--taps`` full taps (robot moves + one sensor read per frame, ~21 frames each) at
 random (r, θ) on the edge; the rate counts every frame of the tap, so it includes the robot and
 MuJoCo kinematics, not just the sensor model. The soft-pad reference ``tactip_flex`` is timed the
@@ -100,8 +100,8 @@ def main() -> None:
     parser.add_argument("--flex-taps", type=int, default=10, help="tactip_flex taps per repeat (0 = skip)")
     parser.add_argument("--flex-repeats", type=int, default=3, help="tactip_flex timed repeats")
     parser.add_argument("--sensor", action="append", default=[], help="another sensor option to time (repeatable)")
-    parser.add_argument("--batch", type=int, default=256, help="taps (batch members) of the batched comparison (0 = skip)")
-    parser.add_argument("--batch-repeats", type=int, default=5, help="timed repeats of the batched comparison")
+    parser.add_argument("--batch", type=int, default=128, help="taps (batch members) of the batched comparison (0 = skip)")
+    parser.add_argument("--batch-repeats", type=int, default=3, help="timed repeats of the batched comparison")
     args = parser.parse_args()
     print(f"machine: {platform.machine()}, {platform.processor() or platform.platform()}, python {platform.python_version()}")
     print(f"{'path':<14}{'images/s (median)':>19}{'min':>9}{'max':>9}{'taps/s':>9}   repeats x taps")

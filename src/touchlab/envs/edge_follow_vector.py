@@ -106,7 +106,7 @@ class EdgeFollowVectorEnv(VectorEnv):
         unknown = sorted(set(options) - set(RESET_OPTIONS))
         if unknown:
             raise TouchlabError(f"reset options {unknown}: not supported; the options are {', '.join(RESET_OPTIONS)}")
-        targets = [self._start(i, seeds[i], options) for i in range(self.num_envs)]
+        targets = [self._first_target(i, seeds[i], options) for i in range(self.num_envs)]
         self._contacts(list(range(self.num_envs)), targets)
         self._autoreset[:] = False
         infos: dict[str, Any] = {}
@@ -126,7 +126,7 @@ class EdgeFollowVectorEnv(VectorEnv):
         touching, targets, befores = [], [], {}
         for i, member in enumerate(self.members):
             if self._autoreset[i]:
-                targets.append(self._start(i, None, {}))
+                targets.append(self._first_target(i, None, {}))
                 touching.append(i)
                 continue
             a = np.clip(np.asarray(actions[i], dtype=np.float32).reshape(2), -1.0, 1.0).astype(float)
@@ -176,6 +176,13 @@ class EdgeFollowVectorEnv(VectorEnv):
         member.tracker = ContourTracker(env.contour, env.step_length)
         member.steps = 0
         return env.contour.edge_pose(index, r_init, 0.0)
+
+    def _first_target(self, i: int, seed: int | None, options: dict[str, Any]) -> Pose:
+        """:meth:`_start` member ``i``'s episode; its first contact's target, checked (a refused first contact
+        raises ``SafetyLimitError``, as the single env's reset does)."""
+        target = self._start(i, seed, options)
+        self._check(target)
+        return target
 
     def _land(self, member: _Member, before: float) -> tuple[float, bool, bool, dict[str, Any]]:
         """Reward, terminated, truncated and info of ``member``'s new contact (``before``: its progress before it)."""
@@ -238,8 +245,6 @@ class EdgeFollowVectorEnv(VectorEnv):
         """Tap ``members`` at ``targets`` together; each gets the peak frame and its pose (others are not touched)."""
         if not members:
             return
-        for i, target in zip(members, targets):
-            self._check(target)  # a reset's first contact: refused as the single env refuses it (an error)
         taps = np.array([self._tap_poses(target) for target in targets])
         poses = np.empty((self.num_envs, taps.shape[1], 6))
         parked = np.zeros(6)
