@@ -220,19 +220,21 @@ class EdgeFollowVectorEnv(VectorEnv):
         }
 
     # -- the taps -------------------------------------------------------------------------------------------
-    def _tap_poses(self, target: Pose) -> np.ndarray:
-        """The poses ``[frames, 6]`` at which ``Tap.run`` (stopping after the peak, as the env's tap does) reads
-        the sensor for a tap at ``target``: the start above it, each frame down, and the first frame up
-        (with ``early_stop`` off, every frame up)."""
+    def _tap_poses(self, targets: list[Pose]) -> np.ndarray:
+        """The poses ``[taps, frames, 6]`` at which ``Tap.run`` (stopping after the peak, as the env's tap does)
+        reads the sensor for taps at ``targets``: the start above each, each frame down, and the first frame
+        up (with ``early_stop`` off, every frame up); the same arithmetic as ``Pose.interpolate``."""
         tap, robot = self.env.motion, self.env.rig.robot
-        top = target.moved(z=robot.surface_z + tap.start_above).as_array()
+        top = np.array([target.as_array() for target in targets])
+        top[:, 2] = robot.surface_z + tap.start_above
         bottom = top.copy()
-        bottom[2] = top[2] - tap.depth
-        down = [top + (k / self._down_steps) * (bottom - top) for k in range(1, self._down_steps + 1)]
-        lowest = down[-1]
-        up_steps = 1 if tap.early_stop else self._up_steps
-        up = [lowest + (k / self._up_steps) * (top - lowest) for k in range(1, up_steps + 1)]
-        return np.array([top, *down, *up])
+        bottom[:, 2] = top[:, 2] - tap.depth
+        down = np.arange(1, self._down_steps + 1)[None, :, None] / self._down_steps
+        frames_down = top[:, None] + down * (bottom - top)[:, None]
+        lowest = frames_down[:, -1]
+        up = np.arange(1, (1 if tap.early_stop else self._up_steps) + 1)[None, :, None] / self._up_steps
+        frames_up = lowest[:, None] + up * (top - lowest)[:, None]
+        return np.concatenate([top[:, None], frames_down, frames_up], axis=1)
 
     def _check(self, target: Pose) -> None:
         """Raise ``SafetyLimitError`` as the robot would refuse the tap at ``target`` (its bottom, then its start)."""
@@ -245,7 +247,7 @@ class EdgeFollowVectorEnv(VectorEnv):
         """Tap ``members`` at ``targets`` together; each gets the peak frame and its pose (others are not touched)."""
         if not members:
             return
-        taps = np.array([self._tap_poses(target) for target in targets])
+        taps = self._tap_poses(targets)
         poses = np.empty((self.num_envs, taps.shape[1], 6))
         parked = np.zeros(6)
         parked[2] = self.env.rig.robot.surface_z + PARKED_HEIGHT
