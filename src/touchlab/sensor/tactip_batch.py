@@ -171,11 +171,12 @@ class TactipBatch:
                                 f"got {poses.shape}")
         h = self.indentation(poses)
         sheared = (self.shear.any(axis=(1, 2)) | self.press_shear.any(axis=(1, 2)) | self.edge_shear.any(axis=(1, 2)))
-        touched = np.flatnonzero(h.any(axis=1) | sheared)
+        moving = h.any(axis=1) | sheared
+        touched, resting = np.flatnonzero(moving), np.flatnonzero(~moving)
         images = np.empty((self.count, *self.image_shape), dtype=np.uint8)
-        images[:] = self._reference
-        self.last_pins[:] = self.sensor.reference_pins
-        self.last_uplift[:] = 0.0
+        images[resting] = self._reference  # TactipSim._read_untouched: the clean reference (noise below)
+        self.last_pins[resting] = self.sensor.reference_pins
+        self.last_uplift[resting] = 0.0
         for start in range(0, len(touched), CHUNK):  # a chunk's buffers stay in the cache
             chunk = touched[start:start + CHUNK]
             ht = h[chunk]
