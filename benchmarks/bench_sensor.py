@@ -66,36 +66,39 @@ def tap_poses(rig, taps: int, seed: int = 0) -> np.ndarray:
     return np.array(poses)
 
 
-def bench_batched(taps: int, repeats: int) -> tuple[list[float], list[float]]:
-    """Images/s of one ``TactipSim`` and of a ``TactipBatch`` of ``taps`` members, per repeat, on the same tap frames."""
-    single_rates, batch_rates = [], []
+def bench_batched(taps: int, repeats: int) -> dict[str, list[float]]:
+    """Images/s of one ``TactipSim`` and of a ``TactipBatch`` of ``taps`` members on the same tap frames, per
+    repeat: by the wall clock and per second of this process's CPU time (a loaded machine's fairer figure)."""
+    rates: dict[str, list[float]] = {"single": [], "batch": [], "single cpu": [], "batch cpu": []}
     with build_rig(compose("show", ["sensor.height_source=raster"])) as rig:
         poses = tap_poses(rig, taps)
         sensor, world = rig.sensor, rig.world
         batch = TactipBatch(sensor, taps)
+        images = poses[:, :, 0].size
         for repeat in range(repeats + 1):  # the first repeat warms caches (and draws the batch's dot sprites)
-            elapsed = 0.0
+            wall = cpu = 0.0
             for tap in poses:
                 sensor.reset(seed=repeat)
                 for pose in tap:
                     world.set_sensor_pose(Pose.from_array(pose))
-                    began = time.perf_counter()
+                    began, began_cpu = time.perf_counter(), time.process_time()
                     sensor.read()
-                    elapsed += time.perf_counter() - began
-            began = time.perf_counter()
+                    wall += time.perf_counter() - began
+                    cpu += time.process_time() - began_cpu
+            began, began_cpu = time.perf_counter(), time.process_time()
             batch.reset([repeat] * taps)
             for frame in range(poses.shape[1]):
                 batch.read(poses[:, frame])
-            batched = time.perf_counter() - began
+            batch_wall, batch_cpu = time.perf_counter() - began, time.process_time() - began_cpu
             if repeat:
-                single_rates.append(poses[:, :, 0].size / elapsed)
-                batch_rates.append(poses[:, :, 0].size / batched)
-    return single_rates, batch_rates
+                for key, seconds in (("single", wall), ("single cpu", cpu), ("batch", batch_wall), ("batch cpu", batch_cpu)):
+                    rates[key].append(images / seconds)
+    return rates
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--taps", type=int, default=50, help="taps per repeat")
+    parser.add_argument("--taps", type=int, default=50, help="taps per repeat (0 = only the batched comparison)")
     parser.add_argument("--repeats", type=int, default=7, help="timed repeats per path (median reported)")
     parser.add_argument("--flex-taps", type=int, default=10, help="tactip_flex taps per repeat (0 = skip)")
     parser.add_argument("--flex-repeats", type=int, default=3, help="tactip_flex timed repeats")
@@ -106,23 +109,25 @@ def main() -> None:
     print(f"machine: {platform.machine()}, {platform.processor() or platform.platform()}, python {platform.python_version()}")
     print(f"{'path':<14}{'images/s (median)':>19}{'min':>9}{'max':>9}{'taps/s':>9}   repeats x taps")
     cases = [("raster", ["sensor.height_source=raster"], args.taps, args.repeats),
-             ("depth_camera", ["sensor.height_source=depth_camera"], args.taps, args.repeats)]
+             ("depth_camera", ["sensor.height_source=depth_camera"], args.taps, args.repeats)] if args.taps > 0 else []
     if args.flex_taps > 0:
         cases.append(("tactip_flex", ["sensor=tactip_flex"], args.flex_taps, args.flex_repeats))
-    cases += [(name, [f"sensor={name}"], args.taps, args.repeats) for name in args.sensor]
+    cases += [(name, [f"sensor={name}"], args.taps, args.repeats) for name in args.sensor if args.taps > 0]
     for label, overrides, taps, repeats in cases:
         rates = bench(overrides, taps, repeats)
         median = np.median(rates)
         print(f"{label:<14}{median:>19.0f}{min(rates):>9.0f}{max(rates):>9.0f}{median / 21:>9.2f}   {len(rates)} x {taps}")
     if args.batch > 0:
         cv2.setNumThreads(1)
-        single, batched = bench_batched(args.batch, args.batch_repeats)
-        print(f"\nsensor read alone, one core (OpenCV 1 thread), the same {args.batch} taps x 21 frames:")
-        print(f"{'path':<14}{'images/s (median)':>19}{'min':>9}{'max':>9}   repeats")
-        for label, rates in (("single", single), (f"batch {args.batch}", batched)):
-            print(f"{label:<14}{np.median(rates):>19.0f}{min(rates):>9.0f}{max(rates):>9.0f}   {len(rates)}")
-        print(f"batched / single: {np.median(batched) / np.median(single):.1f}x")
-
+        rates = bench_batched(args.batch, args.batch_repeats)
+        print(f"\nsensor read alone, one core (OpenCV 1 thread), the same {args.batch} taps x 21 frames, "
+              f"{args.batch_repeats} repeats; images/s by the wall clock and per CPU second:")
+        print(f"{'path':<14}{'wall (median)':>15}{'min':>8}{'max':>8}{'cpu (median)':>15}")
+        for label, key in (("single", "single"), (f"batch {args.batch}", "batch")):
+            wall, cpu = rates[key], rates[f"{key} cpu"]
+            print(f"{label:<14}{np.median(wall):>15.0f}{min(wall):>8.0f}{max(wall):>8.0f}{np.median(cpu):>15.0f}")
+        print(f"batched / single: {np.median(rates['batch']) / np.median(rates['single']):.1f}x (wall), "
+              f"{np.median(rates['batch cpu']) / np.median(rates['single cpu']):.1f}x (cpu)")
 
 if __name__ == "__main__":
     main()

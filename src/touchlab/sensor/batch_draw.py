@@ -110,6 +110,8 @@ class BatchDrawer:
         largest = max(MIN_DOT_RADIUS, DOT_GROWTH * float(rest_radius_px))
         self.margin = max(sprite_half(largest), 2 * self._blur_half)
         self._canvas = np.empty(0, dtype=np.float32)
+        self._mosaics = [np.empty(0, dtype=np.uint8), np.empty(0, dtype=np.uint8)]
+        self._works: dict[str, np.ndarray] = {}
         self.sprites = dot_sprites(camera.background, camera.dot_level, camera.image_shape[1] + 2 * self.margin,
                                    largest)
         self._bank = camera._bank
@@ -117,7 +119,8 @@ class BatchDrawer:
 
     def clean(self, uv: np.ndarray, radius_px: np.ndarray) -> np.ndarray:
         """Blurred noise-free images ``[N, H, W]`` uint8 of dots at ``uv`` ``[N, pins, 2]`` (column, row) with
-        radii ``radius_px`` ``[N, pins]`` (pixels), as ``camera.draw(uv[i], radius_px[i], None)``.
+        radii ``radius_px`` ``[N, pins]`` (pixels), as ``camera.draw(uv[i], radius_px[i], None)``: a view
+        into the drawer's buffers, valid until its next call.
 
         The images are drawn into one canvas, each framed by ``margin`` pixels (shared with the next
         image's), so a dot reaching past an image's border needs no clipping; before the blur the
@@ -139,19 +142,22 @@ class BatchDrawer:
             smallest, largest = int(radii.min()), int(radii.max())
             sprites = self.sprites
             sprites.ensure(smallest, largest)
-            length = int(sprites.lengths[smallest - sprites.low:largest - sprites.low + 1].max())
             col, row = (centres[..., 0] >> SHIFT) + margin, (centres[..., 1] >> SHIFT) + margin
-            phase = (centres[..., 1] & (SCALE - 1)) * SCALE + (centres[..., 0] & (SCALE - 1))
-            table_row = radii - sprites.low
-            index = sprites.offsets[table_row, phase, :length]
-            index += ((np.arange(count)[:, None] * pitch + row) * width + col)[..., None]
+            sprite = ((radii - sprites.low) * (SCALE * SCALE) + (centres[..., 1] & (SCALE - 1)) * SCALE
+                      + (centres[..., 0] & (SCALE - 1))).ravel()
+            width_table = sprites.offsets.shape[-1]  # padding pixels: offset 0 (the centre) and clear 1
+            index = self._work("index", (len(sprite), width_table), np.int64)
+            np.take(sprites.offsets.reshape(-1, width_table), sprite, axis=0, out=index, mode="clip")
+            index += ((np.arange(count)[:, None] * pitch + row) * width + col).reshape(-1, 1)
             reach = int(np.ceil(largest / SCALE)) + SPRITE_MARGIN
             if min(row.min(), col.min()) < reach or row.max() + reach >= pitch or col.max() + reach >= width:
                 far = (row < reach) | (row + reach >= pitch + margin) | (col < reach) | (col + reach >= width)
-                index[far] = size - 1  # a dot beyond the frame around its image is not drawn
-            np.multiply.at(canvas, index.ravel(), sprites.clear[table_row, phase, :length].ravel())
+                index[far.ravel()] = size - 1  # a dot beyond the frame around its image is not drawn
+            clear = self._work("clear", (len(sprite), width_table), np.float32)
+            np.take(sprites.clear.reshape(-1, width_table), sprite, axis=0, out=clear, mode="clip")
+            np.multiply.at(canvas, index.ravel(), clear.ravel())
         dot, background = self.camera.dot_level, self.camera.background
-        mosaic = cv2.convertScaleAbs(canvas[:-1].reshape(count * pitch + margin, width),
+        mosaic = cv2.convertScaleAbs(canvas[:-1].reshape(count * pitch + margin, width), dst=self._mosaic(0, size - 1),
                                      alpha=-(dot - background), beta=dot)  # dot − (dot − background)·clear
         band = self._blur_half
         framed = mosaic[margin - band:margin - band + count * pitch].reshape(count, pitch, width)
@@ -163,9 +169,24 @@ class BatchDrawer:
                 framed[:, :, margin - 1 - i] = framed[:, :, margin + 1 + i]
                 framed[:, :, margin + cols + i] = framed[:, :, margin + cols - 2 - i]
             kernel = self.camera._blur_kernel
-            mosaic = cv2.GaussianBlur(mosaic, (kernel, kernel), self.camera.blur_px)
+            mosaic = cv2.GaussianBlur(mosaic, (kernel, kernel), self.camera.blur_px,
+                                      dst=self._mosaic(1, size - 1).reshape(mosaic.shape))
             framed = mosaic[margin - band:margin - band + count * pitch].reshape(count, pitch, width)
         return framed[:, band:band + rows, margin:margin + cols]
+
+    def _work(self, name: str, shape: tuple[int, int], dtype: type) -> np.ndarray:
+        """A reused work array ``name`` of ``shape`` (fresh memory every call costs page faults)."""
+        size = shape[0] * shape[1]
+        held = self._works.get(name)
+        if held is None or held.size < size:
+            held = self._works[name] = np.empty(size, dtype=dtype)
+        return held[:size].reshape(shape)
+
+    def _mosaic(self, which: int, size: int) -> np.ndarray:
+        """Reused uint8 mosaic ``which`` (0: drawn, 1: blurred) of ``size`` pixels, shaped as the canvas."""
+        if self._mosaics[which].size < size:
+            self._mosaics[which] = np.empty(size, dtype=np.uint8)
+        return self._mosaics[which][:size].reshape(-1, self.sprites.cols)
 
     def noise_offsets(self, rngs: list[np.random.Generator]) -> np.ndarray:
         """One noise-window start per image, each drawn from its own generator as ``PinCamera.noise`` does."""

@@ -37,6 +37,14 @@ class DrapeBatch:
         self.length = float(length)
         self._decay = np.float32(-cell / length) if length > 0 else np.float32(0)
         self._at = np.flatnonzero(inside.ravel())  # the samples' cells in the grid
+        self._buffers: dict[str, np.ndarray] = {}
+
+    def _buffer(self, name: str, size: int, dtype: type) -> np.ndarray:
+        """A reused flat work array of at least ``size`` elements (fresh memory every call costs page faults)."""
+        held = self._buffers.get(name)
+        if held is None or held.size < size:
+            held = self._buffers[name] = np.empty(size, dtype=dtype)
+        return held[:size]
 
     def __call__(self, h: np.ndarray) -> np.ndarray:
         """Draped ``h`` ``[N, samples]`` (each row as ``Drape`` gives it; rows with no contact unchanged).
@@ -47,24 +55,26 @@ class DrapeBatch:
         if self.length <= 0 or not len(h):
             return h
         count, (rows, cols) = len(h), self.inside.shape
-        free = np.ones((count, rows * cols), dtype=np.uint8)
+        cells = rows * cols
+        free = self._buffer("free", count * cells, np.uint8).reshape(count, cells)
+        free.fill(1)
         touching = h > 0
         free[:, self._at] = ~touching
         free = free.reshape(count, rows, cols)
-        distance = np.empty((count, rows, cols), dtype=np.float32)
-        labels = np.empty((count, rows, cols), dtype=np.int32)
-        for i in range(count):
+        distance = self._buffer("distance", count * cells, np.float32).reshape(count, rows, cols)
+        labels = self._buffer("labels", count * cells, np.int32).reshape(count, rows, cols)
+        some = touching.any(axis=1)
+        for i in np.flatnonzero(some).tolist():
             cv2.distanceTransformWithLabels(free[i], cv2.DIST_L2, cv2.DIST_MASK_5, dst=distance[i], labels=labels[i],
                                             labelType=cv2.DIST_LABEL_PIXEL)
-        label = labels.reshape(count, -1)[:, self._at]
-        label += (np.arange(count, dtype=np.int32) * (rows * cols + 1))[:, None]  # one label range per pad
-        depth_of = np.zeros(count * (rows * cols + 1), dtype=np.float32)
+        label = labels.reshape(count, cells)[:, self._at]
+        label += (np.arange(count, dtype=np.int32) * (cells + 1))[:, None]  # one label range per pad
+        depth_of = self._buffer("depth_of", count * (cells + 1), np.float32)  # every label read is written
         depth_of[label[touching]] = h[touching]
         draped = depth_of[label]
-        draped *= np.exp(distance.reshape(count, -1)[:, self._at] * self._decay)
+        draped *= np.exp(distance.reshape(count, cells)[:, self._at] * self._decay)
         np.maximum(draped, h, out=draped)
-        none = ~touching.any(axis=1)
-        draped[none] = h[none]  # no contact: Drape returns the (zero) indentation itself
+        draped[~some] = h[~some]  # no contact: Drape returns the (zero) indentation itself
         return draped
 
 
