@@ -61,40 +61,46 @@ def random_actions(rng: np.random.Generator, count: int) -> np.ndarray:
     return rng.uniform(-0.3, 0.3, (count, 2)).astype(np.float32)
 
 
-def single_random_rate(overrides: list[str], steps: int, repeats: int) -> list[float]:
-    """Steps/s of one tapping env stepped with random actions (resets untimed), per repeat."""
+def single_random_rate(overrides: list[str], steps: int, repeats: int) -> tuple[list[float], list[float]]:
+    """Steps/s of one tapping env stepped with random actions (resets untimed), per repeat: by the wall clock
+    and per second of this process's CPU time."""
     env = gym.make("touchlab/EdgeFollow-v0", overrides=overrides)
-    rng, rates = np.random.default_rng(0), []
+    rng, wall, cpu = np.random.default_rng(0), [], []
     for repeat in range(repeats):
         env.reset(seed=repeat)
-        elapsed = 0.0
+        elapsed = elapsed_cpu = 0.0
         for action in random_actions(rng, steps):
-            began = time.perf_counter()
+            began, began_cpu = time.perf_counter(), time.process_time()
             _, _, terminated, truncated, _ = env.step(action)
             elapsed += time.perf_counter() - began
+            elapsed_cpu += time.process_time() - began_cpu
             if terminated or truncated:
                 env.reset()
-        rates.append(steps / elapsed)
+        wall.append(steps / elapsed)
+        cpu.append(steps / elapsed_cpu)
     env.close()
-    return rates
+    return wall, cpu
 
 
-def vector_rate(overrides: list[str], members: int, steps: int, repeats: int, workers: int = 1) -> list[float]:
-    """Env steps/s (members x calls / time) of the vector env stepped with random actions, per repeat; with
-    ``workers`` > 1 its members split over that many processes (``EdgeFollowVectorWorkers``)."""
+def vector_rate(overrides: list[str], members: int, steps: int, repeats: int,
+                workers: int = 1) -> tuple[list[float], list[float]]:
+    """Env steps/s (members x calls / time) of the vector env stepped with random actions, per repeat, by the
+    wall clock and per CPU second of this process (NaN with ``workers`` > 1: the members then run in that
+    many processes, ``EdgeFollowVectorWorkers``)."""
     vector = (EdgeFollowVectorEnv(members, overrides) if workers == 1
               else EdgeFollowVectorWorkers(members, workers=workers, overrides=overrides))
-    rng, rates = np.random.default_rng(0), []
+    rng, wall, cpu = np.random.default_rng(0), [], []
     vector.reset(seed=0)
     vector.step(random_actions(rng, members))  # warms up (the batch's dot sprites)
     for repeat in range(repeats):
         vector.reset(seed=repeat)
-        began = time.perf_counter()
+        began, began_cpu = time.perf_counter(), time.process_time()
         for _ in range(steps):
             vector.step(random_actions(rng, members))
-        rates.append(members * steps / (time.perf_counter() - began))
+        wall.append(members * steps / (time.perf_counter() - began))
+        cpu.append(members * steps / (time.process_time() - began_cpu) if workers == 1 else float("nan"))
     vector.close()
-    return rates
+    return wall, cpu
 
 
 def main() -> None:
@@ -124,12 +130,12 @@ def main() -> None:
         if args.workers > 1:
             rows.append((f"vector x{args.vector_envs}, {args.workers} procs",
                          vector_rate(args.override, args.vector_envs, args.vector_steps, args.repeats, args.workers)))
-        print(f"\ntapping, random actions, OpenCV 1 thread per process; {args.repeats} repeats")
-        print(f"{'env':<26}{'steps/s (median)':>17}{'min':>8}{'max':>8}{'x single':>10}")
-        for label, rates in rows:
-            print(f"{label:<26}{np.median(rates):>17.0f}{min(rates):>8.0f}{max(rates):>8.0f}"
-                  f"{np.median(rates) / np.median(single):>10.1f}")
-
+        print(f"\ntapping, random actions, OpenCV 1 thread per process; {args.repeats} repeats; steps/s by the wall "
+              "clock and per CPU second of this process")
+        print(f"{'env':<26}{'wall (median)':>14}{'min':>8}{'max':>8}{'x single':>10}{'cpu (median)':>14}")
+        for label, (wall, cpu) in rows:
+            print(f"{label:<26}{np.median(wall):>14.0f}{min(wall):>8.0f}{max(wall):>8.0f}"
+                  f"{np.median(wall) / np.median(single[0]):>10.1f}{np.median(cpu):>14.0f}")
 
 if __name__ == "__main__":
     main()
