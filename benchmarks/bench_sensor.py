@@ -107,12 +107,13 @@ def main() -> None:
     parser.add_argument("--batch-repeats", type=int, default=3, help="timed repeats of the batched comparison")
     args = parser.parse_args()
     print(f"machine: {platform.machine()}, {platform.processor() or platform.platform()}, python {platform.python_version()}")
-    print(f"{'path':<14}{'images/s (median)':>19}{'min':>9}{'max':>9}{'taps/s':>9}   repeats x taps")
     cases = [("raster", ["sensor.height_source=raster"], args.taps, args.repeats),
              ("depth_camera", ["sensor.height_source=depth_camera"], args.taps, args.repeats)] if args.taps > 0 else []
     if args.flex_taps > 0:
         cases.append(("tactip_flex", ["sensor=tactip_flex"], args.flex_taps, args.flex_repeats))
     cases += [(name, [f"sensor={name}"], args.taps, args.repeats) for name in args.sensor if args.taps > 0]
+    if cases:
+        print(f"{'path':<14}{'images/s (median)':>19}{'min':>9}{'max':>9}{'taps/s':>9}   repeats x taps")
     for label, overrides, taps, repeats in cases:
         rates = bench(overrides, taps, repeats)
         median = np.median(rates)
