@@ -29,8 +29,7 @@ def test_vector_env_equals_single_envs_with_the_same_seeds_and_actions() -> None
     vector = EdgeFollowVectorEnv(MEMBERS, OVERRIDES)
     sync = gym.vector.SyncVectorEnv([lambda: EdgeFollowEnv(OVERRIDES) for _ in range(MEMBERS)])
     seeds = [4, 17, 29]
-    got, want = vector.reset(seed=seeds), sync.reset(seed=seeds)
-    compare(got + (None,), want + (None,))
+    compare(vector.reset(seed=seeds), sync.reset(seed=seeds))
     ends = 0
     for action in actions(9):
         got, want = vector.step(action), sync.step(action)
@@ -42,9 +41,9 @@ def test_vector_env_equals_single_envs_with_the_same_seeds_and_actions() -> None
 
 
 def compare(got: tuple, want: tuple) -> None:
-    """Observations within the renderer's tolerance; rewards, ends and every info entry equal."""
-    obs, info = got[0], got[-1] if len(got) == 5 else got[1]
-    want_obs, want_info = want[0], want[-1] if len(want) == 5 else want[1]
+    """``reset``'s (obs, info) or ``step``'s five results: observations within the renderer's tolerance;
+    rewards, ends and every info entry equal."""
+    (obs, info), (want_obs, want_info) = (got[0], got[-1]), (want[0], want[-1])
     diff = np.abs(obs.astype(int) - want_obs)
     assert obs.shape == want_obs.shape and obs.dtype == np.uint8
     assert diff.mean() < 0.05 and diff.max() <= MAX_PIXEL_DIFF
