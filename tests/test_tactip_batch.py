@@ -96,16 +96,20 @@ def test_reset_restarts_only_the_members_named(world: World, disk: Disk) -> None
         np.testing.assert_array_equal(again.read(frame[1:2])[0], first[k][1])
 
 
-def test_sprites_draw_opencv_dots(world: World) -> None:
-    """Dots apart from each other, no blur, no noise: the pasted sprites are OpenCV's own dots."""
-    sensor = TactipSim(world, blur_px=0.0, noise_std=0.0)
+@pytest.mark.parametrize("looks", [{}, {"image_scale": 1.2, "blur_px": 0.8, "brightness_gain": 1.5}])
+def test_sprites_draw_opencv_dots(world: World, looks: dict) -> None:
+    """Dots apart from each other, no noise: the pasted sprites are OpenCV's own dots, also where the image
+    border cuts them (``image_scale`` 1.2 puts the outer pins past it) and under the blur."""
+    sensor = TactipSim(world, **{"blur_px": 0.0, "noise_std": 0.0, **looks})
     rng = np.random.default_rng(0)
     uv = sensor.reference_pins[None] + rng.uniform(-0.5, 0.5, (20, 127, 2))
     radius = sensor.reference_dot_radii[None] * rng.uniform(0.9, 1.5, (20, 127))
-    drawn = BatchDrawer(sensor.camera).clean(uv, radius)
+    drawn = BatchDrawer(sensor.camera, float(sensor.reference_dot_radii.max())).clean(uv, radius)
     single = np.stack([sensor.camera.draw(uv[i], radius[i], None) for i in range(20)])
     diff = np.abs(drawn.astype(int) - single)
     assert diff.max() <= 2 and (diff > 0).mean() < 1e-3
+    if looks:
+        assert (uv < 0).any() and diff[:, :, :3].max() <= 2  # dots were cut at the border, and drawn as cut
 
 
 def test_batch_refuses_what_it_does_not_model(world: World) -> None:

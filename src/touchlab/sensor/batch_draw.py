@@ -54,6 +54,8 @@ class DotSprites:
         self.clear = np.zeros((0, SCALE * SCALE, 0), dtype=np.float32)
         self.lengths = np.zeros(0, dtype=np.int64)  # drawn pixels of the largest sprite of each radius
         self._drawn: dict[int, list[tuple[np.ndarray, np.ndarray]]] = {}  # (offsets, values) by radius, phase
+        self._reach: dict[int, tuple[int, int]] = {}  # by radius: the lowest and highest row/column offset drawn
+        self.reach = np.zeros((0, 2), dtype=np.int64)  # [radius - low]: the same, as the table's rows
 
     def ensure(self, smallest: int, largest: int) -> None:
         """Have the sprites of every radius from ``smallest`` to ``largest`` (1/16 px, ≥ 1) in the table."""
@@ -78,6 +80,9 @@ class DotSprites:
                            cv2.LINE_AA, SHIFT)
                 changed = np.flatnonzero(patch.ravel() != self.background)
                 phases.append((flat[changed], patch.ravel()[changed]))
+                reached = np.concatenate([rows.ravel()[changed], cols.ravel()[changed], [0]])
+                low_reach, high_reach = self._reach.get(radius, (0, 0))
+                self._reach[radius] = (min(low_reach, int(reached.min())), max(high_reach, int(reached.max())))
             self._drawn[radius] = phases
         drawn = [self._drawn[radius] for radius in range(low, high + 1)]
         self.lengths = np.array([max(len(o) for o, _ in phases) for phases in drawn], dtype=np.int64)
@@ -89,6 +94,7 @@ class DotSprites:
             for phase, (offsets, values) in enumerate(phases):
                 self.offsets[k, phase, :len(offsets)] = offsets
                 self.clear[k, phase, :len(values)] = (self.dot_level - values.astype(np.float32)) / span
+        self.reach = np.array([self._reach[radius] for radius in range(low, high + 1)], dtype=np.int64)
         self.low = low
 
 
@@ -149,13 +155,17 @@ class BatchDrawer:
             index = self._work("index", (len(sprite), width_table), np.int64)
             np.take(sprites.offsets.reshape(-1, width_table), sprite, axis=0, out=index, mode="clip")
             index += ((np.arange(count)[:, None] * pitch + row) * width + col).reshape(-1, 1)
-            reach = int(np.ceil(largest / SCALE)) + SPRITE_MARGIN
-            if min(row.min(), col.min()) < reach or row.max() + reach >= pitch or col.max() + reach >= width:
-                far = (row < reach) | (row + reach >= pitch + margin) | (col < reach) | (col + reach >= width)
-                index[far.ravel()] = size - 1  # a dot beyond the frame around its image is not drawn
+            near, far = sprites.reach[radii - sprites.low, 0], sprites.reach[radii - sprites.low, 1]
+            edge = ((np.minimum(row, col) + near < margin) | (row + far >= margin + rows)
+                    | (col + far >= margin + cols))
+            if edge.any():  # dots the image's border cuts: OpenCV clips them, drawn below as it does
+                index[edge.ravel()] = size - 1
             clear = self._work("clear", (len(sprite), width_table), np.float32)
             np.take(sprites.clear.reshape(-1, width_table), sprite, axis=0, out=clear, mode="clip")
             np.multiply.at(canvas, index.ravel(), clear.ravel())
+            if edge.any():
+                self._draw_cut(canvas[:-1].reshape(-1, width), np.argwhere(edge), centres, radii,
+                               self.sprites.half)
         dot, background = self.camera.dot_level, self.camera.background
         mosaic = cv2.convertScaleAbs(canvas[:-1].reshape(count * pitch + margin, width), dst=self._mosaic(0, size - 1),
                                      alpha=-(dot - background), beta=dot)  # dot − (dot − background)·clear
@@ -173,6 +183,26 @@ class BatchDrawer:
                                       dst=self._mosaic(1, size - 1).reshape(mosaic.shape))
             framed = mosaic[margin - band:margin - band + count * pitch].reshape(count, pitch, width)
         return framed[:, band:band + rows, margin:margin + cols]
+
+    def _draw_cut(self, canvas: np.ndarray, dots: np.ndarray, centres: np.ndarray, radii: np.ndarray,
+                  reach: int) -> None:
+        """Dots (image, pin) that the image border cuts, each drawn by ``cv2.circle`` on a patch ending where the
+        image does (so OpenCV clips it there as in the image), multiplied into ``canvas`` as clear."""
+        rows, cols = self.camera.image_shape
+        margin, pitch = self.margin, rows + self.margin
+        background, dot = self.camera.background, self.camera.dot_level
+        span = np.float32(max(dot - background, 1))
+        for image, pin in dots.tolist():
+            x, y = (int(v) for v in centres[image, pin])
+            col, row = x >> SHIFT, y >> SHIFT
+            x0, x1 = max(col - reach, 0), min(col + reach + 1, cols)
+            y0, y1 = max(row - reach, 0), min(row + reach + 1, rows)
+            if x0 >= x1 or y0 >= y1:
+                continue  # wholly outside the image
+            patch = np.full((y1 - y0, x1 - x0), background, dtype=np.uint8)
+            cv2.circle(patch, (x - x0 * SCALE, y - y0 * SCALE), int(radii[image, pin]), dot, -1, cv2.LINE_AA, SHIFT)
+            top = image * pitch + margin
+            canvas[top + y0:top + y1, margin + x0:margin + x1] *= (dot - patch.astype(np.float32)) / span
 
     def _work(self, name: str, shape: tuple[int, int], dtype: type) -> np.ndarray:
         """A reused work array ``name`` of ``shape`` (fresh memory every call costs page faults)."""
