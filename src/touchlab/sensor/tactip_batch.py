@@ -20,6 +20,7 @@ import cv2
 import numpy as np
 
 from touchlab.errors import TouchlabError
+from touchlab.object.surface import SurfaceObject
 from touchlab.pose import wrap_angle
 from touchlab.sensor.batch_draw import CHUNK, BatchDrawer
 from touchlab.sensor.tactip_sim import CONTACT_UPLIFT, MAX_TILT_DEG, TactipSim
@@ -95,6 +96,9 @@ class TactipBatch:
         if sensor.release_length > 0:
             raise TouchlabError(f"sensor {sensor.name}: the batched renderer does not model release_length_mm; "
                                 "set sensor.release_length_mm=0 or read the sensors one by one")
+        if isinstance(sensor.world.obj, SurfaceObject):
+            raise TouchlabError(f"sensor {sensor.name}: the batched renderer models laminae (a tilt as a plane added to "
+                                f"the pad); object={sensor.world.obj.name} is a 3-D surface: read the sensors one by one")
         if int(count) < 1:
             raise TouchlabError(f"a sensor batch needs at least one member, got count={count!r}")
         self.sensor = sensor
