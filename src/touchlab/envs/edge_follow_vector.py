@@ -271,6 +271,7 @@ class EdgeFollowVectorEnv(VectorEnv):
             member.image = peak_image[j][..., None]
 
     def _observations(self) -> Any:
+        """Every member's observation batched: images ``[N, H, W, C]`` (with ``observe_pose`` a Dict with the poses)."""
         images = np.stack([member.image for member in self.members])
         if not self.env.observe_pose:
             return images
