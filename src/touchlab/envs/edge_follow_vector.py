@@ -54,6 +54,19 @@ class _Member:
         self.seed = 0  # the run's tap seed, as Motion.begin keeps it
 
 
+def member_seeds(seed: int | Sequence[int | None] | None, count: int) -> list[int | None]:
+    """One seed per member from a vector reset's ``seed``: None for all, s, s+1, ... for an int s (as
+    ``SyncVectorEnv``), or the given list, which must have one per member."""
+    if seed is None:
+        return [None] * count
+    if isinstance(seed, (int, np.integer)):
+        return [int(seed) + i for i in range(count)]
+    seeds = list(seed)
+    if len(seeds) != count:
+        raise TouchlabError(f"reset got {len(seeds)} seeds for num_envs={count}")
+    return seeds
+
+
 class EdgeFollowVectorEnv(VectorEnv):
     """``num_envs`` EdgeFollow episodes; ``overrides``, ``motion`` and ``observe_pose`` as ``EdgeFollowEnv``'s.
 
@@ -94,14 +107,7 @@ class EdgeFollowVectorEnv(VectorEnv):
     def reset(self, *, seed: int | Sequence[int | None] | None = None,
               options: dict[str, Any] | None = None) -> tuple[Any, dict[str, Any]]:
         """Reset every member (``seed``: None, an int s giving s, s+1, ... as ``SyncVectorEnv``, or one per member)."""
-        if seed is None:
-            seeds: list[int | None] = [None] * self.num_envs
-        elif isinstance(seed, (int, np.integer)):
-            seeds = [int(seed) + i for i in range(self.num_envs)]
-        else:
-            seeds = list(seed)
-        if len(seeds) != self.num_envs:
-            raise TouchlabError(f"reset got {len(seeds)} seeds for num_envs={self.num_envs}")
+        seeds = member_seeds(seed, self.num_envs)
         options = dict(options or {})
         unknown = sorted(set(options) - set(RESET_OPTIONS))
         if unknown:

@@ -17,6 +17,7 @@ import numpy as np
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
+from touchlab.envs.edge_follow_vector import member_seeds
 from touchlab.errors import TouchlabError
 
 
@@ -96,14 +97,7 @@ class EdgeFollowVectorWorkers(VectorEnv):
     def reset(self, *, seed: int | Sequence[int | None] | None = None,
               options: dict[str, Any] | None = None) -> tuple[Any, dict[str, Any]]:
         """Reset every member; ``seed`` as ``EdgeFollowVectorEnv.reset`` (member i gets s + i for an int s)."""
-        if seed is None:
-            seeds: list[int | None] = [None] * self.num_envs
-        elif isinstance(seed, (int, np.integer)):
-            seeds = [int(seed) + i for i in range(self.num_envs)]
-        else:
-            seeds = list(seed)
-        if len(seeds) != self.num_envs:
-            raise TouchlabError(f"reset got {len(seeds)} seeds for num_envs={self.num_envs}")
+        seeds = member_seeds(seed, self.num_envs)
         for pipe, start, count in zip(self._pipes, self._starts, self._counts):
             pipe.send(("reset", (seeds[start:start + count], options)))
         answers = self._gather()
