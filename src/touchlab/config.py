@@ -31,8 +31,8 @@ def user_searchpath_override(overrides: list[str]) -> list[str]:
 
 
 JOBS = ("show", "collect", "import", "train", "evaluate", "follow", "reproduce", "transfer", "report", "calibrate",
-        "calibrate-real", "translate")
-JOB_MODULES = {"import": "import_data", "calibrate-real": "calibrate_real"}  # job names that are not module names
+        "calibrate-real", "translate", "train-policy")
+JOB_MODULES = {"import": "import_data", "calibrate-real": "calibrate_real", "train-policy": "train_policy"}  # job names that are not module names
 
 
 def check_group_choices(overrides: list[str]) -> None:

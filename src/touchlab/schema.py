@@ -649,10 +649,45 @@ class Env(Rig):
     reward: EnvRewards = field(default_factory=EnvRewards)
 
 
+# ------------------------------------------------------------------ train-policy (PPO for policy=learned)
+def _range_pair(lo: float, hi: float) -> Rule:
+    """A [min, max] pair within [lo, hi] with min ≤ max (never null)."""
+    def check(key: str, value: Any, cfg: DictConfig) -> None:
+        if value is None:
+            raise TouchlabError(f"{key}=null: give a [min, max] pair, e.g. {key}=[0,0] for none")
+        check_range(key, value, lo, hi)
+    return check
+
+
+@dataclass
+class TrainPolicy(Base):
+    objects: List[str] = rule(_options_of("object"))
+    motions: List[str] = rule(_options_of("motion"))
+    env: List[str] = MISSING  # conf/env.yaml overrides, checked by touchlab.envs.env_config
+    r_init_jitter_mm: float = number(0, 14.9)
+    depth_offset_mm: List[float] = rule(_range_pair(-10.0, 10.0))
+    noise_r_mm: float = number(0)
+    noise_theta_deg: float = number(0, 90)
+    max_steps: int = integer(1)
+    steps: int = integer(1)
+    time_limit_min: Optional[float] = number(0, open_lo=True)
+    n_steps: int = integer(2)
+    batch_size: int = integer(2)
+    n_epochs: int = integer(1)
+    lr: float = number(0, open_lo=True)
+    gamma: float = number(0, 1, open_lo=True)
+    gae_lambda: float = number(0, 1)
+    ent_coef: float = number(0)
+    hidden: List[int] = integer(1)
+    log_std_init: float = number(-10, 2)
+    eval_episodes: int = integer(1)
+    threads: int = integer(1)
+
+
 SCHEMAS: dict[str, type] = {"train": Train, "collect": Collect, "follow": Follow, "evaluate": Evaluate,
                             "import": Import, "report": Report, "show": Show, "reproduce": Reproduce,
                             "transfer": Transfer, "calibrate": Calibrate, "calibrate-real": CalibrateReal, "env": Env,
-                            "translate": Translate}
+                            "translate": Translate, "train-policy": TrainPolicy}
 
 for _job, _schema in SCHEMAS.items():
     ConfigStore.instance().store(name=f"schema_{_job}", node=_schema, provider="touchlab")
