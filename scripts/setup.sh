@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # One-time (idempotent) set-up on a fresh machine with only Python: a virtual environment in
-# .venv with torch, touchlab, its test tools and the example plugins.
+# .venv with torch, touchlab, its test tools, Stable-Baselines3 (the rl extra: train-policy and its tests) and the example plugins.
 #
 # Which torch build (before touchlab, so pip never picks one for it):
 #   TORCH=cpu   (default) the CPU build: a wheel already on this machine's disk (pip's find-links, as on
@@ -41,7 +41,7 @@ case "$TORCH" in
     echo "[setup] TORCH=$TORCH is not a choice: use TORCH=cpu (the default), TORCH=cuda or TORCH=none" >&2
     exit 2 ;;
 esac
-$PIP install --quiet -e ".[test]" -e plugins/touchlab-example -e plugins/touchlab-gelsight -e plugins/touchlab-objects-extra
+$PIP install --quiet -e ".[test,rl]" -e plugins/touchlab-example -e plugins/touchlab-gelsight -e plugins/touchlab-objects-extra
 
 # MuJoCo renders offscreen through EGL (falling back to OSMesa); install Mesa's libraries if absent.
 if ! ldconfig -p 2>/dev/null | grep -q 'libEGL.so.1'; then

@@ -650,22 +650,13 @@ class Env(Rig):
 
 
 # ------------------------------------------------------------------ train-policy (PPO for policy=learned)
-def _range_pair(lo: float, hi: float) -> Rule:
-    """A [min, max] pair within [lo, hi] with min ≤ max (never null)."""
-    def check(key: str, value: Any, cfg: DictConfig) -> None:
-        if value is None:
-            raise TouchlabError(f"{key}=null: give a [min, max] pair, e.g. {key}=[0,0] for none")
-        check_range(key, value, lo, hi)
-    return check
-
-
 @dataclass
 class TrainPolicy(Base):
     objects: List[str] = rule(_options_of("object"))
     motions: List[str] = rule(_options_of("motion"))
     env: List[str] = MISSING  # conf/env.yaml overrides, checked by touchlab.envs.env_config
     r_init_jitter_mm: float = number(0, 14.9)
-    depth_offset_mm: List[float] = rule(_range_pair(-10.0, 10.0))
+    depth_offset_mm: List[float] = rule(_min_max(-10.0, 10.0))  # not Optional: never null
     noise_r_mm: float = number(0)
     noise_theta_deg: float = number(0, 90)
     max_steps: int = integer(1)
