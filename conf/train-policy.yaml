@@ -18,6 +18,7 @@ r_init_jitter_mm: 10.0         # each episode starts U(-this, +this) off the edg
 depth_offset_mm: [-1.5, 2.5]   # each episode presses U(min, max) deeper than the motion's depth (Table 1's Δ range)
 noise_r_mm: 0.3                # the perceived (r, θ): the exact contour's plus N(0, these) (a trained CNN's errors)
 noise_theta_deg: 3.0
+reward_angle: 1.0              # the env's reward minus this x |true θ| / max_dtheta_deg per contact (0: the env's own)
 max_steps: 100                 # actions per training episode (random starts cover the rest of a contour)
 steps: 200000                  # PPO env steps in total (rounded up to whole rollouts)
 time_limit_min: null           # ... or stop once training has run this long (null: no limit)

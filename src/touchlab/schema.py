@@ -659,6 +659,7 @@ class TrainPolicy(Base):
     depth_offset_mm: List[float] = rule(_min_max(-10.0, 10.0))  # not Optional: never null
     noise_r_mm: float = number(0)
     noise_theta_deg: float = number(0, 90)
+    reward_angle: float = number(0)
     max_steps: int = integer(1)
     steps: int = integer(1)
     time_limit_min: Optional[float] = number(0, open_lo=True)

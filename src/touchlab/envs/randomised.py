@@ -31,27 +31,32 @@ class RandomisedEdgeFollowEnv(gym.Env):
 
     * Observation: :func:`~touchlab.policy.learned.edge_features` (``float32[6]``) of the true (r, θ) plus
       N(0, ``noise_r_mm``), N(0, ``noise_theta_deg``), scaled by the env's ``max_dr_mm`` and ``max_dtheta_deg``.
-    * Action, reward, termination: ``touchlab/EdgeFollow-v0``'s; ``info`` adds ``object``, ``motion`` and
-      ``depth_offset_mm``.
+    * Action, reward, termination: ``touchlab/EdgeFollow-v0``'s, the reward less ``angle_penalty`` × |θ| /
+      ``max_dtheta_deg`` (the env rewards progress and penalises |r| only: without it a policy may travel
+      faster by holding the sensor turned and moving along its axis); ``info`` adds ``object``, ``motion``
+      and ``depth_offset_mm``.
     """
 
     metadata = {"render_modes": []}
 
     def __init__(self, objects: Sequence[str] = ("disk",), motions: Sequence[str] = ("tap",),
                  overrides: Sequence[str] = (), depth_offset_mm: Sequence[float] = (0.0, 0.0),
-                 noise_r_mm: float = 0.0, noise_theta_deg: float = 0.0) -> None:
+                 noise_r_mm: float = 0.0, noise_theta_deg: float = 0.0, angle_penalty: float = 0.0) -> None:
         """``objects``, ``motions``: options of those groups; ``overrides``: of ``conf/env.yaml`` for every
-        env (``random_start=true``, ``r_init_jitter_mm=10``); ``depth_offset_mm``: [lo, hi] of the uniform draw."""
+        env (``random_start=true``, ``r_init_jitter_mm=10``); ``depth_offset_mm``: [lo, hi] of the uniform draw;
+        ``angle_penalty``: minus this × |true θ| / ``max_dtheta_deg`` at every contact still on the edge."""
         if not objects or not motions:
             raise TouchlabError(f"objects={list(objects)}, motions={list(motions)}: name at least one of each")
         lo, hi = (float(v) for v in depth_offset_mm)
         if lo > hi:
             raise TouchlabError(f"depth_offset_mm=[{lo:g}, {hi:g}]: give [min, max] with min <= max")
-        for key, value in {"noise_r_mm": noise_r_mm, "noise_theta_deg": noise_theta_deg}.items():
+        for key, value in {"noise_r_mm": noise_r_mm, "noise_theta_deg": noise_theta_deg,
+                           "angle_penalty": angle_penalty}.items():
             if not math.isfinite(value) or value < 0:
                 raise TouchlabError(f"{key}={value!r} must be 0 or more")
         self.depth_range = (lo * MM, hi * MM)
         self.noise = (float(noise_r_mm) * MM, math.radians(float(noise_theta_deg)))
+        self.angle_penalty = float(angle_penalty)
         self.envs: list[EdgeFollowEnv] = []
         self.names: list[tuple[str, str]] = []
         try:
@@ -90,6 +95,8 @@ class RandomisedEdgeFollowEnv(gym.Env):
 
     def step(self, action: np.ndarray) -> tuple[np.ndarray, float, bool, bool, dict]:
         _, reward, terminated, truncated, info = self.current.step(action)
+        if self.angle_penalty and math.isfinite(info["true_theta_deg"]):
+            reward -= self.angle_penalty * abs(info["true_theta_deg"]) / math.degrees(self.scale[1])
         self.last_action = np.clip(np.asarray(action, dtype=np.float32).reshape(2), -1.0, 1.0)
         return self._observe(), reward, terminated, truncated, {**info, **self.episode_info}
 

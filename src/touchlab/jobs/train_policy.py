@@ -97,7 +97,7 @@ def training_env(cfg: DictConfig) -> RandomisedEdgeFollowEnv:
                  f"max_steps={int(cfg.max_steps)}", *[str(o) for o in cfg.env]]
     with _outside_hydra_app():
         return RandomisedEdgeFollowEnv(list(cfg.objects), list(cfg.motions), overrides, list(cfg.depth_offset_mm),
-                                       float(cfg.noise_r_mm), float(cfg.noise_theta_deg))
+                                       float(cfg.noise_r_mm), float(cfg.noise_theta_deg), float(cfg.reward_angle))
 
 
 @contextmanager
