@@ -1,9 +1,9 @@
 """``touchlab train-policy``: PPO (Stable-Baselines3) learns ``policy=learned`` on randomised edge following.
 
 Trains on :class:`~touchlab.envs.randomised.RandomisedEdgeFollowEnv` (the config's objects and motions,
-random starts, start offsets and contact depths, the perceived (r, θ) with a CNN's noise), then copies
-PPO's actor into a :class:`~touchlab.policy.learned.PolicyNetwork` and writes it as a plain
-``policy.pt`` (:func:`~touchlab.policy.learned.save_policy`). MLflow gets every training episode
+random starts, start offsets and contact depths, the perceived (r, θ) with a CNN's noise, the env's reward
+less ``reward_angle`` × |θ|), then copies PPO's actor into a :class:`~touchlab.policy.learned.PolicyNetwork`
+and writes it as a plain ``policy.pt`` (:func:`~touchlab.policy.learned.save_policy`). MLflow gets every training episode
 (``episode_*`` metrics indexed by episode), the reward curve, the deterministic evaluation episodes
 beside a random policy's on the same seeds (``eval_*``, ``random_*``, ``eval_episodes.csv``) and the model.
 """
