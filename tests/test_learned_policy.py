@@ -136,6 +136,22 @@ def test_randomised_env_passes_the_env_checker_and_draws_objects_motions_and_dep
 
 
 @pytest.mark.integration
+def test_angle_penalty_takes_the_true_angle_off_the_envs_reward():
+    """The same episode with and without ``angle_penalty``: the rewards differ by exactly |θ| / max_dtheta_deg."""
+    rewards = {}
+    for penalty in (0.0, 2.0):
+        env = RandomisedEdgeFollowEnv(["disk"], ["slide"], ["max_steps=5", *SMALL_SENSOR], angle_penalty=penalty)
+        try:
+            env.reset(seed=4)
+            rewards[penalty] = [env.step(np.array([0.0, 0.5], dtype=np.float32))[1:5:3] for _ in range(3)]
+        finally:
+            env.close()
+    for (plain, info), (penalised, _) in zip(rewards[0.0], rewards[2.0]):
+        assert abs(info["true_theta_deg"]) > 5  # turning 15° a step: off the normal
+        assert penalised == pytest.approx(plain - 2.0 * abs(info["true_theta_deg"]) / 30.0)
+
+
+@pytest.mark.integration
 def test_actor_network_is_ppos_deterministic_actor():
     from stable_baselines3 import PPO
 
