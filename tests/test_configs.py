@@ -14,7 +14,7 @@ load_plugins()
 
 NEEDS_WORLD = {"robot", "sensor"}
 NEEDS_INPUT = {("sensor", "replay"), ("sensor", "camera"),  # need a dataset / a device / a trained model:
-               ("perception", "model")}                    # built in their own tests
+               ("perception", "model"), ("policy", "learned")}  # built in their own tests
 CASES = [(kind, option) for kind in KINDS for option in available_options(kind)
          if (kind, option) not in NEEDS_INPUT]
 
