@@ -9,6 +9,7 @@ from __future__ import annotations
 
 from abc import ABC, abstractmethod
 from dataclasses import dataclass
+from typing import ClassVar
 
 import numpy as np
 
@@ -67,6 +68,9 @@ class Motion(ABC):
 
     name: str = "motion"
     seed: int = 0
+    #: True for a motion that makes contact at the target's whole pose (its z too), approaching along the
+    #: sensor axis (``motion=tap3d``, ``slide3d``): what a pose servo on a 3-D object needs. The base: False.
+    reaches_pose: ClassVar[bool] = False
 
     def begin(self, robot: RobotBackend, sensor: SensorBackend, seed: int) -> None:
         """Start a run; ``seed`` is the run's sensor-noise seed. The base only remembers it."""

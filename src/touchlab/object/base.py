@@ -78,3 +78,8 @@ class TactileObject(ABC):
     def surface_z(self) -> float:
         """Nominal top-surface height that taps and slides are measured from."""
         return self.height
+
+    def depth_below_top(self, x: float, y: float, z: float) -> float:
+        """How deep (m) the point (x, y, z) is below the object's top, for the robots' depth limit; the base
+        measures from :meth:`surface_z` (a curved top measures from itself there)."""
+        return self.surface_z() - z

@@ -150,3 +150,9 @@ class SurfaceObject(TactileObject):
     def surface_z(self) -> float:
         """The height of the route's start: where a 3-D follow begins."""
         return float(self.route.points[0, 2])
+
+    def depth_below_top(self, x: float, y: float, z: float) -> float:
+        """Depth (m) of (x, y, z) below the top under it, along the top's normal there (exact on a plane)."""
+        x, y = np.asarray(x, dtype=float), np.asarray(y, dtype=float)
+        normal_z = float(np.asarray(self.surface_normal(x, y)).reshape(3)[2])
+        return (float(self.surface_height(x, y)) - z) * normal_z

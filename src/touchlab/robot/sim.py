@@ -46,7 +46,7 @@ class SimRobot(RobotBackend):
     def check(self, pose: Pose) -> None:
         """Refuse a pose outside the workspace box or with the pad tip deeper than ``max_depth_mm``."""
         super().check(pose)
-        depth = self.surface_z - pose.z
+        depth = self.world.obj.depth_below_top(pose.x, pose.y, pose.z)
         if depth > self.max_depth + 1e-9:
             raise SafetyLimitError(
                 f"commanded depth {depth / MM:.2f} mm below the object top exceeds the safety limit "
