@@ -38,3 +38,5 @@ arrow_every: 4                # draw the sensor orientation every this many cont
 label: null                   # MLflow run name (default follow-<object>-<motion>-<perception>)
 row: null                     # set by experiments: {experiment, variation} of a Table 1 row
 paper: null                   # set by experiments: the paper's result for the row ({cnn, probabilistic})
+start_tilt_deg: [0.0, 0.0]    # 3-D follow (a SurfaceObject, policy=pose_servo): start tilted by (roll, pitch) from the surface
+max_lift_mm: 5.0              # 3-D follow: failure once the pad is this far out of contact

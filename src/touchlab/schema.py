@@ -267,6 +267,8 @@ class Follow(Rig):
     paper: Any = MISSING
     device: str = rule(_device)
     precision: Any = rule(_precision)
+    start_tilt_deg: List[float] = number(-40, 40)  # a 3-D follow starts tilted by (roll, pitch) from the surface
+    max_lift_mm: float = number(0, open_lo=True)  # a 3-D follow fails this far out of contact
 
 
 # ------------------------------------------------------------------ evaluate

@@ -21,6 +21,7 @@ from touchlab.errors import TouchlabError
 from touchlab.files import atomic_open
 from touchlab.follow import FollowResult, FollowSettings, default_max_steps, follow
 from touchlab.follow_plugins import build_motion, build_perception
+from touchlab.jobs import follow3d
 from touchlab.plugins import build_kind
 from touchlab.policy.base import Action, Policy
 from touchlab.pose import wrap_angle
@@ -40,15 +41,18 @@ def run_label(cfg: DictConfig) -> str:
 
 
 def run(cfg: DictConfig) -> dict[str, float]:
+    """Follow the object's contour (or, for a 3-D object and a pose policy, its route: :mod:`touchlab.jobs.follow3d`)."""
     check_config("follow", cfg)
     label = run_label(cfg)
     out = run_dir()
     out.mkdir(parents=True, exist_ok=True)
     with build_rig(cfg) as rig:
+        policy = build_kind("policy", cfg.policy)
+        if follow3d.is_3d(rig.object, policy):
+            return follow3d.run(cfg, rig, policy, label, out)
         contour = rig.object.contour
         perception = build_perception(cfg, contour)
         motion = build_motion(cfg)
-        policy = build_kind("policy", cfg.policy)
         step = policy.nominal_step
         offset = float(cfg.depth_offset_mm) * MM  # the motion's depth before it is the one it was trained at
         settings = FollowSettings(
@@ -148,8 +152,9 @@ def run_tags(cfg: DictConfig, result: FollowResult) -> dict[str, str]:
     return tags
 
 
-def log_step_metrics(rows: np.ndarray) -> None:
-    """Every per-step column as an MLflow metric indexed by step, in a few batched calls (not one per value)."""
+def log_step_metrics(rows: np.ndarray, columns: tuple[str, ...] = STEP_COLUMNS) -> None:
+    """Every per-step column (named by ``columns``, step first) as an MLflow metric indexed by step, in a few
+    batched calls (not one per value)."""
     import time
 
     import mlflow
@@ -159,7 +164,7 @@ def log_step_metrics(rows: np.ndarray) -> None:
     run_id = mlflow.active_run().info.run_id
     now = int(time.time() * 1000)
     metrics = [Metric(name, float(row[k]), now, int(row[0]))
-               for row in rows for k, name in enumerate(STEP_COLUMNS) if k > 0 and np.isfinite(row[k])]
+               for row in rows for k, name in enumerate(columns) if k > 0 and np.isfinite(row[k])]
     client = MlflowClient()
     for start in range(0, len(metrics), 1000):
         client.log_batch(run_id, metrics=metrics[start:start + 1000])
