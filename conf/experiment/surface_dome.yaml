@@ -1,6 +1,6 @@
 # @package _global_
-# 3-D surface following (issue 25): tapping over the dome along its route (the apex crossed along x, the
-# top tilting 35° each way) with the pose servo holding 2 mm depth normal to the surface.
+# 3-D surface following (issue 25), tapping over the dome (apex crossed along x, the top tilting 35° each way): the pose servo holds the
+# set-point depth normal to the surface, stepping along the object's route.
 # Oracle perception by default (the ground-truth pose); a pose model: perception=<its option>.
 defaults:
   - override /object: dome

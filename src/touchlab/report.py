@@ -66,11 +66,13 @@ def _fmt(value: float | None, digits: int = 2) -> str:
 
 
 def ours(row: RunRow, with_reason: bool = True) -> str:
-    """The paper's Table 1 cell for our run: 'r mm, θ°' or 'fail (reason)'."""
+    """The paper's Table 1 cell for our run: 'r mm, θ°' (a 3-D run: its depth and tilt errors) or 'fail (reason)'."""
     m = row.metrics
     if m.get("completed", 0.0) < 0.5:
         reason = row.tags.get("failure_reason") or row.tags.get("touchlab.failure_reason") or ""
         return f"fail{f' ({reason})' if reason and with_reason else ''}"
+    if is_3d_row(row):
+        return f"depth {m.get('mae_depth_mm', float('nan')):.2f} mm, tilt {m.get('mae_tilt_deg', float('nan')):.1f}°"
     return f"{m.get('mae_r_mm', float('nan')):.1f} mm, {m.get('mae_theta_deg', float('nan')):.0f}°"
 
 
@@ -258,4 +260,32 @@ def table1_over_seeds(seeds: list[list[RunRow]]) -> tuple[list[str], list[list[s
                       _spread([r.metrics["mae_theta_deg"] for r in done if "mae_theta_deg" in r.metrics], 1),
                       "–" if all(w == "–" for w in within) else f"{within.count('yes')}/{len(within)}"]
         body.append(cells)
+    return header, body
+
+
+def is_3d_row(row: RunRow) -> bool:
+    """Whether a follow run followed a 3-D surface or edge (its ``touchlab.follow`` tag: ``3d-surface``, ``3d-edge``)."""
+    return row.tags.get("touchlab.follow", "").startswith("3d")
+
+
+def table3d(rows: list[RunRow]) -> tuple[list[str], list[list[str]]]:
+    """The 3-D table in Table 1's style, one line per run: object, mode, robot, perception, completion, path
+    length and the mean absolute true errors (MAE) from the target pose: depth and tilt and, on an edge, offset
+    and yaw ('–' on a surface)."""
+    header = ["experiment", "mode", "robot", "perception", "completed", "steps", "path (mm)", "route (mm)",
+              "MAE depth (mm)", "MAE tilt (°)", "MAE offset (mm)", "MAE yaw (°)"]
+    body = []
+    for row in rows:
+        p, m = row.params, row.metrics
+        done = m.get("completed", 0.0) >= 0.5
+        reason = row.tags.get("failure_reason", "")
+        body.append([
+            p.get("row.experiment", p.get("object.name", row.label)), p.get("row.mode", p.get("motion.name", "")),
+            p.get("robot.name", ""), p.get("perception.name", ""),
+            "yes" if done else f"no ({_fmt(m.get('progress_mm'), 0)} of {_fmt(m.get('route_length_mm'), 0)} mm"
+                                 + (f": {reason.split(':')[0]}" if reason else "") + ")",
+            _fmt(m.get("steps"), 0), _fmt(m.get("distance_mm"), 0), _fmt(m.get("route_length_mm"), 0),
+            _fmt(m.get("mae_depth_mm"), 3), _fmt(m.get("mae_tilt_deg"), 2), _fmt(m.get("mae_offset_mm"), 3),
+            _fmt(m.get("mae_yaw_deg"), 2),
+        ])
     return header, body

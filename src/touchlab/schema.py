@@ -381,7 +381,27 @@ class Show(Rig):
 
 
 # ------------------------------------------------------------------ reproduce
+def _follows_only(cfg: DictConfig) -> bool:
+    """A preset that names a ``perception`` follows with it and trains nothing (``preset=surface``)."""
+    return cfg.preset.get("perception") is not None
+
+
+def _models_unless_perception(key: str, value: Any, cfg: DictConfig) -> None:
+    """``preset.models``: options of ``model``, none needed when the preset follows with its own perception."""
+    if not _follows_only(cfg) or value:
+        _options_of("model")(key, value, cfg)
+
+
+def _perception_option(key: str, value: Any, cfg: DictConfig) -> None:
+    """``preset.perception``, when set, names a conf/perception option."""
+    if value is not None and str(value) not in available_options("perception"):
+        raise TouchlabError(f"{key}={value!r} must name a conf/perception option, one of: "
+                            f"{', '.join(available_options('perception'))}")
+
+
 def _member_of_models(key: str, value: Any, cfg: DictConfig) -> None:
+    if value is None and _follows_only(cfg):
+        return
     models = [str(m) for m in cfg.preset.models]
     if str(value) not in models:
         raise TouchlabError(f"{key}={value!r}: must be one of preset.models={models}")
@@ -418,12 +438,12 @@ def _task_option(key: str, value: Any, cfg: DictConfig) -> None:
 @dataclass
 class Preset:
     name: str = MISSING
-    train_taps: int = integer(10)
-    test_taps: int = integer(1)
-    models: List[str] = rule(_options_of("model"))
+    train_taps: int = integer(10, default=2000)  # (the defaults: a follow-only preset, ``perception`` set, needs none)
+    test_taps: int = integer(1, default=2000)
+    models: List[str] = rule(_models_unless_perception, default=[])
     train: Dict[str, Any] = field(default_factory=dict)  # overrides of every `touchlab train` step
-    tap_model: str = rule(_member_of_models)
-    slide_model: str = rule(_member_of_models)
+    tap_model: Optional[str] = rule(_member_of_models, default=None)
+    slide_model: Optional[str] = rule(_member_of_models, default=None)
     follow: List[str] = rule(_follow_patterns)
     policies: List[str] = rule(_options_of("policy"), default=["servo"])
     ensemble: int = integer(1, default=1)
@@ -432,6 +452,8 @@ class Preset:
     range_task: Optional[str] = rule(_task_option, default=None)  # null: the job's task
     range_with_train: bool = True  # the ranges' training set includes train.h5 (same frames_kept needed)
     stack_follow: List[str] = field(default_factory=list)  # overrides of every follow of a policy other than servo
+    perception: Optional[str] = rule(_perception_option, default=None)  # set: follow with it, collect and train nothing
+    robots: List[str] = rule(_options_of("robot"), default=["sim"])  # a follow-only preset follows on each
 
 
 @dataclass

@@ -5,8 +5,8 @@ from pathlib import Path
 
 from omegaconf import DictConfig
 
-from touchlab.report import (comparison, figure_grid, find_runs, policies_of, table1, table1_by_policy, to_rows,
-                             write_tables)
+from touchlab.report import (comparison, figure_grid, find_runs, is_3d_row, policies_of, table1, table1_by_policy,
+                             table3d, to_rows, write_tables)
 from touchlab.files import atomic_write_text
 from touchlab.schema import check_config
 from touchlab.tracking import configure
@@ -20,6 +20,16 @@ def run(cfg: DictConfig) -> Path:
     if cfg.get("parent_run"):  # a parent's children ran in parallel, in any order: list them by name
         rows.sort(key=lambda row: row.label)
     out = Path(str(cfg.out))
+    solid = [row for row in rows if is_3d_row(row)] if cfg.get("job") == "follow" else []
+    rows = [row for row in rows if row not in solid] if solid else rows
+    if solid:
+        md3, csv3 = write_tables(*table3d(solid), out, "table3d", "3-D surface and edge following (Table 1's style; MAE: mean absolute true error from the target pose)")
+        print(md3.read_text())
+        print(f"[touchlab report] {len(solid)} 3-D follow runs -> {md3}, {csv3}")
+        if not rows:
+            grid = figure_grid(solid, str(cfg.figure_artifact), out) if cfg.get("figure_artifact") else None
+            print(f"[touchlab report] figure grid: {grid}" if grid else "[touchlab report] no figure grid")
+            return md3
     if cfg.get("job") == "follow":
         header, body = table1(rows)
         md, csv_path = write_tables(header, body, out, "table1",

@@ -37,8 +37,12 @@ from touchlab.tracking import tracked_run
 
 
 def run(cfg: DictConfig) -> dict[str, dict[str, float]]:
+    """The preset's protocol (collect, train, evaluate, follow, report), or only its follows and the report when
+    the preset names its own ``perception`` (:func:`follow_only`)."""
     check_config("reproduce", cfg)
     preset = cfg.preset
+    if preset.get("perception") is not None:
+        return follow_only(cfg)
     datasets = Path(str(cfg.workdir)) / "datasets"
     models = list(preset.models)
     train_settings = [f"{key}={value}" for key, value in preset.train.items()]
@@ -111,6 +115,47 @@ def run(cfg: DictConfig) -> dict[str, dict[str, float]]:
             mlflow.log_metrics({f"seconds_{k}".replace("-", "_"): v for k, v in steps.timings.items()
                                 if not math.isnan(v)})
             mlflow.log_metrics({f"{m}_{k}": v for m, r in results.items() for k, v in r.items()})
+            mlflow.log_metric("seconds_total", total)
+        if steps.failed:
+            raise TouchlabError(f"{len(steps.failed)} of {len(follows)} follow runs failed (the others are in the "
+                                f"report): " + "; ".join(f"{label}: {error}" for label, error in steps.failed.items()))
+    print(f"\n{summary}\n[touchlab reproduce] everything is in {cfg.workdir}")
+    return results
+
+
+def follow_only(cfg: DictConfig) -> dict[str, dict[str, float]]:
+    """A preset with its own ``perception`` (``preset=surface``: the 3-D surface and edge follows with the oracle):
+    every experiment of ``preset.follow`` on every robot of ``preset.robots``, each a child run, then the report's
+    tables (the 3-D table for 3-D follows); nothing is collected or trained. Returns each follow's metrics."""
+    preset = cfg.preset
+    experiments = experiments_matching(list(preset.follow))
+    robots = [str(r) for r in preset.robots]
+    steps = Steps(cfg, total=len(experiments) * len(robots) + 1)
+    began = time.perf_counter()
+    with tracked_run(cfg, "reproduce", run_name=f"reproduce-{preset.name}") as parent:
+        follows = [(f"{name}-{robot}", [f"+experiment={name}", f"perception={preset.perception}", f"robot={robot}",
+                                        f"label={name}-{robot}", f"seed={step_seed(cfg.seed, f'follow-{name}')}"])
+                   for name in experiments for robot in robots]
+        outcomes = steps.launch("follow", follow.run, follows, None if parent is None else parent.info.run_id)
+        lines = [f"# reproduce preset={preset.name}: {len(follows)} follows with perception={preset.perception} "
+                 f"on robot={', '.join(robots)}", "", "| step | seconds |", "|---|---|"]
+        lines += [f"| {label} | {'failed' if math.isnan(s) else f'{s:.0f}'} |" for label, s in steps.timings.items()]
+        if parent is not None:
+            table = steps.run("report", report.run, "report",
+                              [f"experiments=[{cfg.tracking.experiment}]", f"parent_run={parent.info.run_id}",
+                               f"out={Path(str(cfg.workdir)) / 'report'}"])
+            lines += ["", table.read_text()]
+        total = time.perf_counter() - began
+        summary = "\n".join(lines).replace("| step | seconds |", f"| step ({total:.0f} s in all) | seconds |") + "\n"
+        atomic_write_text(Path(str(cfg.workdir)) / "summary.md", summary)
+        results = {o.label: o.result for o in outcomes if o.error is None and isinstance(o.result, dict)}
+        atomic_write_text(Path(str(cfg.workdir)) / "results.json",
+                          json.dumps({"preset": str(preset.name), "seconds_total": total, "seconds": steps.timings,
+                                      "follows": results, "failed": sorted(steps.failed)}, indent=1) + "\n")
+        if parent is not None:
+            import mlflow
+
+            mlflow.log_text(summary, "summary.md")
             mlflow.log_metric("seconds_total", total)
         if steps.failed:
             raise TouchlabError(f"{len(steps.failed)} of {len(follows)} follow runs failed (the others are in the "
