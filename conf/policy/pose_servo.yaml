@@ -12,7 +12,7 @@ gain_depth: 1.0            # proportional gains, share of each error corrected p
 gain_tilt: 1.0
 gain_offset: 1.0
 gain_yaw: 1.0
-integral_depth: 0.3        # integral gains [0, 1]: take out a steady error (robot=arm's contact compliance)
+integral_depth: 1.0        # integral gains [0, 1]: take out a steady error (robot=arm's contact compliance)
 integral_tilt: 0.0
 integral_offset: 0.0
 predict_turn: true         # carry the surface's (and edge's) turn between the last two contacts on to the next

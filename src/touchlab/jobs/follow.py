@@ -15,13 +15,13 @@ import math
 from pathlib import Path
 
 import numpy as np
-from omegaconf import DictConfig, OmegaConf
+from omegaconf import DictConfig
 
-from touchlab.errors import TouchlabError
 from touchlab.files import atomic_open
 from touchlab.follow import FollowResult, FollowSettings, default_max_steps, follow
 from touchlab.follow_plugins import build_motion, build_perception
 from touchlab.jobs import follow3d
+from touchlab.jobs.follow_records import log_step_metrics, run_tags, write_video
 from touchlab.plugins import build_kind
 from touchlab.policy.base import Action, Policy
 from touchlab.pose import wrap_angle
@@ -112,7 +112,7 @@ def record(cfg: DictConfig, result: FollowResult, metrics: dict[str, float], lab
 
     mlflow.log_metrics(metrics)
     mlflow.set_tags(run_tags(cfg, result))
-    log_step_metrics(rows)
+    log_step_metrics(rows, STEP_COLUMNS)
     mlflow.log_artifact(str(csv_path))
     if video is not None:
         mlflow.log_artifact(str(video))
@@ -132,58 +132,3 @@ def step_rows(result: FollowResult) -> np.ndarray:
                      action.de / MM, rec.progress / MM, rec.sense_s * 1e3, rec.think_s * 1e3,
                      math.nan if rec.depth is None else rec.depth / MM, rec.estimate.z / MM])
     return np.array(rows, dtype=float)
-
-
-def run_tags(cfg: DictConfig, result: FollowResult) -> dict[str, str]:
-    """Outcome, failure reason and the experiment's ``row`` / ``paper`` blocks as ``row.*`` / ``paper.*`` tags."""
-    tags = {
-        "touchlab.outcome": "completed" if result.completed else "failed",
-        **({} if result.completed else {"failure_reason": result.reason}),
-        "touchlab.stop_reason": result.reason,
-        "touchlab.object": str(cfg.object.name),
-        "touchlab.motion": str(cfg.motion.name),
-        "touchlab.perception": str(cfg.perception.name),
-    }
-    for block in ("row", "paper"):
-        values = cfg.get(block)
-        if values:
-            for key, value in OmegaConf.to_container(values, resolve=True).items():
-                tags[f"{block}.{key}"] = str(value)
-    return tags
-
-
-def log_step_metrics(rows: np.ndarray, columns: tuple[str, ...] = STEP_COLUMNS) -> None:
-    """Every per-step column (named by ``columns``, step first) as an MLflow metric indexed by step, in a few
-    batched calls (not one per value)."""
-    import time
-
-    import mlflow
-    from mlflow.entities import Metric
-    from mlflow.tracking import MlflowClient
-
-    run_id = mlflow.active_run().info.run_id
-    now = int(time.time() * 1000)
-    metrics = [Metric(name, float(row[k]), now, int(row[0]))
-               for row in rows for k, name in enumerate(columns) if k > 0 and np.isfinite(row[k])]
-    client = MlflowClient()
-    for start in range(0, len(metrics), 1000):
-        client.log_batch(run_id, metrics=metrics[start:start + 1000])
-
-
-def write_video(frames: list[np.ndarray], path: Path, fps: float) -> Path | None:
-    """The tactile image at each contact as an MP4 (``mp4v``); None if there are no frames."""
-    if not frames:
-        return None
-    import cv2
-
-    height, width = frames[0].shape[:2]
-    writer = cv2.VideoWriter(str(path), cv2.VideoWriter_fourcc(*"mp4v"), fps, (width, height))
-    if not writer.isOpened():
-        raise TouchlabError(f"could not open an MP4 writer for {path}; set video=false or install an OpenCV "
-                            "build with FFmpeg")
-    try:
-        for frame in frames:
-            writer.write(cv2.cvtColor(frame, cv2.COLOR_GRAY2BGR if frame.ndim == 2 else cv2.COLOR_RGB2BGR))
-    finally:
-        writer.release()
-    return path

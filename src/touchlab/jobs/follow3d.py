@@ -20,6 +20,7 @@ from touchlab.errors import TouchlabError
 from touchlab.files import atomic_open
 from touchlab.follow3d import Follow3DResult, Follow3DSettings, default_max_steps, follow3d
 from touchlab.follow_plugins import build_motion, build_pose_perception
+from touchlab.jobs.follow_records import log_step_metrics, run_tags, write_video
 from touchlab.object.base import TactileObject
 from touchlab.object.surface import SurfaceObject
 from touchlab.policy.base import Policy
@@ -101,7 +102,6 @@ def record(cfg: DictConfig, result: Follow3DResult, metrics: dict[str, float], l
     """Write steps.csv and the 3-D trajectory plot to ``out``; log them, the metrics and the tags to the active run."""
     import matplotlib.pyplot as plt
 
-    from touchlab.jobs.follow import log_step_metrics, run_tags, write_video
     from touchlab.plots3d import follow_trajectory_3d
 
     setpoint = metrics["setpoint_depth_mm"] * MM
