@@ -7,7 +7,10 @@ import pytest
 from conftest import TOUCHLAB, cli_env
 from touchlab.cli import with_overrides
 from touchlab.config import compose, tracking_uris
-from touchlab.plugins import KINDS, available_options, base_class, build_kind, load_plugins
+from hydra.utils import get_class
+
+from touchlab.perception.base import PosePerception
+from touchlab.plugins import KINDS, available_options, base_class, build, build_kind, load_plugins
 from touchlab.rig import build_rig
 
 load_plugins()
@@ -38,6 +41,9 @@ def test_option_composes_and_instantiates(kind, option):
             if kind == "sensor":
                 frame = built.read()
                 assert frame.shape == built.frame_shape and frame.dtype.name == "uint8"
+    elif kind == "perception" and issubclass(get_class(cfg.perception["_target_"]), PosePerception):
+        built = build(cfg.perception, PosePerception, kind="perception", surface=None)  # a 3-D follow's
+        assert isinstance(built, PosePerception)
     else:
         built = build_kind(kind, cfg[kind], **({"contour": None} if kind == "perception" else {}))
         assert isinstance(built, base_class(kind))
