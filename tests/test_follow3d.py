@@ -136,3 +136,38 @@ def test_surface_follow_env_passes_the_gymnasium_checker():
         assert env.action_space.shape == (3,)
     finally:
         env.close()
+
+
+def test_table3d_lays_out_the_errors_and_a_failure():
+    from touchlab.report import RunRow, is_3d_row, table3d
+
+    surface = RunRow("a", "surface_dome-arm", {"row.experiment": "dome (surface)", "row.mode": "tapping",
+                                               "robot.name": "arm", "perception.name": "pose_oracle"},
+                     {"completed": 1.0, "steps": 28.0, "distance_mm": 92.4, "route_length_mm": 97.7,
+                      "mae_depth_mm": 0.1912, "mae_tilt_deg": 0.457}, {"touchlab.follow": "3d-surface"})
+    edge = RunRow("b", "edge3d_ring-sim", {"row.experiment": "ring (edge)", "row.mode": "sliding", "robot.name": "sim",
+                                           "perception.name": "pose_oracle"},
+                  {"completed": 0.0, "steps": 9.0, "progress_mm": 21.0, "route_length_mm": 283.0, "mae_depth_mm": 0.5,
+                   "mae_tilt_deg": 1.0, "mae_offset_mm": 4.25, "mae_yaw_deg": 12.5},
+                  {"touchlab.follow": "3d-edge", "failure_reason": "lost the edge at step 8: offset"})
+    planar = RunRow("c", "table1_tap_rinit_0", {}, {"completed": 1.0}, {})
+    assert [is_3d_row(r) for r in (surface, edge, planar)] == [True, True, False]
+    header, body = table3d([surface, edge])
+    assert dict(zip(header, body[0])) == dict(zip(header, [
+        "dome (surface)", "tapping", "arm", "pose_oracle", "yes", "28", "92", "98", "0.191", "0.46", "–", "–"]))
+    assert body[1][4] == "no (21 of 283 mm: lost the edge at step 8)"
+    assert body[1][10:] == ["4.250", "12.50"]
+
+
+def test_the_surface_preset_follows_every_3d_experiment_on_both_robots():
+    from touchlab.config_dirs import experiments_matching
+    from touchlab.schema import check_config
+
+    cfg = compose("reproduce", ["preset=surface"])
+    check_config("reproduce", cfg)
+    assert cfg.preset.perception == "pose_oracle" and list(cfg.preset.robots) == ["sim", "arm"]
+    names = experiments_matching(list(cfg.preset.follow))
+    assert {"surface_dome", "surface_dome_slide", "edge3d_ring", "edge3d_turning_prism_slide"} <= set(names)
+    assert not any(name.startswith("table1_") for name in names)
+    with pytest.raises(TouchlabError, match="preset.perception"):
+        check_config("reproduce", compose("reproduce", ["preset=surface", "preset.perception=nothing"]))
