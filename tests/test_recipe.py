@@ -11,7 +11,8 @@ from touchlab.task import task_of
 from touchlab.training import EdgePoseRegressor
 
 RECIPES = sorted(p.stem for p in (CONF_DIR / "recipe").glob("*.yaml"))
-PRESETS = sorted(p.stem for p in (CONF_DIR / "preset").glob("*.yaml"))
+PRESETS = sorted(p.stem for p in (CONF_DIR / "preset").glob("*.yaml")
+                 if "train" in OmegaConf.load(p))  # a follow-only preset (preset=surface) trains nothing
 
 
 def recipe_file(name: str) -> dict:

@@ -231,7 +231,7 @@ def test_a_vertex_list_is_an_outline():
     ("follow", "sensr=tactip_sim", r"^sensr: not a key of the follow config \(did you mean sensor\?\)$"),
     ("follow", "object=disk,nope", r"^object='nope' is not an available option; valid options for 'object'"),
     ("follow", "object=disk,clovr", r"^object='clovr' is not an available option; did you mean clover\?"),
-    ("follow", "motion=[0,0]", r"^motion=\[0, 0\]: a config group takes an option name; options: slide, tap$"),
+    ("follow", "motion=[0,0]", r"^motion=\[0, 0\]: a config group takes an option name; options: slide, slide3d, tap, tap3d$"),
     ("train", "model.conv_channels=8", r"must be a list"),
     ("report", "group_by=abc", r"must be a list"),
     ("evaluate", "r_init_mm=1", r"not a key of the evaluate config"),

@@ -53,10 +53,10 @@ class PoseServoPolicy(PosePolicy):
         self._offset = check_number(key + "setpoint_offset_mm", setpoint_offset_mm, -20, 20) * MM
         self._yaw = math.radians(check_number(key + "setpoint_yaw_deg", setpoint_yaw_deg, -90, 90))
         self.step = check_number(key + "step_mm", step_mm, 0, 50, open_lo=True) * MM
-        self.gains = {name: check_number(key + name, value, 0, 2, open_lo=True) for name, value in
+        self.gains = {gain: check_number(key + gain, value, 0, 2, open_lo=True) for gain, value in
                       {"gain_depth": gain_depth, "gain_tilt": gain_tilt, "gain_offset": gain_offset,
                        "gain_yaw": gain_yaw}.items()}
-        self.integrals = {name: check_number(key + name, value, 0, 1) for name, value in
+        self.integrals = {gain: check_number(key + gain, value, 0, 1) for gain, value in
                           {"integral_depth": integral_depth, "integral_tilt": integral_tilt,
                            "integral_offset": integral_offset}.items()}
         self.predict_turn = bool(predict_turn)
