@@ -4,4 +4,5 @@ _target_: touchlab.motion.axial.AxialSlide
 name: slide3d
 retract_mm: 4.0
 frames_per_move: 5
+dwell_frames: 2        # frames holding each target (a lagging arm arrives)
 contact_frames: 2      # the last frames of each move handed to perception

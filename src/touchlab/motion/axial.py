@@ -68,19 +68,21 @@ class AxialTap(Motion):
 
 class AxialSlide(Motion):
     """Lower along the sensor axis from ``retract_mm`` into the first target, then move from target to target
-    in contact (``frames_per_move`` frames each, the last ``contact_frames`` perceived, reported at the last);
-    :meth:`end` backs out along the axis."""
+    in contact (``frames_per_move`` frames each and ``dwell_frames`` holding the target, so a lagging arm
+    arrives; the last ``contact_frames`` perceived, reported at the last); :meth:`end` backs out along the axis."""
 
     reaches_pose = True
 
-    def __init__(self, retract_mm: float = 4.0, frames_per_move: int = 5, contact_frames: int = 2,
-                 name: str = "slide3d") -> None:
+    def __init__(self, retract_mm: float = 4.0, frames_per_move: int = 5, dwell_frames: int = 2,
+                 contact_frames: int = 2, name: str = "slide3d") -> None:
         self.name = name
         self.retract = positive("motion", "retract_mm", retract_mm) * MM
+        self.dwell_frames = int(positive("motion", "dwell_frames", dwell_frames, allow_zero=True))
         self.frames_per_move = int(positive("motion", "frames_per_move", frames_per_move))
-        if contact_frames != int(contact_frames) or not 1 <= int(contact_frames) <= self.frames_per_move:
+        frames = self.frames_per_move + self.dwell_frames
+        if contact_frames != int(contact_frames) or not 1 <= int(contact_frames) <= frames:
             raise TouchlabError(f"motion key contact_frames={contact_frames!r} must be an integer in "
-                                f"[1, frames_per_move={self.frames_per_move}]")
+                                f"[1, frames_per_move + dwell_frames = {frames}]")
         self.contact_frames = int(contact_frames)
         self.in_contact = False
 
@@ -96,9 +98,11 @@ class AxialSlide(Motion):
             robot.move_to(backed_off(target, self.retract))
             self.in_contact = True
         frames, poses = [], []
-        for _ in robot.move_linear(target, self.frames_per_move / robot.frame_rate):
-            frames.append(sensor.read())
-            poses.append(robot.frame_pose(sensor))
+        legs = [(target, self.frames_per_move / robot.frame_rate)] + [(target, 1.0 / robot.frame_rate)] * self.dwell_frames
+        for goal, duration in legs:
+            for _ in robot.move_linear(goal, duration):
+                frames.append(sensor.read())
+                poses.append(robot.frame_pose(sensor))
         used = slice(len(frames) - self.contact_frames, len(frames))
         return Contact(np.stack(frames[used]), poses[used], self.contact_frames - 1)
 

@@ -6,8 +6,9 @@ axis along the normal (zero tilt) and, on a 3-D edge, ``setpoint_offset_mm`` acr
 x axis along the edge normal turned by ``setpoint_yaw_deg``. Each contact's error from it is corrected
 by a proportional gain and an integral gain (the integral takes out a steady error such as an arm's
 contact compliance holding it short), from the surface point and frame the perception reports.
-The step goes ``step_mm`` along the route's heading (surface) or along the perceived edge (edge),
-with the turn of the surface (and edge) between the last two contacts carried on to the next one
+The step goes ``step_mm`` along the route's heading (surface) or along the perceived edge (edge) from where
+the contact was aimed (a robot the contact drags behind its command, an arm sliding with friction, still
+advances a whole step), with the turn of the surface (and edge) between the last two contacts carried on to the next one
 (``predict_turn``), so a curved surface is met square rather than one step late.
 """
 from __future__ import annotations
@@ -121,7 +122,9 @@ class PoseServoPolicy(PosePolicy):
             way = heading - np.dot(heading, mid_normal) * mid_normal
         if np.linalg.norm(way) < 1e-9:
             raise TouchlabError(f"policy {self.name}: the heading lies along the surface normal; no way to step")
-        ahead = reference + self.step * way / np.linalg.norm(way)
+        way = way / np.linalg.norm(way)
+        lag = float(np.dot(position(observation.target) - tip, way)) if observation.target is not None else 0.0
+        ahead = reference + (self.step + max(lag, 0.0)) * way  # the step goes on from where the contact was aimed
 
         depth_error = self._depth - depth
         self._sum_depth += depth_error
@@ -138,8 +141,8 @@ class PoseServoPolicy(PosePolicy):
             ahead = ahead + held * next_across
             turned = yaw + self.gains["gain_yaw"] * (self._yaw - yaw)
             x_axis = axis_angle(axis, turned) @ frame_with_axis(axis, next_across)[:, 0]
-        else:
-            x_axis = rotation[:, 0]
+        else:  # the x axis the contact was aimed with: a lagging arm's yaw error does not wind up
+            x_axis = rotation_matrix(observation.target or pose)[:, 0]
         target = pose_from_matrix(ahead - pressed * axis, frame_with_axis(axis, x_axis), pose.yaw)
         return Decision(target)
 
