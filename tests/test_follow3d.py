@@ -84,7 +84,8 @@ def test_pose_servo_converges_on_a_tilted_flat_from_a_tilted_start():
     assert result.records[-1].progress > 20 * MM  # it stepped along the route meanwhile
 
 
-def test_follow_job_follows_the_dome_and_logs_the_3d_numbers(outputs, capsys):
+def test_follow_job_follows_the_dome_and_logs_the_3d_numbers(outputs, capsys, tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)  # outside a Hydra app the job writes steps.csv and the plot into the current folder
     cfg = job_config(["+experiment=surface_dome", "object.route_tilt_deg=10"])
     metrics = follow_job.run(cfg)
     printed = capsys.readouterr().out
@@ -98,6 +99,7 @@ def test_follow_job_follows_the_dome_and_logs_the_3d_numbers(outputs, capsys):
     assert run.data.metrics["mae_tilt_deg"] == pytest.approx(metrics["mae_tilt_deg"])
     artifacts = {a.path for a in mlflow.MlflowClient().list_artifacts(run.info.run_id)}
     assert {"trajectory.png", "steps.csv"} <= artifacts
+    assert (tmp_path / "steps.csv").read_text().splitlines()[0].startswith("step,x_mm,y_mm,z_mm,roll_deg")
 
 
 def test_mismatched_parts_are_refused_with_the_fix():
