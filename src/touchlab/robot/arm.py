@@ -25,6 +25,7 @@ import numpy as np
 
 from touchlab.errors import SafetyLimitError, TouchlabError
 from touchlab.pose import Pose, wrap_angle
+from touchlab.pose3d import pose_from_matrix
 from touchlab.robot.arm_model import JOINTS, TOOL_BODY, arm_mjcf
 from touchlab.robot.sim import SimRobot
 from touchlab.validate import check_number
@@ -35,16 +36,6 @@ TIP = "tip"
 PREFIX = "arm/"  # the arm's names in the world's model
 #: Joint angles (rad) from which the first IK starts: elbow up, the sensor pointing down.
 ELBOW_UP = np.array([0.0, -0.6, 1.6, 0.0, 0.6, 0.0])
-
-
-def pose_of(position: np.ndarray, rotation: np.ndarray, yaw_near: float) -> Pose:
-    """The pose of a frame at ``position`` with rotation matrix ``rotation`` = Rz(yaw)·Ry(pitch)·Rx(roll),
-    its yaw taken the nearest way round to ``yaw_near`` (so yaw can wind past ±π as a contour does)."""
-    pitch = -math.asin(float(np.clip(rotation[2, 0], -1.0, 1.0)))
-    roll = math.atan2(rotation[2, 1], rotation[2, 2])
-    yaw = math.atan2(rotation[1, 0], rotation[0, 0])
-    yaw = yaw_near + float(wrap_angle(yaw - yaw_near))
-    return Pose(float(position[0]), float(position[1]), float(position[2]), roll, pitch, yaw)
 
 
 class ArmRobot(SimRobot):
@@ -124,7 +115,7 @@ class ArmRobot(SimRobot):
     @property
     def pose(self) -> Pose:
         """The pad tip's actual pose: where the joints are now, not where they were sent."""
-        return pose_of(self.data.site_xpos[self._tip], self.data.site_xmat[self._tip].reshape(3, 3),
+        return pose_from_matrix(self.data.site_xpos[self._tip], self.data.site_xmat[self._tip].reshape(3, 3),
                        self._commanded.yaw)
 
     def _solve(self, start: np.ndarray, pose: Pose) -> np.ndarray:
