@@ -116,7 +116,7 @@ class ArmRobot(SimRobot):
     def pose(self) -> Pose:
         """The pad tip's actual pose: where the joints are now, not where they were sent."""
         return pose_from_matrix(self.data.site_xpos[self._tip], self.data.site_xmat[self._tip].reshape(3, 3),
-                       self._commanded.yaw)
+                                self._commanded.yaw)
 
     def _solve(self, start: np.ndarray, pose: Pose) -> np.ndarray:
         """Joint angles putting the tip at ``pose``, by IK from ``start``; SafetyLimitError if none within tolerance."""
