@@ -173,3 +173,26 @@ def test_the_surface_preset_follows_every_3d_experiment_on_both_robots():
     assert not any(name.startswith("table1_") for name in names)
     with pytest.raises(TouchlabError, match="preset.perception"):
         check_config("reproduce", compose("reproduce", ["preset=surface", "preset.perception=nothing"]))
+
+
+def test_an_agent_on_the_true_pose_completes_the_dome_in_the_env():
+    import gymnasium
+
+    import touchlab.envs  # noqa: F401  (registers the ids)
+    from touchlab.pose3d import normal_in_sensor, rotation_vector
+
+    env = gymnasium.make("touchlab/SurfaceFollow-v0", max_depth_mm=2.0, max_tilt_deg=10.0)
+    try:
+        _, info = env.reset(seed=0)
+        tilts, done = [], False
+        while not done:  # press back to the set-point, tilt the sensor's axis onto the true normal
+            normal = normal_in_sensor(math.radians(info["true_roll_deg"]), math.radians(info["true_pitch_deg"]))
+            tilt = rotation_vector(np.array([0.0, 0.0, 1.0]), normal)
+            action = np.clip([-info["depth_error_mm"] / 2.0, *(tilt[:2] / math.radians(10.0))], -1, 1)
+            _, _, terminated, truncated, info = env.step(action.astype(np.float32))
+            done = terminated or truncated
+            tilts.append(info.get("tilt_error_deg", math.nan))
+        assert info["is_success"], info["reason"]
+        assert np.mean(tilts) < 3.0  # one step's turn of the dome (2.1°) behind, no more
+    finally:
+        env.close()
