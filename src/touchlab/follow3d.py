@@ -191,12 +191,13 @@ class RouteTracker:
 
 def start_pose_3d(surface: SurfaceObject, settings: Follow3DSettings, depth: float) -> Pose:
     """The route's first point: the sensor along its normal ``depth`` below it (``settings.start_depth`` if set),
-    its x axis along the route (surface) or the edge normal (edge), ``start_offset`` across an edge and tilted
-    by ``start_tilt`` relative to the surface."""
+    its x axis along the edge normal (edge) or, on a surface, which sets no yaw, along the work frame's x (the
+    robots' neutral yaw: an arm turned 90° about the tool reaches less), ``start_offset`` across an edge and
+    tilted by ``start_tilt`` relative to the surface."""
     route = surface.route
     normal = route.normals[0]
     edge = surface.follow_kind == "edge"
-    x_axis = route.edge_normals[0] if edge else route.directions[0]
+    x_axis = route.edge_normals[0] if edge else np.array([1.0, 0.0, 0.0])
     frame = frame_with_axis(normal, x_axis) @ rot_y(settings.start_tilt[1]) @ rot_x(settings.start_tilt[0])
     point = route.points[0] + (settings.start_offset * route.edge_normals[0] if edge else 0.0)
     depth = depth if settings.start_depth is None else settings.start_depth
