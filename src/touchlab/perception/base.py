@@ -3,7 +3,9 @@
 A perception's ``_target_`` (``conf/perception/*.yaml`` or a plugin package's) is called with the
 option's own keys and the keyword ``contour``: the object's exact contour (ground truth, for an
 oracle or a test double). An option takes job-wide settings by interpolation
-(``conf/perception/model.yaml``: ``model_path: ${model_path}``).
+(``conf/perception/model.yaml``: ``model_path: ${model_path}``). A :class:`PosePerception` (a 3-D
+follow's, :func:`touchlab.follow_plugins.build_pose_perception`) is called with the keyword ``surface``
+instead: the followed :class:`~touchlab.object.surface.SurfaceObject`.
 """
 from __future__ import annotations
 
