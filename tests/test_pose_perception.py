@@ -66,7 +66,7 @@ def test_the_pose_model_perception_gives_every_target_in_si_with_its_sigma_and_b
               "image_size": [SIZE, SIZE], "head": "gaussian", "task": model.task.to_config()}
     path = save_model(model, config, tmp_path / "model.pt")
     cfg = compose("follow", ["perception=pose_model", f"model_path={path}", "threads=1", "device=cpu"])
-    built = build(cfg.perception, PosePerception, "perception", contour=None)
+    built = build(cfg.perception, PosePerception, "perception", surface=None)
     again = built(FRAMES, POSE)
     assert again.values == pytest.approx(estimate.values) and again.spread == pytest.approx(estimate.spread)
     five = ModelPosePerception(gaussian_constant("edge_5d", [1.0, 2.0, 3.0, 4.0, 30.0], [], head="mse"))

@@ -8,16 +8,18 @@ disagreement, or absent (not known).
 from __future__ import annotations
 
 import math
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from touchlab.contour import Contour
 from touchlab.errors import TouchlabError
 from touchlab.model.base import EdgePoseModel
 from touchlab.perception.base import PoseEstimate, PosePerception
 from touchlab.perception.model import contact_prediction, load_perception_model
 from touchlab.pose import Pose
+
+if TYPE_CHECKING:
+    from touchlab.object.surface import SurfaceObject
 
 #: A target's unit → the factor that brings it to SI (m, rad).
 TO_SI = {"mm": 1e-3, "deg": math.pi / 180.0}
@@ -38,11 +40,12 @@ class ModelPosePerception(PosePerception):
 
     @classmethod
     def from_paths(cls, model_path: Any = None, motion_model_path: Any = None, motion: str = "tap",
-                   threads: int | None = None, contour: Contour | None = None, name: str = "pose_model",
+                   threads: int | None = None, surface: SurfaceObject | None = None, name: str = "pose_model",
                    device: str | None = "auto", precision: Any = 32,
                    translator_path: str | None = None) -> ModelPosePerception:
         """The model ``conf/perception/pose_model.yaml`` names (the job's ``model_path``, as the ``model``
-        perception loads it: :func:`touchlab.perception.model.load_perception_model`); ``contour`` is not needed."""
+        perception loads it: :func:`touchlab.perception.model.load_perception_model`); the followed ``surface``
+        is not read (the model reads the frames)."""
         model = load_perception_model(model_path, motion_model_path, motion, threads, device, precision,
                                       translator_path)
         return cls(model, name=name)
