@@ -42,3 +42,7 @@ sensor_randomization: null    # domain randomisation: {sensor key: [low, high]},
                               # image_rotation_deg and preprocess.threshold_offset; each tap's draws are its rand_<key> columns
 poses_from: null              # a touchlab dataset (collected or imported, e.g. a real one): tap i takes the pose and
                               # shear labels of its tap i instead of drawing them (a paired collection; taps ≤ its taps)
+batch: null                   # null: one image at a time (today's renderer); B: B taps per call through the batched
+                              # renderer (robot=sim, motion=tap, tactip_sim raster pins; no sensor-key randomisation):
+                              # the same bytes for any B and any workers, within a grey level of batch=null's
+workers: 1                    # processes each recording blocks of taps, written in tap order into the one dataset

@@ -235,6 +235,8 @@ class Collect(Rig):
     preprocess: Any = MISSING  # parsed by jobs.collect.preprocessing
     sensor_randomization: Any = MISSING  # parsed by jobs.collect.randomization_ranges
     poses_from: Optional[str] = MISSING  # read by jobs.collect.source_poses
+    batch: Optional[int] = integer(1)  # null: one image at a time; B: B taps per call (jobs.collect_batch)
+    workers: int = integer(1)  # processes recording blocks of taps, written in tap order (jobs.collect.tapped)
 
 
 # ------------------------------------------------------------------ follow

@@ -31,6 +31,7 @@ from touchlab.dataset import (LABEL_COLUMNS, POSE_ALIASES, DatasetWriter, comple
                               open_dataset)
 from touchlab.errors import TouchlabError
 from touchlab.files import save_figure
+from touchlab.jobs.collect_batch import BatchedTaps, batch_refusal
 from touchlab.motion import Motion, peak_frames, peak_window
 from touchlab.plugins import build_kind
 from touchlab.pose import Pose
@@ -63,6 +64,8 @@ PREPROCESS_RANDOMIZED = ("preprocess.threshold_offset",)
 RANDOMIZED_PREFIX = "rand_"
 PAPER_FRAMES_KEPT = 7  # frames around the peak of a tap at the paper's one depth (§III-C)
 DEFAULT_TAPS = 2000  # taps=null without poses_from
+TAP_SEED_STRIDE = 1_000_003  # tap k's sensor seed is seed·stride + k
+SERIAL_BLOCK = 8  # taps a worker records per block on the one-image path
 
 
 @dataclass(frozen=True)
@@ -352,11 +355,14 @@ def randomized_preprocessing(process: Preprocess | None, drawn: Mapping[str, flo
     return dataclasses.replace(process, threshold_offset=drawn["preprocess.threshold_offset"])
 
 
-def sensor_yaml(sensor: DictConfig, ranges: dict[str, tuple[float, float]]) -> str:
-    """The sensor config stored with a dataset, its randomised keys' ranges under ``randomized``."""
+def sensor_yaml(sensor: DictConfig, ranges: dict[str, tuple[float, float]], batched: bool = False) -> str:
+    """The sensor config stored with a dataset, its randomised keys' ranges under ``randomized`` and, for the
+    batched renderer, ``renderer: batched`` (its pixels are not the one-image path's: a resume may not mix them)."""
     container = OmegaConf.to_container(sensor, resolve=True)
     if ranges:
         container["randomized"] = {key: list(bounds) for key, bounds in ranges.items()}
+    if batched:
+        container["renderer"] = "batched"
     return OmegaConf.to_yaml(container)
 
 
@@ -403,11 +409,10 @@ def run(cfg: DictConfig) -> Path:
                 check_reachable(spanned_config(cfg, source), rig)
             except TouchlabError as exc:
                 raise TouchlabError(f"poses_from={source.path}: its taps cannot all be made here: {exc}") from None
-        ranges = randomization_ranges(cfg)
-        process = preprocessing(cfg)
-        columns = {**label_columns_for(cfg), **randomization_columns(ranges)}
+        tapper = Tapper.build(cfg, rig, motion, source)
+        tapper.use_batch(collect_batch(cfg))  # refused here, before a file is written, where it cannot render
+        ranges, process, columns, index = tapper.ranges, tapper.process, tapper.columns, tapper.index
         contour = rig.object.contour
-        index = contour.index_facing(math.radians(float(cfg.contour_angle_deg)))
         lifted = contour.edge_pose(index, -rig.object.tap_inset, 0.0, rig.robot.surface_z + 0.01)
         rig.robot.move_to(lifted)
         rig.sensor.reset(seed=int(cfg.seed))
@@ -417,33 +422,27 @@ def run(cfg: DictConfig) -> Path:
             "reference_image": reference if process is None else process(reference),
             "config": OmegaConf.to_yaml(stored, resolve=True),
             # the ranges count as part of the sensor: resuming with others would mix two sensors
-            "sensor": sensor_yaml(cfg.sensor, ranges),
+            "sensor": sensor_yaml(cfg.sensor, ranges, batched=tapper.batched is not None),
             "seed": int(cfg.seed),
             "object": rig.object.name,
             "contour_index": index,
             "task": str(cfg.task.name),
         }
         image_shape = rig.sensor.frame_shape if process is None else attrs["reference_image"].shape
-        keep, frames_kept = kept_frames(cfg)
+        frames_kept = tapper.frames_kept
         writer = DatasetWriter(path, image_shape, frames_kept, total, attrs, label_columns=columns,
                                overwrite=bool(cfg.overwrite))
+        workers = collect_workers(cfg)
         with writer:
             start = writer.n_complete
             if start:
                 print(f"[touchlab collect] resuming {path} at tap {start}/{total}")
+            print(f"[touchlab collect] {tapper.describe()}, {workers} worker process{'es' if workers > 1 else ''}")
             began = time.perf_counter()
-            for k in tqdm(range(start, total), desc="collect", unit="tap", initial=start, total=total):
-                target = tap_target(cfg, k, source)
-                tap_seed = int(cfg.seed) * 1_000_003 + k
-                drawn = draw_sensor(cfg, ranges, k) if ranges else {}  # domain randomisation: this tap's own
-                sensor = randomized_sensor(cfg, rig, drawn, tap_seed)  # sensor constants and preprocessing
-                tap_process = randomized_preprocessing(process, drawn)
-                sensor.reset(seed=tap_seed)
-                kept, depth = record_tap(rig, motion, sensor, index, target, keep, frames_kept, tap_process)
-                if sensor is not rig.sensor:
-                    sensor.close()
-                writer.write_tap(kept, {**tap_labels(target, depth * 1e3, index, rig.object.name, columns),
-                                        **randomization_labels(drawn)})
+            with tqdm(desc="collect", unit="tap", initial=start, total=total) as bar:
+                for kept, labels in tapped(cfg, tapper, start, total, workers):
+                    writer.write_tap(kept, labels)
+                    bar.update()
             elapsed = time.perf_counter() - began
             done = total - start
         rate = done / elapsed if elapsed > 0 else float("nan")
@@ -469,6 +468,154 @@ def record_tap(rig: Rig, motion: Motion, sensor: SensorBackend, index: int, targ
     if process is not None:
         kept = np.stack([process(frame) for frame in kept])
     return kept, rig.robot.surface_z - result.poses[centre].z
+
+
+@dataclass
+class Tapper:
+    """Collection's taps by index: each one's kept frames and label row, the same wherever and with whom it is
+    recorded (its pose, sensor and noise come from (seed, index) alone). One by one through the rig's sensor
+    (today's path), or, after :meth:`use_batch`, ``batch`` taps at a time through the batched renderer."""
+
+    cfg: DictConfig
+    rig: Rig
+    motion: Motion
+    source: SourcePoses | None
+    ranges: dict[str, tuple[float, float]]
+    process: Preprocess | None
+    columns: dict[str, Any]
+    index: int
+    keep: str
+    frames_kept: int
+    batched: BatchedTaps | None = None
+
+    @classmethod
+    def build(cls, cfg: DictConfig, rig: Rig, motion: Motion, source: SourcePoses | None) -> Tapper:
+        """The tapper of ``cfg`` on ``rig``: its randomisation, preprocessing, columns and contour point."""
+        ranges = randomization_ranges(cfg)
+        keep, frames_kept = kept_frames(cfg)
+        index = rig.object.contour.index_facing(math.radians(float(cfg.contour_angle_deg)))
+        return cls(cfg, rig, motion, source, ranges, preprocessing(cfg),
+                   {**label_columns_for(cfg), **randomization_columns(ranges)}, index, keep, frames_kept)
+
+    def use_batch(self, size: int | None) -> None:
+        """Record ``size`` taps per call through the batched renderer (None: one by one); refused, with the
+        reason and its fix, where the configuration is not one the batch renders."""
+        if size is None:
+            return
+        sensor_keys = [key for key in self.ranges if key not in PREPROCESS_RANDOMIZED]
+        reason = batch_refusal(self.cfg, self.rig, self.motion, sensor_keys)
+        if reason is not None:
+            raise TouchlabError(f"batch={size}: {reason}; or set batch=null (one image at a time)")
+        self.batched = BatchedTaps(self.rig, self.motion, size, self.keep, self.frames_kept)
+
+    def describe(self) -> str:
+        """How the taps are rendered, for the job's printout."""
+        if self.batched is None:
+            return "one image at a time (batch=null)"
+        return f"batched renderer, {self.batched.size} taps per call (batch={self.batched.size})"
+
+    def taps(self, indices: Sequence[int]) -> list[tuple[np.ndarray, dict[str, Any]]]:
+        """The taps ``indices``: each one's kept frames and label row, in order."""
+        if self.batched is None:
+            return [self._tap(k) for k in indices]
+        out = []
+        for first in range(0, len(indices), self.batched.size):
+            out += self._batch(list(indices[first:first + self.batched.size]))
+        return out
+
+    def _tap(self, k: int) -> tuple[np.ndarray, dict[str, Any]]:
+        """Tap ``k`` through the rig's sensor (or its own randomised one), as collect has always recorded it."""
+        cfg, rig = self.cfg, self.rig
+        target = tap_target(cfg, k, self.source)
+        tap_seed = int(cfg.seed) * TAP_SEED_STRIDE + k
+        drawn = draw_sensor(cfg, self.ranges, k) if self.ranges else {}  # domain randomisation: this tap's own
+        sensor = randomized_sensor(cfg, rig, drawn, tap_seed)  # sensor constants and preprocessing
+        tap_process = randomized_preprocessing(self.process, drawn)
+        sensor.reset(seed=tap_seed)
+        kept, depth = record_tap(rig, self.motion, sensor, self.index, target, self.keep, self.frames_kept, tap_process)
+        if sensor is not rig.sensor:
+            sensor.close()
+        return kept, {**tap_labels(target, depth * 1e3, self.index, rig.object.name, self.columns),
+                      **randomization_labels(drawn)}
+
+    def _batch(self, indices: list[int]) -> list[tuple[np.ndarray, dict[str, Any]]]:
+        """Taps ``indices`` (at most the batch's size) recorded together; seeds and draws as :meth:`_tap`'s."""
+        cfg, rig = self.cfg, self.rig
+        targets = [tap_target(cfg, k, self.source) for k in indices]
+        drawn = [draw_sensor(cfg, self.ranges, k) if self.ranges else {} for k in indices]
+        taps = [(*tap_poses(rig, self.index, target), target.depth) for target in targets]
+        recorded = self.batched.record(taps, [int(cfg.seed) * TAP_SEED_STRIDE + k for k in indices],
+                                       [randomized_preprocessing(self.process, d) for d in drawn])
+        return [(kept, {**tap_labels(target, depth * 1e3, self.index, rig.object.name, self.columns),
+                        **randomization_labels(d)}) for (kept, depth), target, d in zip(recorded, targets, drawn)]
+
+
+def collect_batch(cfg: DictConfig) -> int | None:
+    """``batch``: taps rendered per call by the batched renderer, or None (today's one-image path)."""
+    value = cfg.get("batch")
+    return None if value is None else int(check_number("batch", value, 1, integer=True))
+
+
+def collect_workers(cfg: DictConfig) -> int:
+    """``workers``: processes recording blocks of taps (1: this process alone)."""
+    return int(check_number("workers", cfg.get("workers", 1), 1, integer=True))
+
+
+def tap_blocks(start: int, total: int, size: int) -> list[range]:
+    """Taps ``start`` to ``total`` in blocks whose edges are multiples of ``size`` (the first may be short), so a
+    resumed or parallel collection groups the taps into batches as an uninterrupted serial one does."""
+    edges = [start, *range((start // size + 1) * size, total, size), total]
+    return [range(lo, hi) for lo, hi in zip(edges, edges[1:]) if hi > lo]
+
+
+def tapped(cfg: DictConfig, tapper: Tapper, start: int, total: int, workers: int):
+    """Taps ``start`` to ``total`` (kept frames, label row) in tap order, recorded here or by ``workers``
+    processes, each recording whole blocks while this one writes them in order as they come back."""
+    size = tapper.batched.size if tapper.batched is not None else SERIAL_BLOCK
+    blocks = tap_blocks(start, total, size)
+    if workers <= 1 or len(blocks) <= 1:
+        for block in blocks:
+            yield from tapper.taps(block)
+        return
+    import multiprocessing
+    from collections import deque
+    from concurrent.futures import ProcessPoolExecutor
+
+    batch = None if tapper.batched is None else tapper.batched.size
+    context = multiprocessing.get_context("fork")  # the workers start from this process's parsed config
+    with ProcessPoolExecutor(min(workers, len(blocks)), mp_context=context, initializer=_start_worker,
+                             initargs=(cfg, batch)) as pool:
+        pending: deque = deque()
+        queued = iter(blocks)
+        for block in queued:
+            pending.append(pool.submit(_worker_taps, block.start, block.stop))
+            if len(pending) >= 2 * workers:
+                break
+        while pending:
+            results = pending.popleft().result()
+            for block in queued:
+                pending.append(pool.submit(_worker_taps, block.start, block.stop))
+                break
+            yield from results
+
+
+_WORKER: list[Tapper] = []  # a worker process's tapper, built once by _start_worker
+
+
+def _start_worker(cfg: DictConfig, batch: int | None) -> None:
+    """A collect worker: its own rig and tapper of ``cfg`` (closed when the process ends)."""
+    import atexit
+
+    rig = build_rig(cfg)
+    atexit.register(rig.close)
+    tapper = Tapper.build(cfg, rig, build_kind("motion", cfg.motion), paired_source(cfg))
+    tapper.use_batch(batch)
+    _WORKER.append(tapper)
+
+
+def _worker_taps(start: int, stop: int) -> list[tuple[np.ndarray, dict[str, Any]]]:
+    """Taps ``start`` to ``stop`` recorded by this worker's tapper."""
+    return _WORKER[0].taps(range(start, stop))
 
 
 def paired_source(cfg: DictConfig) -> SourcePoses | None:
