@@ -9,6 +9,7 @@ taps). The writer uses HDF5 SWMR mode so a SIGKILLed collection leaves a readabl
 from __future__ import annotations
 
 import os
+import zlib
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -46,6 +47,13 @@ POSE_ALIASES: dict[str, str] = {
 }
 
 _HDF5_SIGNATURE = b"\x89HDF\r\n\x1a\n"
+GZIP_LEVEL = 4  # h5py's gzip level, which a dataset's image chunks are deflated with
+
+
+def compress_tap(images: np.ndarray) -> bytes:
+    """One tap's images ``[frames, H, W(, C)]`` uint8 deflated as the dataset's gzip filter stores its chunk, so
+    a worker process can compress while the writer only stores (:meth:`DatasetWriter.write_taps`'s ``chunks``)."""
+    return zlib.compress(np.ascontiguousarray(images, dtype=np.uint8).tobytes(), GZIP_LEVEL)
 
 
 class DatasetWriter:
@@ -98,33 +106,49 @@ class DatasetWriter:
     def write_tap(self, images: np.ndarray, labels: Mapping[str, Any]) -> int:
         """Store one tap's frames ``[frames, H, W]`` (or ``[frames, H, W, C]``) uint8 and its labels; returns
         the tap's index."""
+        return self.write_taps(np.asarray(images)[None], [labels])
+
+    def write_taps(self, images: np.ndarray, labels: Sequence[Mapping[str, Any]],
+                   chunks: Sequence[bytes] | None = None) -> int:
+        """Store n taps at once (``images`` ``[n, frames, H, W(, C)]`` uint8, one label row each) with one flush
+        pair, so they count together (a kill keeps all or none of them); returns the first one's index.
+        ``chunks``: each tap's images already deflated (:func:`compress_tap`), stored as they are where the
+        file's images are gzip at GZIP_LEVEL (the same bytes read back), else ignored."""
         images = np.asarray(images)
-        if images.shape != self.tap_shape or images.dtype != np.uint8:
+        if images.shape[1:] != self.tap_shape or images.dtype != np.uint8 or len(images) != len(labels):
             raise TouchlabError(
-                f"tap images for {self.path} must be uint8 of shape {self.tap_shape}, "
-                f"got {images.dtype} {images.shape}"
+                f"tap images for {self.path} must be uint8 of shape {self.tap_shape}, one per label row, "
+                f"got {images.dtype} {images.shape[1:]} x {len(images)} for {len(labels)} rows"
             )
-        missing = [c for c in self.label_columns if c not in labels]
-        extra = [c for c in labels if c not in self.label_columns]
-        if missing or extra:
-            raise TouchlabError(
-                f"tap labels for {self.path} " + "; ".join(
-                    ([f"lack {', '.join(missing)}"] if missing else [])
-                    + ([f"have {', '.join(extra)}, which the dataset has no column for"] if extra else []))
-                + f" (its columns: {', '.join(self.label_columns)})"
-            )
-        k = self.n_complete
+        for row in labels:
+            missing = [c for c in self.label_columns if c not in row]
+            extra = [c for c in row if c not in self.label_columns]
+            if missing or extra:
+                raise TouchlabError(
+                    f"tap labels for {self.path} " + "; ".join(
+                        ([f"lack {', '.join(missing)}"] if missing else [])
+                        + ([f"have {', '.join(extra)}, which the dataset has no column for"] if extra else []))
+                    + f" (its columns: {', '.join(self.label_columns)})"
+                )
+        k, n = self.n_complete, len(images)
         columns = [self._file["images"], *(self._file["labels"][c] for c in self.label_columns)]
-        if columns[0].shape[0] <= k:
+        if columns[0].shape[0] < k + n:
             for column in columns:
-                column.resize(k + 1, axis=0)
-        self._file["images"][k] = images
+                column.resize(k + n, axis=0)
+        stored = self._file["images"]
+        if chunks is not None and stored.compression == "gzip" and stored.compression_opts == GZIP_LEVEL:
+            corner = (0,) * len(self.tap_shape)
+            for i, chunk in enumerate(chunks):
+                stored.id.write_direct_chunk((k + i, *corner), chunk)
+        else:
+            stored[k:k + n] = images
         for name in self.label_columns:
-            self._file["labels"][name][k] = labels[name]
+            column = self._file["labels"][name]
+            column[k:k + n] = np.array([row[name] for row in labels], dtype=column.dtype)
         self._file.flush()
-        self._file["n_complete"][()] = k + 1
+        self._file["n_complete"][()] = k + n
         self._file.flush()
-        self.n_complete = k + 1
+        self.n_complete = k + n
         return k
 
     def close(self) -> None:

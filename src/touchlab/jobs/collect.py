@@ -27,8 +27,8 @@ from omegaconf import DictConfig, OmegaConf
 from tqdm import tqdm
 
 from touchlab.convention import sim_along_edge, sim_shear_offset, sim_tilt
-from touchlab.dataset import (LABEL_COLUMNS, POSE_ALIASES, DatasetWriter, complete_taps, file_attrs, label_column,
-                              open_dataset)
+from touchlab.dataset import (LABEL_COLUMNS, POSE_ALIASES, DatasetWriter, complete_taps, compress_tap, file_attrs,
+                              label_column, open_dataset)
 from touchlab.errors import TouchlabError
 from touchlab.files import save_figure
 from touchlab.jobs.collect_batch import BatchedTaps, batch_refusal
@@ -440,9 +440,9 @@ def run(cfg: DictConfig) -> Path:
             print(f"[touchlab collect] {tapper.describe()}, {workers} worker process{'es' if workers > 1 else ''}")
             began = time.perf_counter()
             with tqdm(desc="collect", unit="tap", initial=start, total=total) as bar:
-                for kept, labels in tapped(cfg, tapper, start, total, workers):
-                    writer.write_tap(kept, labels)
-                    bar.update()
+                for block, chunks in tapped(cfg, tapper, start, total, workers):
+                    writer.write_taps(np.stack([kept for kept, _ in block]), [labels for _, labels in block], chunks)
+                    bar.update(len(block))
             elapsed = time.perf_counter() - began
             done = total - start
         rate = done / elapsed if elapsed > 0 else float("nan")
@@ -569,13 +569,18 @@ def tap_blocks(start: int, total: int, size: int) -> list[range]:
 
 
 def tapped(cfg: DictConfig, tapper: Tapper, start: int, total: int, workers: int):
-    """Taps ``start`` to ``total`` (kept frames, label row) in tap order, recorded here or by ``workers``
-    processes, each recording whole blocks while this one writes them in order as they come back."""
-    size = tapper.batched.size if tapper.batched is not None else SERIAL_BLOCK
+    """Taps ``start`` to ``total`` in tap order, block by block (a list of (kept frames, label row), and the taps'
+    deflated images from a worker, else None): recorded
+    here or by ``workers`` processes, each recording whole blocks while this one takes them in order as they
+    come back. A block is a batch; on the one-image path one tap here (written as today), SERIAL_BLOCK in workers."""
+    if tapper.batched is not None:
+        size = tapper.batched.size
+    else:
+        size = SERIAL_BLOCK if workers > 1 else 1
     blocks = tap_blocks(start, total, size)
     if workers <= 1 or len(blocks) <= 1:
         for block in blocks:
-            yield from tapper.taps(block)
+            yield tapper.taps(block), None
         return
     import multiprocessing
     from collections import deque
@@ -596,7 +601,7 @@ def tapped(cfg: DictConfig, tapper: Tapper, start: int, total: int, workers: int
             for block in queued:
                 pending.append(pool.submit(_worker_taps, block.start, block.stop))
                 break
-            yield from results
+            yield results
 
 
 _WORKER: list[Tapper] = []  # a worker process's tapper, built once by _start_worker
@@ -613,9 +618,10 @@ def _start_worker(cfg: DictConfig, batch: int | None) -> None:
     _WORKER.append(tapper)
 
 
-def _worker_taps(start: int, stop: int) -> list[tuple[np.ndarray, dict[str, Any]]]:
-    """Taps ``start`` to ``stop`` recorded by this worker's tapper."""
-    return _WORKER[0].taps(range(start, stop))
+def _worker_taps(start: int, stop: int) -> tuple[list[tuple[np.ndarray, dict[str, Any]]], list[bytes]]:
+    """Taps ``start`` to ``stop`` recorded by this worker's tapper, and each one's images deflated for the writer."""
+    taps = _WORKER[0].taps(range(start, stop))
+    return taps, [compress_tap(kept) for kept, _ in taps]
 
 
 def paired_source(cfg: DictConfig) -> SourcePoses | None:
