@@ -135,12 +135,15 @@ def label_columns_for(cfg: DictConfig) -> dict[str, Any]:
     return columns
 
 
-def draw_target(cfg: DictConfig, tap_index: int) -> TapTarget:
-    """The random pose of tap ``tap_index``, reproducible from (seed, index) alone."""
+def draw_target(cfg: DictConfig, tap_index: int, ranges: Mapping[str, tuple[float, float]] | None = None,
+                shear_spans: Mapping[str, tuple[float, float]] | None = None) -> TapTarget:
+    """The random pose of tap ``tap_index``, reproducible from (seed, index) alone; ``ranges`` and
+    ``shear_spans``: ``collection_ranges(cfg)`` and ``shear_ranges(cfg)`` parsed once by the caller."""
     rng = np.random.default_rng([int(cfg.seed), tap_index])
-    ranges = collection_ranges(cfg)
+    ranges = collection_ranges(cfg) if ranges is None else ranges
+    shear_spans = shear_ranges(cfg) if shear_spans is None else shear_spans
     value = {name: rng.uniform(*ranges[name]) for name in DRAW_ORDER}
-    shear = {name: float(rng.uniform(lo, hi)) for name, (lo, hi) in shear_ranges(cfg).items()}
+    shear = {name: float(rng.uniform(lo, hi)) for name, (lo, hi) in shear_spans.items()}
     return target_from_values({**value, **shear}, list(shear))
 
 
@@ -213,11 +216,15 @@ def target_from_values(value: Mapping[str, float], shear_names: Sequence[str]) -
     )
 
 
-def tap_target(cfg: DictConfig, tap_index: int, source: SourcePoses | None) -> TapTarget:
-    """Tap ``tap_index``'s target: drawn (:func:`draw_target`) or, with ``source``, that tap of the source's."""
+def tap_target(cfg: DictConfig, tap_index: int, source: SourcePoses | None,
+               ranges: Mapping[str, tuple[float, float]] | None = None,
+               shear_spans: Mapping[str, tuple[float, float]] | None = None) -> TapTarget:
+    """Tap ``tap_index``'s target: drawn (:func:`draw_target`) or, with ``source``, that tap of the source's
+    (``ranges``, ``shear_spans``: parsed once by the caller, as :func:`draw_target`'s)."""
+    shear_spans = shear_ranges(cfg) if shear_spans is None else shear_spans
     if source is None:
-        return draw_target(cfg, tap_index)
-    return target_from_values(source.row(tap_index), list(shear_ranges(cfg)))
+        return draw_target(cfg, tap_index, ranges, shear_spans)
+    return target_from_values(source.row(tap_index), list(shear_spans))
 
 
 def spanned_config(cfg: DictConfig, source: SourcePoses) -> DictConfig:
@@ -487,6 +494,13 @@ class Tapper:
     keep: str
     frames_kept: int
     batched: BatchedTaps | None = None
+    spans: tuple[dict[str, tuple[float, float]], dict[str, tuple[float, float]]] | None = None  # pose, shear ranges
+
+    def target(self, k: int) -> TapTarget:
+        """Tap ``k``'s target, the config's ranges parsed once (4 ms a tap otherwise)."""
+        if self.spans is None:
+            self.spans = collection_ranges(self.cfg), shear_ranges(self.cfg)
+        return tap_target(self.cfg, k, self.source, *self.spans)
 
     @classmethod
     def build(cls, cfg: DictConfig, rig: Rig, motion: Motion, source: SourcePoses | None) -> Tapper:
@@ -526,7 +540,7 @@ class Tapper:
     def _tap(self, k: int) -> tuple[np.ndarray, dict[str, Any]]:
         """Tap ``k`` through the rig's sensor (or its own randomised one), as collect has always recorded it."""
         cfg, rig = self.cfg, self.rig
-        target = tap_target(cfg, k, self.source)
+        target = self.target(k)
         tap_seed = int(cfg.seed) * TAP_SEED_STRIDE + k
         drawn = draw_sensor(cfg, self.ranges, k) if self.ranges else {}  # domain randomisation: this tap's own
         sensor = randomized_sensor(cfg, rig, drawn, tap_seed)  # sensor constants and preprocessing
@@ -541,7 +555,7 @@ class Tapper:
     def _batch(self, indices: list[int]) -> list[tuple[np.ndarray, dict[str, Any]]]:
         """Taps ``indices`` (at most the batch's size) recorded together; seeds and draws as :meth:`_tap`'s."""
         cfg, rig = self.cfg, self.rig
-        targets = [tap_target(cfg, k, self.source) for k in indices]
+        targets = [self.target(k) for k in indices]
         drawn = [draw_sensor(cfg, self.ranges, k) if self.ranges else {} for k in indices]
         taps = [(*tap_poses(rig, self.index, target), target.depth) for target in targets]
         recorded = self.batched.record(taps, [int(cfg.seed) * TAP_SEED_STRIDE + k for k in indices],
@@ -570,9 +584,9 @@ def tap_blocks(start: int, total: int, size: int) -> list[range]:
 
 def tapped(cfg: DictConfig, tapper: Tapper, start: int, total: int, workers: int):
     """Taps ``start`` to ``total`` in tap order, block by block (a list of (kept frames, label row), and the taps'
-    deflated images from a worker, else None): recorded
-    here or by ``workers`` processes, each recording whole blocks while this one takes them in order as they
-    come back. A block is a batch; on the one-image path one tap here (written as today), SERIAL_BLOCK in workers."""
+    deflated images from a worker, else None): recorded here or by ``workers`` processes, each recording whole
+    blocks while this one takes them in order as they come back. A block is a batch; on the one-image path one
+    tap here (written as today), SERIAL_BLOCK in workers."""
     if tapper.batched is not None:
         size = tapper.batched.size
     else:
@@ -583,11 +597,23 @@ def tapped(cfg: DictConfig, tapper: Tapper, start: int, total: int, workers: int
             yield tapper.taps(block), None
         return
     import multiprocessing
-    from collections import deque
-    from concurrent.futures import ProcessPoolExecutor
 
     batch = None if tapper.batched is None else tapper.batched.size
     context = multiprocessing.get_context("fork")  # the workers start from this process's parsed config
+    # a batched tapper touches no MuJoCo state (its poses are worked out), so forked workers take a copy of this
+    # one, warm, instead of building their own; the one-image path's workers build their own rig
+    _WORKER[:] = [tapper] if tapper.batched is not None else []
+    try:
+        yield from _pooled(blocks, workers, context, cfg, batch)
+    finally:
+        _WORKER.clear()
+
+
+def _pooled(blocks: list[range], workers: int, context: Any, cfg: DictConfig, batch: int | None):
+    """``blocks`` recorded by ``workers`` forked processes, in order, at most two blocks per worker in flight."""
+    from collections import deque
+    from concurrent.futures import ProcessPoolExecutor
+
     with ProcessPoolExecutor(min(workers, len(blocks)), mp_context=context, initializer=_start_worker,
                              initargs=(cfg, batch)) as pool:
         pending: deque = deque()
@@ -608,9 +634,15 @@ _WORKER: list[Tapper] = []  # a worker process's tapper, built once by _start_wo
 
 
 def _start_worker(cfg: DictConfig, batch: int | None) -> None:
-    """A collect worker: its own rig and tapper of ``cfg`` (closed when the process ends)."""
+    """A collect worker: the forked copy of the parent's batched tapper, else its own rig and tapper of ``cfg``
+    (closed when the process ends); OpenCV on one thread, as the workers share the cores."""
     import atexit
 
+    import cv2
+
+    cv2.setNumThreads(1)
+    if _WORKER:
+        return
     rig = build_rig(cfg)
     atexit.register(rig.close)
     tapper = Tapper.build(cfg, rig, build_kind("motion", cfg.motion), paired_source(cfg))

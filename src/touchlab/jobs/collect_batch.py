@@ -17,6 +17,7 @@ import numpy as np
 from omegaconf import DictConfig
 
 from touchlab.motion import Motion, peak_frames, peak_window
+from touchlab.motion.frames import rms_change
 from touchlab.motion.tap import Tap
 from touchlab.pose import Pose
 from touchlab.rig import Rig
@@ -88,7 +89,11 @@ class BatchedTaps:
 
     def record(self, taps: Sequence[tuple[Pose, Pose | None, float]], seeds: Sequence[int],
                processes: Sequence[Callable[[np.ndarray], np.ndarray] | None]) -> list[tuple[np.ndarray, float]]:
-        """Taps ``(contact, shear, depth)`` with their sensor seeds and preprocessing (None: none), in order."""
+        """Taps ``(contact, shear, depth)`` with their sensor seeds and preprocessing (None: none), in order.
+
+        The frames stop once every tap's kept window is in: with ``keep=peak`` as ``Tap.run``'s ``stop_after_peak``
+        (rising, and the window's frames after the largest change so far read), with ``keep=read`` once the
+        frames around the read pose are read; the lift after it is not rendered."""
         robot = self.rig.robot
         paths = [tap_frame_poses(robot, self.tap, contact, depth, shear) for contact, shear, depth in taps]
         frames = max(len(poses) for poses, _ in paths)
@@ -100,10 +105,11 @@ class BatchedTaps:
             poses[i, :len(path)] = path
             poses[i, len(path):] = path[-1]  # a shorter tap waits at its last pose (its frames are not kept)
         self.batch.reset(list(seeds) + [0] * (self.size - len(taps)))
-        images = np.stack([self.batch.read(poses[:, k]) for k in range(frames)], axis=1)
+        images = np.empty((self.size, frames, *self.batch.image_shape), dtype=np.uint8)
+        ends = self._stops(images, poses, paths)
         out = []
         for i, ((path, read_index), process) in enumerate(zip(paths, processes)):
-            tap_images = images[i, :len(path)]
+            tap_images = images[i, :ends[i]]
             if self.keep == "peak":
                 kept, centre = peak_frames(tap_images, self.frames_kept, return_peak=True)
             else:
@@ -113,3 +119,24 @@ class BatchedTaps:
                 kept = np.stack([process(frame) for frame in kept])
             out.append((kept, robot.surface_z - float(path[centre, 2])))
         return out
+
+    def _stops(self, images: np.ndarray, poses: np.ndarray, paths: list[tuple[np.ndarray, int]]) -> list[int]:
+        """Read the frames into ``images`` until every tap's kept window is in; each tap's frame count read."""
+        keep, after = self.frames_kept, self.frames_kept - 1 - self.frames_kept // 2
+        ends = [len(path) if self.keep == "peak" else min(len(path), max(read + keep - keep // 2, keep))
+                for path, read in paths]
+        best, peak = [0.0] * len(paths), [0] * len(paths)
+        for k in range(poses.shape[1]):
+            images[:, k] = self.batch.read(poses[:, k])
+            if self.keep == "peak":
+                for i, (path, read) in enumerate(paths):
+                    if k >= ends[i] or k == 0:
+                        continue
+                    change = rms_change(images[i, k], images[i, 0])
+                    if change > best[i]:
+                        best[i], peak[i] = change, k
+                    if k > read and k - peak[i] >= after:
+                        ends[i] = k + 1
+            if all(k + 1 >= end for end in ends):
+                break
+        return ends
