@@ -41,6 +41,12 @@ def assert_same(a, b) -> None:
         assert np.array_equal(a[1][name], b[1][name]), name
 
 
+@pytest.fixture(autouse=True)
+def in_tmp(tmp_path, monkeypatch):
+    """Run each collection in the test's folder (its run dir, where the preview goes)."""
+    monkeypatch.chdir(tmp_path)
+
+
 @pytest.mark.integration
 def test_batched_and_parallel_collection_equals_its_serial_one_and_the_single_image_path(tmp_path, capsys):
     serial = collected(tmp_path / "serial.h5", "batch=1", "workers=1")

@@ -22,6 +22,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+import cv2
 import numpy as np
 from omegaconf import DictConfig, OmegaConf
 from tqdm import tqdm
@@ -603,9 +604,14 @@ def tapped(cfg: DictConfig, tapper: Tapper, start: int, total: int, workers: int
     # a batched tapper touches no MuJoCo state (its poses are worked out), so forked workers take a copy of this
     # one, warm, instead of building their own; the one-image path's workers build their own rig
     _WORKER[:] = [tapper] if tapper.batched is not None else []
+    # OpenCV on one thread in the workers, as they share the cores; set before the fork, as a forked child that
+    # touches the thread pool it inherited (cv2.setNumThreads there) waits on threads it does not have
+    threads = cv2.getNumThreads()
+    cv2.setNumThreads(1)
     try:
         yield from _pooled(blocks, workers, context, cfg, batch)
     finally:
+        cv2.setNumThreads(threads)
         _WORKER.clear()
 
 
@@ -635,12 +641,9 @@ _WORKER: list[Tapper] = []  # a worker process's tapper, built once by _start_wo
 
 def _start_worker(cfg: DictConfig, batch: int | None) -> None:
     """A collect worker: the forked copy of the parent's batched tapper, else its own rig and tapper of ``cfg``
-    (closed when the process ends); OpenCV on one thread, as the workers share the cores."""
+    (closed when the process ends)."""
     import atexit
 
-    import cv2
-
-    cv2.setNumThreads(1)
     if _WORKER:
         return
     rig = build_rig(cfg)
