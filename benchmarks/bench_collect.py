@@ -67,7 +67,7 @@ def main() -> None:
           f"python {platform.python_version()}; {args.taps} taps x {args.repeats} repeats per mode", flush=True)
     rates: dict[str, list[tuple[float, float, float]]] = {name: [] for name in modes}
     names = list(modes)
-    with tempfile.TemporaryDirectory() as folder:
+    with tempfile.TemporaryDirectory() as folder, contextlib.chdir(folder):  # the job's run dir: the folder
         run_once(Path(folder) / "warm.h5", 8, [f"batch={args.batch}"])  # imports, sprites, caches
         for repeat in range(args.repeats):
             for name in names[repeat % len(names):] + names[:repeat % len(names)]:

@@ -108,18 +108,26 @@ class DatasetWriter:
         the tap's index."""
         return self.write_taps(np.asarray(images)[None], [labels])
 
-    def write_taps(self, images: np.ndarray, labels: Sequence[Mapping[str, Any]],
+    def write_taps(self, images: np.ndarray | None, labels: Sequence[Mapping[str, Any]],
                    chunks: Sequence[bytes] | None = None) -> int:
         """Store n taps at once (``images`` ``[n, frames, H, W(, C)]`` uint8, one label row each) with one flush
         pair, so they count together (a kill keeps all or none of them); returns the first one's index.
-        ``chunks``: each tap's images already deflated (:func:`compress_tap`), stored as they are where the
-        file's images are gzip at GZIP_LEVEL (the same bytes read back), else ignored."""
-        images = np.asarray(images)
-        if images.shape[1:] != self.tap_shape or images.dtype != np.uint8 or len(images) != len(labels):
-            raise TouchlabError(
-                f"tap images for {self.path} must be uint8 of shape {self.tap_shape}, one per label row, "
-                f"got {images.dtype} {images.shape[1:]} x {len(images)} for {len(labels)} rows"
-            )
+        ``chunks``: each tap's images already deflated by :func:`compress_tap` from arrays of the dataset's tap
+        shape, stored as they are (the same images read back); then ``images`` may be None."""
+        stored = self._file["images"]
+        direct = chunks is not None and stored.compression == "gzip" and stored.compression_opts == GZIP_LEVEL
+        if images is None and not direct:
+            raise TouchlabError(f"dataset {self.path}: taps given only as deflated chunks need images stored as "
+                                f"gzip level {GZIP_LEVEL}; pass the images themselves")
+        if direct and len(chunks) != len(labels):
+            raise TouchlabError(f"dataset {self.path}: {len(chunks)} deflated taps for {len(labels)} label rows")
+        if images is not None:
+            images = np.asarray(images)
+            if images.shape[1:] != self.tap_shape or images.dtype != np.uint8 or len(images) != len(labels):
+                raise TouchlabError(
+                    f"tap images for {self.path} must be uint8 of shape {self.tap_shape}, one per label row, "
+                    f"got {images.dtype} {images.shape[1:]} x {len(images)} for {len(labels)} rows"
+                )
         for row in labels:
             missing = [c for c in self.label_columns if c not in row]
             extra = [c for c in row if c not in self.label_columns]
@@ -130,13 +138,12 @@ class DatasetWriter:
                         + ([f"have {', '.join(extra)}, which the dataset has no column for"] if extra else []))
                     + f" (its columns: {', '.join(self.label_columns)})"
                 )
-        k, n = self.n_complete, len(images)
+        k, n = self.n_complete, len(labels)
         columns = [self._file["images"], *(self._file["labels"][c] for c in self.label_columns)]
         if columns[0].shape[0] < k + n:
             for column in columns:
                 column.resize(k + n, axis=0)
-        stored = self._file["images"]
-        if chunks is not None and stored.compression == "gzip" and stored.compression_opts == GZIP_LEVEL:
+        if direct:
             corner = (0,) * len(self.tap_shape)
             for i, chunk in enumerate(chunks):
                 stored.id.write_direct_chunk((k + i, *corner), chunk)

@@ -449,7 +449,8 @@ def run(cfg: DictConfig) -> Path:
             began = time.perf_counter()
             with tqdm(desc="collect", unit="tap", initial=start, total=total) as bar:
                 for block, chunks in tapped(cfg, tapper, start, total, workers):
-                    writer.write_taps(np.stack([kept for kept, _ in block]), [labels for _, labels in block], chunks)
+                    images = None if chunks is not None else np.stack([kept for kept, _ in block])
+                    writer.write_taps(images, [labels for _, labels in block], chunks)
                     bar.update(len(block))
             elapsed = time.perf_counter() - began
             done = total - start
@@ -584,10 +585,10 @@ def tap_blocks(start: int, total: int, size: int) -> list[range]:
 
 
 def tapped(cfg: DictConfig, tapper: Tapper, start: int, total: int, workers: int):
-    """Taps ``start`` to ``total`` in tap order, block by block (a list of (kept frames, label row), and the taps'
-    deflated images from a worker, else None): recorded here or by ``workers`` processes, each recording whole
-    blocks while this one takes them in order as they come back. A block is a batch; on the one-image path one
-    tap here (written as today), SERIAL_BLOCK in workers."""
+    """Taps ``start`` to ``total`` in tap order, block by block: (a list of (kept frames, label row), None), or from
+    a worker (a list of (None, label row), the taps' deflated images). Recorded here or by ``workers`` processes,
+    each recording whole blocks while this one takes them in order as they come back. A block is a batch; on the
+    one-image path one tap here (written as today), SERIAL_BLOCK in workers."""
     if tapper.batched is not None:
         size = tapper.batched.size
     else:
@@ -653,10 +654,11 @@ def _start_worker(cfg: DictConfig, batch: int | None) -> None:
     _WORKER.append(tapper)
 
 
-def _worker_taps(start: int, stop: int) -> tuple[list[tuple[np.ndarray, dict[str, Any]]], list[bytes]]:
-    """Taps ``start`` to ``stop`` recorded by this worker's tapper, and each one's images deflated for the writer."""
+def _worker_taps(start: int, stop: int) -> tuple[list[tuple[None, dict[str, Any]]], list[bytes]]:
+    """Taps ``start`` to ``stop`` recorded by this worker's tapper: each one's label row and its images deflated
+    for the writer (the images themselves stay here: a quarter of the bytes to send)."""
     taps = _WORKER[0].taps(range(start, stop))
-    return taps, [compress_tap(kept) for kept, _ in taps]
+    return [(None, labels) for _, labels in taps], [compress_tap(kept) for kept, _ in taps]
 
 
 def paired_source(cfg: DictConfig) -> SourcePoses | None:
