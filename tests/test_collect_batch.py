@@ -107,3 +107,13 @@ def test_tap_frame_poses_are_tap_runs_poses():
             assert read_index == result.read_index and len(poses) == len(result.poses)
             assert np.allclose(poses, [p.as_array() for p in result.poses], atol=1e-9, rtol=0)
             assert poses[:, 2].min() < top  # it presses into the object
+
+
+def test_reproduce_reuses_datasets_collected_before_batch_and_workers_existed():
+    """A collect step's request leaves out workers, and batch while null, so older cached datasets stay reused."""
+    from touchlab.jobs.steps import collect_request
+
+    default, parallel = job_config("collect", []), job_config("collect", ["workers=2"])
+    assert "batch" not in collect_request(default)["config"] and "workers" not in collect_request(default)["config"]
+    assert collect_request(default) == collect_request(parallel)
+    assert collect_request(job_config("collect", ["batch=4"]))["config"]["batch"] == 4

@@ -66,7 +66,7 @@ class Steps:
         continued when that collection was left incomplete, else collected again (``overwrite``)."""
         sub_cfg = compose("collect", overrides=self.overrides("collect", overrides, task))
         output = collect.dataset_path(sub_cfg)
-        wanted = step_cache.request(sub_cfg, ignore=COLLECT_UNTRACKED)
+        wanted = collect_request(sub_cfg)
         cached = step_cache.verdict(output, wanted)
         if cached.reuse:
             return self._reused(label, output, cached.reason)
@@ -132,7 +132,14 @@ class Steps:
 
 
 MODEL = "model.pt"
-COLLECT_UNTRACKED = ("resume", "overwrite", "preview_taps")  # collect keys that do not change the dataset
+COLLECT_UNTRACKED = ("resume", "overwrite", "preview_taps", "workers")  # collect keys that do not change the dataset
+
+
+def collect_request(cfg: DictConfig) -> dict:
+    """A collect step's request: its config less the keys that do not change the dataset, and less ``batch`` when
+    null (the one-image path, what a request recorded before the key existed was made with)."""
+    default_renderer = ("batch",) if cfg.get("batch") is None else ()
+    return step_cache.request(cfg, ignore=COLLECT_UNTRACKED + default_renderer)
 
 
 def _rerun_reason(cached: step_cache.Verdict, again: str, resumed: str) -> str:
