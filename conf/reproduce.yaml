@@ -14,7 +14,7 @@ hydra:
 tracking:
   experiment: reproduce
 workdir: ${paths.outputs}/reproduce/${preset.name}   # datasets (reused by a re-run), models, reports
-overrides: []      # extra overrides given to every step (e.g. ["sensor=tactip_331"])
+overrides: []      # extra overrides given to every collect, train, evaluate and follow step (e.g. ["sensor=tactip_331"]; not the report)
 follow_jobs: auto  # follow runs at a time through the follow job's Hydra launcher (auto = one per core; 1 = one after another)
 device: auto       # evaluate and follow predict on: auto (cuda if torch sees a GPU, else cpu) | cpu | cuda | cuda:N
 precision: 32      # 32 | bf16-mixed | 16-mixed: training (Lightning's precision) and prediction (torch.autocast)

@@ -14,7 +14,7 @@ from omegaconf import OmegaConf
 from conftest import TOUCHLAB, cli_env
 from touchlab.config import CONF_DIR, compose
 from touchlab.dataset import open_dataset
-from touchlab.errors import TouchlabError
+from touchlab.errors import SafetyLimitError, TouchlabError
 from touchlab.jobs import collect
 from touchlab.motion import Tap, peak_frames
 from touchlab.object.disk import Disk
@@ -140,7 +140,7 @@ def test_a_tilted_pad_presses_the_surface_deeper_on_its_lower_side(flat_rig, fla
 
 def test_a_tilt_the_sim_cannot_represent_is_refused_before_any_tap(outputs, flat_rig, flat):
     _, sensor = flat_rig
-    with pytest.raises(TouchlabError, match="exceeds the 40° the simulated pad represents"):
+    with pytest.raises(SafetyLimitError, match="exceeds the 40° the simulated pad represents"):  # a follow fails
         sensor.indentation(Pose(z=flat.surface_z(), roll=math.radians(45)))
     proc = touchlab(outputs, "task=surface_3d", "object=flat", "taps=2", "task.ranges.pose_Rx=[-45,45]", *TINY)
     assert proc.returncode == 2 and "pose_Rx" in proc.stderr and "40°" in proc.stderr

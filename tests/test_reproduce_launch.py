@@ -274,3 +274,13 @@ def test_every_steps_seed_comes_from_the_one_seed_and_training_is_deterministic_
     assert "deterministic=true" in train
     free = compose("reproduce", [f"workdir={tmp_path}", "deterministic=false"])
     assert "deterministic=false" in reproduce.Steps(free, total=1).overrides("train", [])
+
+
+def test_the_job_wide_overrides_reach_every_step_but_the_report(tmp_path):
+    steps = reproduce.Steps(compose("reproduce", [f"workdir={tmp_path}", 'overrides=["model_path=M.pt","threads=1"]']),
+                            total=1)
+    for job in ("collect", "train", "evaluate", "follow"):
+        assert steps.overrides(job, ["x=1"])[-3:] == ["model_path=M.pt", "threads=1", "x=1"]
+    report = steps.overrides("report", ["out=R"])
+    assert "model_path=M.pt" not in report and report[-1] == "out=R"
+    compose("report", report)  # a report composes: it has no model_path key

@@ -32,7 +32,8 @@ class Steps:
         self.failed: dict[str, str] = {}
 
     def overrides(self, job_name: str, overrides: list[str], task: str | None = None) -> list[str]:
-        """Every override of one step: the store, the outputs, the task (``task``, else the job's), the device
+        """Every override of one step: the store, the outputs, the task (``task``, else the job's), the device,
+        the job-wide ``overrides`` (not for the report, which reads runs back and has none of their keys)
         and the step's own."""
         common = [f"tracking.uri={self.cfg.tracking.uri}", f"paths.outputs={self.cfg.paths.outputs}"]
         if job_name in ("collect", "train", "evaluate"):
@@ -44,7 +45,8 @@ class Steps:
             common += [f"precision={self.cfg.get('precision', 32)}", f"accelerator={accelerator}"]
         if job_name in ("evaluate", "follow"):
             common += [f"device={self.cfg.get('device', 'auto')}", f"precision={self.cfg.get('precision', 32)}"]
-        return common + list(self.cfg.overrides) + overrides
+        extra = [] if job_name == "report" else list(self.cfg.overrides)
+        return common + extra + overrides
 
     def run(self, label: str, job: Callable[[DictConfig], Any], job_name: str, overrides: list[str],
             sub_cfg: DictConfig | None = None, task: str | None = None, why: str = "") -> Any:

@@ -25,7 +25,7 @@ import numpy as np
 from scipy import sparse
 from scipy.spatial import cKDTree
 
-from touchlab.errors import TouchlabError
+from touchlab.errors import SafetyLimitError, TouchlabError
 from touchlab.pose import Pose, wrap_angle
 from touchlab.sensor.base import PAD_RADIUS, SensorBackend
 from touchlab.sensor.contact import HEIGHT_SOURCES, PadContact
@@ -272,13 +272,15 @@ class TactipSim(SensorBackend):
         return self.contact.object_heights(pose)
 
     def check_tilt(self, roll: float, pitch: float) -> None:
-        """Refuse a tilt (rad) beyond ``MAX_TILT_DEG``, which the pad model cannot represent."""
+        """Refuse a tilt (rad) beyond ``MAX_TILT_DEG``, which the pad model cannot represent: a safety limit,
+        so a follow or an env episode that commands one ends as failed rather than crashing."""
         tilt = float(np.hypot(roll, pitch))
         if tilt > self.max_tilt + 1e-12:
-            raise TouchlabError(
+            raise SafetyLimitError(
                 f"sensor {self.name}: a tilt of roll {np.degrees(roll):.1f}°, pitch {np.degrees(pitch):.1f}° "
                 f"({np.degrees(tilt):.1f}° in all) exceeds the {MAX_TILT_DEG:g}° the simulated pad represents; "
-                "keep the task's pose_Rx and pose_Ry ranges (and shear_Rx, shear_Ry) within it")
+                "keep the task's pose_Rx and pose_Ry ranges (and shear_Rx, shear_Ry) within it, or a follow's "
+                "commanded tilt (a follow ends there as failed)")
 
     def indentation(self, pose: Pose) -> np.ndarray:
         """Penetration h of the object into the pad at each sample (m), tilt (the pose's and the
