@@ -27,7 +27,7 @@ LAYERS: list[tuple[str, list[str]]] = [
               "touchlab.heightmap", "touchlab.files", "touchlab.step_cache", "touchlab.interrupts",
               "touchlab.render_backend", "touchlab.device", "touchlab.parallel", "touchlab.config_dirs",
               "touchlab.resolvers", "touchlab.hydra_internal", "touchlab.convention",
-              "touchlab.image_motion", "touchlab.pose3d"]),
+              "touchlab.image_motion", "touchlab.pose3d", "touchlab.stop_rules"]),
     ("kinds", ["touchlab.plugins", "touchlab.task", "touchlab.schema"]),
     ("parts", ["touchlab.object.*", "touchlab.world", "touchlab.sensor.*", "touchlab.robot.*", "touchlab.motion.*",
                "touchlab.perception.*", "touchlab.policy.*", "touchlab.filters", "touchlab.model.*",

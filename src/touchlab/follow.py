@@ -28,6 +28,7 @@ from touchlab.policy.base import Action, Observation, PastStep, Policy
 from touchlab.pose import Pose, wrap_angle
 from touchlab.robot.base import RobotBackend
 from touchlab.sensor.base import SensorBackend
+from touchlab.stop_rules import completed_reason, step_limit_reason
 
 MM = 1e-3
 
@@ -179,11 +180,9 @@ def stop_reason(contour: Contour, index: int, truth: EdgeEstimate, progress: flo
         return False, (f"lost the edge at step {step}: true offset {truth.r / MM:+.1f} mm from the contour "
                        f"exceeds max_offset_mm={settings.max_offset / MM:g} "
                        f"after {progress / MM:.0f} of {contour.length / MM:.0f} mm")
-    if contour.closed and progress >= contour.length:
-        return True, f"completed: closed contour traversed once in {step + 1} steps"
-    if not contour.closed and contour.arc_length[index] >= contour.length - settings.end_tolerance and progress > 0:
-        return True, f"completed: reached the end of the open contour in {step + 1} steps"
-    return None
+    done = completed_reason(contour.closed, contour.length, contour.arc_length[index], progress,
+                            settings.end_tolerance, step, "contour", "open contour")
+    return None if done is None else (True, done)
 
 
 def follow(robot: RobotBackend, sensor: SensorBackend, contour: Contour, motion: Motion,
@@ -234,8 +233,7 @@ def follow(robot: RobotBackend, sensor: SensorBackend, contour: Contour, motion:
                 completed, reason = outcome
                 break
         else:
-            reason = (f"step limit: max_steps={settings.max_steps} reached after {tracker.progress / MM:.0f} "
-                      f"of {contour.length / MM:.0f} mm")
+            reason = step_limit_reason(settings.max_steps, tracker.progress, contour.length)
     finally:
         motion.end(robot, sensor)
     if not records:

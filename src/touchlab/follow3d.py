@@ -29,6 +29,7 @@ from touchlab.pose import Pose, wrap_angle
 from touchlab.pose3d import frame_with_axis, normal_in_sensor, pose_from_matrix, position, rot_x, rot_y
 from touchlab.robot.base import RobotBackend
 from touchlab.sensor.base import SensorBackend
+from touchlab.stop_rules import completed_reason, step_limit_reason
 
 MM = 1e-3
 
@@ -215,11 +216,9 @@ def stop_reason(route: Route3D, follow_kind: str, index: int, truth: ContactTrut
     if truth.depth < -settings.max_lift:
         return False, (f"lost contact at step {step}: the pad is {-truth.depth / MM:.1f} mm off the surface "
                        f"(max_lift_mm={settings.max_lift / MM:g})")
-    if route.closed and progress >= route.length:
-        return True, f"completed: closed route traversed once in {step + 1} steps"
-    if not route.closed and route.arc_length[index] >= route.length - settings.end_tolerance and progress > 0:
-        return True, f"completed: reached the end of the route in {step + 1} steps"
-    return None
+    done = completed_reason(route.closed, route.length, route.arc_length[index], progress, settings.end_tolerance,
+                            step, "route", "route")
+    return None if done is None else (True, done)
 
 
 def follow3d(robot: RobotBackend, sensor: SensorBackend, surface: SurfaceObject, motion: Motion,
@@ -268,8 +267,7 @@ def follow3d(robot: RobotBackend, sensor: SensorBackend, surface: SurfaceObject,
                 completed, reason = outcome
                 break
         else:
-            reason = (f"step limit: max_steps={settings.max_steps} reached after {tracker.progress / MM:.0f} "
-                      f"of {route.length / MM:.0f} mm")
+            reason = step_limit_reason(settings.max_steps, tracker.progress, route.length)
     finally:
         motion.end(robot, sensor)
     if not records:
