@@ -14,12 +14,12 @@ import math
 from collections.abc import Sequence
 from typing import Any
 
-import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 from omegaconf import DictConfig, open_dict
 
 from touchlab.config import check_overrides, compose
+from touchlab.envs.contact_env import ContactFollowEnv, with_channels
 from touchlab.errors import SafetyLimitError, TouchlabError
 from touchlab.follow import ContourTracker, FollowSettings, default_max_steps, stop_reason
 from touchlab.follow_plugins import build_motion
@@ -28,7 +28,7 @@ from touchlab.perception.base import EdgeEstimate
 from touchlab.policy.base import Action
 from touchlab.policy.servo import plan
 from touchlab.pose import Pose, wrap_angle
-from touchlab.rig import Rig, build_rig
+from touchlab.rig import build_rig
 from touchlab.schema import check_config
 
 MM = 1e-3
@@ -54,12 +54,7 @@ def plan_in_sensor_frame(pose: Pose, action: Action) -> Pose:
     return plan(pose, EdgeEstimate(0.0, -action.dtheta), action)
 
 
-def _with_channels(frame: np.ndarray) -> np.ndarray:
-    """A sensor frame as ``[H, W, C]`` (a grey ``[H, W]`` frame gains a channel axis)."""
-    return (frame[..., None] if frame.ndim == 2 else frame).copy()
-
-
-class EdgeFollowEnv(gym.Env):
+class EdgeFollowEnv(ContactFollowEnv):
     """Follow an object's edge by tapping or sliding, one contact per step.
 
     * Observation: the tactile image of the contact, uint8 ``[H, W, C]`` (C = the sensor's channels) (a tap's deepest frame, a
@@ -81,17 +76,12 @@ class EdgeFollowEnv(gym.Env):
     has rendered before forking; ``AsyncVectorEnv(..., context="spawn")`` works either way.
     """
 
-    metadata = {"render_modes": ["rgb_array"], "render_fps": 10}
-    #: The object, robot and sensor; None before ``__init__`` has built them and after :meth:`close`.
-    rig: Rig | None = None
-
     def __init__(self, overrides: Sequence[str] = (), motion: str | None = None, observe_pose: bool = False,
                  render_mode: str | None = None) -> None:
         """``overrides``: of ``conf/env.yaml`` (``object=brick``, ``sensor=tactip_flex``, ``reward.lost=5``);
         ``motion``: ``tap`` or ``slide`` unless ``overrides`` names one; ``observe_pose``: the Dict
         observation; ``render_mode``: None or ``rgb_array``."""
-        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
-            raise TouchlabError(f"render_mode={render_mode!r}: must be one of {self.metadata['render_modes']} or None")
+        self._check_render_mode(render_mode)
         overrides = list(overrides)
         if motion is not None and not any(o.split("=")[0].lstrip("+") == "motion" for o in overrides):
             overrides.insert(0, f"motion={motion}")
@@ -152,7 +142,7 @@ class EdgeFollowEnv(gym.Env):
         self.tracker = ContourTracker(self.contour, self.step_length)
         self.steps = 0
         contact = self.motion.contact(self.rig.robot, self.rig.sensor, self.contour.edge_pose(index, r_init, 0.0), 0)
-        self.pose, self.image = contact.pose, _with_channels(contact.frames[contact.at])
+        self.pose, self.image = contact.pose, with_channels(contact.frames[contact.at])
         _, truth = self.tracker.update(self.pose)
         return self._observation(), self._info(truth, completed=False, reason="")
 
@@ -171,7 +161,7 @@ class EdgeFollowEnv(gym.Env):
             truth = EdgeEstimate(math.nan, math.nan)
             reason = f"robot refused the move at step {self.steps}: {exc}"
             return self._observation(), -self.weights["lost"], True, False, self._info(truth, False, reason)
-        self.pose, self.image = contact.pose, _with_channels(contact.frames[contact.at])
+        self.pose, self.image = contact.pose, with_channels(contact.frames[contact.at])
         index, truth = self.tracker.update(self.pose)
         outcome = stop_reason(self.contour, index, truth, self.tracker.progress, self.settings, self.steps)
         completed, reason = outcome if outcome is not None else (False, "")
@@ -181,28 +171,7 @@ class EdgeFollowEnv(gym.Env):
             reward = (self.weights["progress"] * (self.tracker.progress - before) / self.step_length
                       - self.weights["offset"] * abs(truth.r) / self.settings.max_offset
                       + (self.weights["completed"] if completed else 0.0))
-        terminated = outcome is not None
-        truncated = not terminated and self.steps >= self.settings.max_steps
-        if truncated:
-            reason = (f"step limit: max_steps={self.settings.max_steps} reached after "
-                      f"{self.tracker.progress / MM:.0f} of {self.contour.length / MM:.0f} mm")
-        return self._observation(), float(reward), terminated, truncated, self._info(truth, completed, reason)
-
-    def render(self) -> np.ndarray | None:
-        """``rgb_array``: the last contact's tactile image as RGB ``[H, W, 3]`` uint8."""
-        if self.render_mode != "rgb_array" or self.image is None:
-            return None
-        return self.image if self.image.shape[2] == 3 else np.repeat(self.image[..., :1], 3, axis=2)
-
-    def close(self) -> None:
-        """Lift out of contact and close the rig (sensor, robot, MuJoCo world); safe to call twice."""
-        if self.rig is None:
-            return
-        try:
-            self._finish_contact()
-        finally:
-            self.rig.close()
-            self.rig = None
+        return self._step_result(outcome, reward, truth, completed, reason, self.contour.length)
 
     def _build_motion(self) -> Motion:
         """The follow job's motion plugin, ``depth_offset_mm`` deeper, perceiving one image per contact (the
@@ -211,11 +180,6 @@ class EdgeFollowEnv(gym.Env):
         if "contact_frames" in cfg.motion:
             cfg.motion.contact_frames = 1
         return build_motion(cfg)
-
-    def _finish_contact(self) -> None:
-        if self.in_run:
-            self.motion.end(self.rig.robot, self.rig.sensor)
-            self.in_run = False
 
     def _observation(self) -> Any:
         image = self.image.copy()

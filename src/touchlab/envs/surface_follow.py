@@ -16,12 +16,12 @@ import math
 from collections.abc import Sequence
 from typing import Any
 
-import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 from omegaconf import DictConfig, open_dict
 
 from touchlab.config import check_overrides, compose
+from touchlab.envs.contact_env import ContactFollowEnv, with_channels
 from touchlab.errors import SafetyLimitError, TouchlabError
 from touchlab.follow3d import Follow3DSettings, RouteTracker, default_max_steps, start_pose_3d, stop_reason
 from touchlab.follow_plugins import build_motion
@@ -31,7 +31,7 @@ from touchlab.plugins import build_kind
 from touchlab.policy.pose import PosePolicy
 from touchlab.pose import Pose
 from touchlab.pose3d import axis_angle, frame_with_axis, pose_from_matrix, position, rotate, rotation_matrix
-from touchlab.rig import Rig, build_rig
+from touchlab.rig import build_rig
 from touchlab.schema import check_config
 
 MM = 1e-3
@@ -69,7 +69,7 @@ def plan_in_sensor_frame(pose: Pose, correction: np.ndarray, step: float, headin
     return pose_from_matrix(tip, frame, pose.yaw)
 
 
-class SurfaceFollowEnv(gym.Env):
+class SurfaceFollowEnv(ContactFollowEnv):
     """Follow a 3-D object's surface route or 3-D edge, one contact per step.
 
     * Observation: the contact's tactile image, uint8 ``[H, W, C]``; with ``observe_pose`` a Dict of that
@@ -87,17 +87,13 @@ class SurfaceFollowEnv(gym.Env):
     ``yaw_error_deg``, ``progress_mm``), ``is_success`` and the stop ``reason``.
     """
 
-    metadata = {"render_modes": ["rgb_array"], "render_fps": 10}
-    rig: Rig | None = None
-
     def __init__(self, overrides: Sequence[str] = (), observe_pose: bool = False, render_mode: str | None = None,
                  max_depth_mm: float = 2.0, max_tilt_deg: float = 10.0, max_offset_step_mm: float = 4.0,
                  max_yaw_deg: float = 20.0, reward: dict[str, float] | None = None) -> None:
         """``overrides``: of the follow job (``+experiment=surface_dome_slide``, ``robot=arm``); the action's scales
         (``max_*``) and the reward's weights (``progress``, ``depth``, ``tilt``, ``offset``, ``lost``, ``completed``,
         ``depth_scale_mm``, ``tilt_scale_deg``)."""
-        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
-            raise TouchlabError(f"render_mode={render_mode!r}: must be one of {self.metadata['render_modes']} or None")
+        self._check_render_mode(render_mode)
         self.cfg = surface_env_config(overrides)
         self.observe_pose, self.render_mode = bool(observe_pose), render_mode
         self.weights = {"progress": 1.0, "depth": 0.5, "tilt": 0.5, "offset": 0.5, "lost": 10.0, "completed": 10.0,
@@ -197,37 +193,11 @@ class SurfaceFollowEnv(gym.Env):
                       - (w["offset"] * abs(truth.offset - self.setpoints[1]) / self.settings.max_offset if self.edge
                          else 0.0)
                       + (w["completed"] if completed else 0.0))
-        terminated = outcome is not None
-        truncated = not terminated and self.steps >= self.settings.max_steps
-        if truncated:
-            reason = (f"step limit: max_steps={self.settings.max_steps} reached after "
-                      f"{self.tracker.progress / MM:.0f} of {self.surface.route.length / MM:.0f} mm")
-        return self._observation(), float(reward), terminated, truncated, self._info(truth, completed, reason)
-
-    def render(self) -> np.ndarray | None:
-        """``rgb_array``: the last contact's tactile image as RGB ``[H, W, 3]`` uint8."""
-        if self.render_mode != "rgb_array" or self.image is None:
-            return None
-        return self.image if self.image.shape[2] == 3 else np.repeat(self.image[..., :1], 3, axis=2)
-
-    def close(self) -> None:
-        """Lift out of contact and close the rig; safe to call twice."""
-        if self.rig is None:
-            return
-        try:
-            self._finish_contact()
-        finally:
-            self.rig.close()
-            self.rig = None
+        return self._step_result(outcome, reward, truth, completed, reason, self.surface.route.length)
 
     def _seen(self, pose: Pose, frame: np.ndarray) -> None:
         self.pose = pose
-        self.image = (frame[..., None] if frame.ndim == 2 else frame).copy()
-
-    def _finish_contact(self) -> None:
-        if self.in_run and self.rig is not None:
-            self.motion.end(self.rig.robot, self.rig.sensor)
-            self.in_run = False
+        self.image = with_channels(frame)
 
     def _observation(self) -> Any:
         image = self.image.copy()
