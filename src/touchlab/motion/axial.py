@@ -10,8 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from touchlab.errors import TouchlabError
-from touchlab.motion.base import Contact, Motion, positive
+from touchlab.motion.base import Contact, Motion, contact_frames_in, positive
 from touchlab.pose import Pose
 from touchlab.pose3d import position, sensor_axis
 from touchlab.robot.base import RobotBackend
@@ -80,10 +79,7 @@ class AxialSlide(Motion):
         self.dwell_frames = int(positive("motion", "dwell_frames", dwell_frames, allow_zero=True))
         self.frames_per_move = int(positive("motion", "frames_per_move", frames_per_move))
         frames = self.frames_per_move + self.dwell_frames
-        if contact_frames != int(contact_frames) or not 1 <= int(contact_frames) <= frames:
-            raise TouchlabError(f"motion key contact_frames={contact_frames!r} must be an integer in "
-                                f"[1, frames_per_move + dwell_frames = {frames}]")
-        self.contact_frames = int(contact_frames)
+        self.contact_frames = contact_frames_in(contact_frames, frames, f"frames_per_move + dwell_frames = {frames}")
         self.in_contact = False
 
     def begin(self, robot: RobotBackend, sensor: SensorBackend, seed: int) -> None:

@@ -25,6 +25,14 @@ def positive(kind: str, key: str, value: float, allow_zero: bool = False) -> flo
     return check_number(f"{kind} key {key}", value, 0, open_lo=not allow_zero)
 
 
+def contact_frames_in(value: float, frames: int, bound: str) -> int:
+    """A motion's ``contact_frames`` as an integer in [1, ``frames``], else an error naming the key and the bound
+    (``bound``: how the motion's keys make ``frames``, e.g. ``frames_per_move=5``)."""
+    if value != int(value) or not 1 <= int(value) <= frames:
+        raise TouchlabError(f"motion key contact_frames={value!r} must be an integer in [1, {bound}]")
+    return int(value)
+
+
 @dataclass(frozen=True)
 class Contact:
     """One contact's frames for perception (``[n, H, W]`` or ``[n, H, W, C]``), the sensor pose of each

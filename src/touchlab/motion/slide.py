@@ -6,7 +6,7 @@ import copy
 import numpy as np
 
 from touchlab.errors import TouchlabError
-from touchlab.motion.base import Contact, Motion, positive
+from touchlab.motion.base import Contact, Motion, contact_frames_in, positive
 from touchlab.pose import Pose
 from touchlab.robot.base import RobotBackend
 from touchlab.sensor.base import SensorBackend
@@ -29,10 +29,8 @@ class Slide(Motion):
         self.start_above = positive("motion", "start_above_mm", start_above_mm, allow_zero=True) * MM
         self.drop = positive("motion", "drop_mm", drop_mm) * MM
         self.frames_per_move = int(positive("motion", "frames_per_move", frames_per_move))
-        if contact_frames != int(contact_frames) or not 1 <= int(contact_frames) <= self.frames_per_move:
-            raise TouchlabError(f"motion key contact_frames={contact_frames!r} must be an integer in "
-                                f"[1, frames_per_move={self.frames_per_move}]")
-        self.contact_frames = int(contact_frames)
+        self.contact_frames = contact_frames_in(contact_frames, self.frames_per_move,
+                                                f"frames_per_move={self.frames_per_move}")
         self.in_contact = False
 
     def begin(self, robot: RobotBackend, sensor: SensorBackend, seed: int) -> None:
