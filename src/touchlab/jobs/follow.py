@@ -10,18 +10,16 @@ the ``paper``'s numbers, stored as tags so a report can put ours beside them.
 """
 from __future__ import annotations
 
-import csv
 import math
 from pathlib import Path
 
 import numpy as np
 from omegaconf import DictConfig
 
-from touchlab.files import atomic_open
 from touchlab.follow import FollowResult, FollowSettings, default_max_steps, follow
 from touchlab.follow_plugins import build_motion, build_perception
 from touchlab.jobs import follow3d
-from touchlab.jobs.follow_records import log_step_metrics, run_tags, write_video
+from touchlab.jobs.follow_records import log_follow_outputs, outcome_text, write_steps_csv
 from touchlab.plugins import build_kind
 from touchlab.policy.base import Action, Policy
 from touchlab.pose import wrap_angle
@@ -90,12 +88,8 @@ def record(cfg: DictConfig, result: FollowResult, metrics: dict[str, float], lab
     from touchlab.plots import follow_trajectory
 
     rows = step_rows(result)
-    csv_path = out / "steps.csv"
-    with atomic_open(csv_path, "w", newline="") as fh:
-        writer = csv.writer(fh)
-        writer.writerow(STEP_COLUMNS)
-        writer.writerows(np.round(rows, 4).tolist())
-    outcome = "completed" if result.completed else f"failed, {result.reason.split(':')[0]}"
+    csv_path = write_steps_csv(out / "steps.csv", rows, STEP_COLUMNS)
+    outcome = outcome_text(result)
     title = (f"{label}: {outcome} ({int(metrics['steps'])} steps)\n"
              f"MAE r {metrics['mae_r_mm']:.2f} mm, θ {metrics['mae_theta_deg']:.1f}°")
     xy = np.array([rec.pose.xy for rec in result.records])
@@ -105,17 +99,7 @@ def record(cfg: DictConfig, result: FollowResult, metrics: dict[str, float], lab
     import matplotlib.pyplot as plt
 
     plt.close(fig)
-    video = write_video(result.frames, out / "tactile.mp4", float(cfg.video_fps)) if cfg.video else None
-    if not tracked:
-        return
-    import mlflow
-
-    mlflow.log_metrics(metrics)
-    mlflow.set_tags(run_tags(cfg, result))
-    log_step_metrics(rows, STEP_COLUMNS)
-    mlflow.log_artifact(str(csv_path))
-    if video is not None:
-        mlflow.log_artifact(str(video))
+    log_follow_outputs(cfg, result, metrics, rows, STEP_COLUMNS, csv_path, out, tracked)
 
 
 def step_rows(result: FollowResult) -> np.ndarray:

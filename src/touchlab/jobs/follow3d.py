@@ -9,7 +9,6 @@ path length, mean absolute depth and tilt errors; on an edge the offset and yaw)
 """
 from __future__ import annotations
 
-import csv
 import math
 from pathlib import Path
 
@@ -17,10 +16,9 @@ import numpy as np
 from omegaconf import DictConfig
 
 from touchlab.errors import TouchlabError
-from touchlab.files import atomic_open
 from touchlab.follow3d import Follow3DResult, Follow3DSettings, default_max_steps, follow3d
 from touchlab.follow_plugins import build_motion, build_pose_perception
-from touchlab.jobs.follow_records import log_step_metrics, run_tags, write_video
+from touchlab.jobs.follow_records import log_follow_outputs, outcome_text, write_steps_csv
 from touchlab.object.base import TactileObject
 from touchlab.object.surface import SurfaceObject
 from touchlab.policy.base import Policy
@@ -106,31 +104,17 @@ def record(cfg: DictConfig, result: Follow3DResult, metrics: dict[str, float], l
 
     setpoint = metrics["setpoint_depth_mm"] * MM
     rows = step_rows(result, setpoint)
-    csv_path = out / "steps.csv"
-    with atomic_open(csv_path, "w", newline="") as fh:
-        writer = csv.writer(fh)
-        writer.writerow(STEP_COLUMNS)
-        writer.writerows(np.round(rows, 4).tolist())
+    csv_path = write_steps_csv(out / "steps.csv", rows, STEP_COLUMNS)
     errors = {"depth error (mm)": rows[:, 8], "tilt error (°)": rows[:, 9]}
     if result.follow_kind == "edge":
         errors |= {"offset (mm)": rows[:, 10], "yaw error (°)": rows[:, 11]}
-    outcome = "completed" if result.completed else f"failed, {result.reason.split(':')[0]}"
+    outcome = outcome_text(result)
     fig = follow_trajectory_3d(result.route.points, np.array([position(r.pose) for r in result.records]),
                                np.array([sensor_axis(r.pose) for r in result.records]), rows[:, 18] * MM, errors,
                                f"{label}: {outcome} ({int(metrics['steps'])} steps)\n{error_summary(metrics)}",
                                every=int(cfg.arrow_every))
     log_figure(fig, "trajectory.png", local_dir=out)
     plt.close(fig)
-    video = write_video(result.frames, out / "tactile.mp4", float(cfg.video_fps)) if cfg.video else None
-    if not tracked:
-        return
-    import mlflow
-
-    mlflow.log_metrics(metrics)
-    mlflow.set_tags(run_tags(cfg, result) | {"touchlab.follow": f"3d-{result.follow_kind}",
-                                             "touchlab.policy": str(cfg.policy.name)})
-    log_step_metrics(rows, STEP_COLUMNS)
-    mlflow.log_artifact(str(csv_path))
-    if video is not None:
-        mlflow.log_artifact(str(video))
+    log_follow_outputs(cfg, result, metrics, rows, STEP_COLUMNS, csv_path, out, tracked,
+                       {"touchlab.follow": f"3d-{result.follow_kind}", "touchlab.policy": str(cfg.policy.name)})
 

@@ -1,6 +1,7 @@
 """What a follow run records beside its metrics, planar or 3-D: its tags, its per-step MLflow metrics, its video."""
 from __future__ import annotations
 
+import csv
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -8,6 +9,7 @@ import numpy as np
 from omegaconf import DictConfig, OmegaConf
 
 from touchlab.errors import TouchlabError
+from touchlab.files import atomic_open
 
 if TYPE_CHECKING:
     from touchlab.follow import FollowResult
@@ -67,3 +69,35 @@ def write_video(frames: list[np.ndarray], path: Path, fps: float) -> Path | None
     finally:
         writer.release()
     return path
+
+
+def write_steps_csv(path: Path, rows: np.ndarray, columns: tuple[str, ...]) -> Path:
+    """The per-step ``rows`` under their ``columns`` as a CSV (rounded to 4 decimals), written atomically."""
+    with atomic_open(path, "w", newline="") as fh:
+        writer = csv.writer(fh)
+        writer.writerow(columns)
+        writer.writerows(np.round(rows, 4).tolist())
+    return path
+
+
+def outcome_text(result: FollowResult | Follow3DResult) -> str:
+    """``completed``, or ``failed, `` and the first words of the stop reason (a plot title's outcome)."""
+    return "completed" if result.completed else f"failed, {result.reason.split(':')[0]}"
+
+
+def log_follow_outputs(cfg: DictConfig, result: FollowResult | Follow3DResult, metrics: dict[str, float],
+                       rows: np.ndarray, columns: tuple[str, ...], csv_path: Path, out: Path, tracked: bool,
+                       extra_tags: dict[str, str] | None = None) -> None:
+    """Write the video (``cfg.video``) to ``out``; when ``tracked``, log the metrics, the tags (:func:`run_tags`
+    and ``extra_tags``), the per-step metrics, the steps CSV and the video to the active run."""
+    video = write_video(result.frames, out / "tactile.mp4", float(cfg.video_fps)) if cfg.video else None
+    if not tracked:
+        return
+    import mlflow
+
+    mlflow.log_metrics(metrics)
+    mlflow.set_tags(run_tags(cfg, result) | (extra_tags or {}))
+    log_step_metrics(rows, columns)
+    mlflow.log_artifact(str(csv_path))
+    if video is not None:
+        mlflow.log_artifact(str(video))
