@@ -274,3 +274,9 @@ def test_every_steps_seed_comes_from_the_one_seed_and_training_is_deterministic_
     assert "deterministic=true" in train
     free = compose("reproduce", [f"workdir={tmp_path}", "deterministic=false"])
     assert "deterministic=false" in reproduce.Steps(free, total=1).overrides("train", [])
+
+
+def test_failed_follow_runs_fail_the_reproduction_naming_each():
+    reproduce.raise_if_follows_failed({}, 3)  # none failed: nothing raised
+    with pytest.raises(TouchlabError, match=r"^2 of 5 follow runs failed .*: a: lost; b: refused$"):
+        reproduce.raise_if_follows_failed({"a": "lost", "b": "refused"}, 5)

@@ -116,11 +116,16 @@ def run(cfg: DictConfig) -> dict[str, dict[str, float]]:
                                 if not math.isnan(v)})
             mlflow.log_metrics({f"{m}_{k}": v for m, r in results.items() for k, v in r.items()})
             mlflow.log_metric("seconds_total", total)
-        if steps.failed:
-            raise TouchlabError(f"{len(steps.failed)} of {len(follows)} follow runs failed (the others are in the "
-                                f"report): " + "; ".join(f"{label}: {error}" for label, error in steps.failed.items()))
+        raise_if_follows_failed(steps.failed, len(follows))
     print(f"\n{summary}\n[touchlab reproduce] everything is in {cfg.workdir}")
     return results
+
+
+def raise_if_follows_failed(failed: dict[str, str], follows: int) -> None:
+    """Fail the reproduction, naming each failed follow run (``label: error``) of ``follows``, when any failed."""
+    if failed:
+        raise TouchlabError(f"{len(failed)} of {follows} follow runs failed (the others are in the "
+                            f"report): " + "; ".join(f"{label}: {error}" for label, error in failed.items()))
 
 
 def follow_only(cfg: DictConfig) -> dict[str, dict[str, float]]:
@@ -157,9 +162,7 @@ def follow_only(cfg: DictConfig) -> dict[str, dict[str, float]]:
 
             mlflow.log_text(summary, "summary.md")
             mlflow.log_metric("seconds_total", total)
-        if steps.failed:
-            raise TouchlabError(f"{len(steps.failed)} of {len(follows)} follow runs failed (the others are in the "
-                                f"report): " + "; ".join(f"{label}: {error}" for label, error in steps.failed.items()))
+        raise_if_follows_failed(steps.failed, len(follows))
     print(f"\n{summary}\n[touchlab reproduce] everything is in {cfg.workdir}")
     return results
 
