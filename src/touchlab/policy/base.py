@@ -7,9 +7,11 @@ size a run comes through :attr:`Policy.nominal_step` and :attr:`Policy.setpoint_
 """
 from __future__ import annotations
 
+import math
 from abc import ABC, abstractmethod
 from dataclasses import dataclass
 
+from touchlab.errors import TouchlabError
 from touchlab.perception.base import EdgeEstimate
 from touchlab.pose import Pose
 
@@ -77,6 +79,12 @@ class Observation:
     @property
     def theta_spread(self) -> float:
         return self.estimate.theta_spread
+
+
+def check_step_mm(name: str, step_mm: float) -> None:
+    """Refuse a planar policy's ``step_mm`` unless finite and positive, naming the policy and the key."""
+    if not math.isfinite(step_mm) or step_mm <= 0:
+        raise TouchlabError(f"policy {name}: step_mm={step_mm!r} must be positive (the paper uses 3)")
 
 
 class Policy(ABC):

@@ -25,7 +25,7 @@ from torch import nn
 from touchlab.errors import TouchlabError
 from touchlab.model.model_file import NotPlainFile, load_plain
 from touchlab.perception.base import EdgeEstimate
-from touchlab.policy.base import Action, Decision, Observation, Policy
+from touchlab.policy.base import Action, Decision, Observation, Policy, check_step_mm
 from touchlab.policy.servo import plan
 from touchlab.pose import Pose, wrap_angle
 
@@ -127,8 +127,7 @@ class LearnedPolicy(Policy):
         if model_path is None:
             raise TouchlabError(f"policy {name}: policy.model_path=null; give the policy.pt a `touchlab train-policy` "
                                 "run wrote (policy.model_path=PATH or runs:/RUN_ID/policy.pt)")
-        if not math.isfinite(step_mm) or step_mm <= 0:
-            raise TouchlabError(f"policy {name}: step_mm={step_mm!r} must be positive (the paper uses 3)")
+        check_step_mm(name, step_mm)
         self.name = name
         self.network, self.max_dr, self.max_dtheta, self.info = load_policy(model_path)
         self._setpoint_r = float(setpoint_r_mm) * MM

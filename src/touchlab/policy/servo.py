@@ -7,7 +7,7 @@ import numpy as np
 
 from touchlab.errors import TouchlabError
 from touchlab.perception.base import EdgeEstimate
-from touchlab.policy.base import Action, Decision, Observation, Policy
+from touchlab.policy.base import Action, Decision, Observation, Policy, check_step_mm
 from touchlab.pose import Pose, wrap_angle
 
 
@@ -32,8 +32,7 @@ class ServoPolicy(Policy):
         for key, value in {"gain_r": gain_r, "gain_theta": gain_theta}.items():
             if not math.isfinite(value) or not 0 < value <= 2:
                 raise TouchlabError(f"policy {name}: {key}={value!r} must be in (0, 2] (1 = the paper)")
-        if not math.isfinite(step_mm) or step_mm <= 0:
-            raise TouchlabError(f"policy {name}: step_mm={step_mm!r} must be positive (the paper uses 3)")
+        check_step_mm(name, step_mm)
         self.name = name
         self.gain_r, self.gain_theta = float(gain_r), float(gain_theta)
         self._setpoint_r = setpoint_r_mm / 1e3
