@@ -9,7 +9,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import pytest  # noqa: E402
 
 from touchlab.errors import TouchlabError  # noqa: E402
-from touchlab.files import ExclusiveLock, atomic_open, atomic_write_text, save_figure  # noqa: E402
+from touchlab.files import ExclusiveLock, atomic_open, atomic_write_text, local_file, save_figure  # noqa: E402
 from touchlab.jobs.train import checkpoint_lock  # noqa: E402
 
 
@@ -66,3 +66,13 @@ def test_two_trainings_on_one_checkpoint_folder_are_refused(tmp_path):
         with pytest.raises(TouchlabError, match=r"checkpoint_dir=.*ckpt is in use by another training"):
             checkpoint_lock(tmp_path / "ckpt").acquire()
     checkpoint_lock(tmp_path / "ckpt").acquire().release()
+
+
+def test_local_file_gives_the_path_or_names_the_key_and_the_fix(tmp_path):
+    there = tmp_path / "model.pt"
+    there.write_bytes(b"x")
+    assert local_file(str(there), "model_path", "give one") == there
+    with pytest.raises(TouchlabError, match=r"^model_path=.*missing\.pt does not exist; give one$"):
+        local_file(str(tmp_path / "missing.pt"), "model_path", "give one")
+    with pytest.raises(TouchlabError, match=r"^policy\.model_path=models:/x does not exist; give one$"):
+        local_file("models:/x", "policy.model_path", "give one", ("runs:/", "mlflow-artifacts:/"))

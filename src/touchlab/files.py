@@ -12,6 +12,8 @@ from contextlib import contextmanager
 from pathlib import Path
 from typing import IO, Any
 
+from touchlab.errors import TouchlabError
+
 
 def temporary_sibling(path: Path) -> Path:
     """A hidden name next to ``path``, unique per process (parallel writers never share one)."""
@@ -93,3 +95,19 @@ class ExclusiveLock:
 
     def __exit__(self, *exc: object) -> None:
         self.release()
+
+
+MLFLOW_URI_PREFIXES = ("runs:/", "models:/", "mlflow-artifacts:/")
+
+
+def local_file(location: str, key: str, fix: str, uri_prefixes: tuple[str, ...] = MLFLOW_URI_PREFIXES) -> Path:
+    """``location`` as a local file: an MLflow URI (one of ``uri_prefixes``) downloaded, else the path, which must
+    be a file; otherwise an error naming ``key``, the location and ``fix`` (what to give instead)."""
+    if location.startswith(uri_prefixes):
+        import mlflow
+
+        return Path(mlflow.artifacts.download_artifacts(location))
+    path = Path(location).expanduser()
+    if not path.is_file():
+        raise TouchlabError(f"{key}={location} does not exist; {fix}")
+    return path

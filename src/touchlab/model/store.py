@@ -25,7 +25,7 @@ from omegaconf import DictConfig
 
 from touchlab import __version__
 from touchlab.errors import TouchlabError
-from touchlab.files import atomic_open
+from touchlab.files import atomic_open, local_file
 from touchlab.model.base import EdgePoseModel
 from touchlab.model.ensemble import EnsembleModel
 from touchlab.model.model_file import MODEL_FILE_HINT, NotPlainFile, is_pickled_touchlab_model, load_plain
@@ -161,12 +161,5 @@ def _tensor(value: Any) -> torch.Tensor:
 
 
 def _local_path(location: str) -> Path:
-    if location.startswith(("runs:/", "models:/", "mlflow-artifacts:/")):
-        import mlflow
-
-        return Path(mlflow.artifacts.download_artifacts(location))
-    path = Path(location).expanduser()
-    if not path.is_file():
-        raise TouchlabError(f"model_path={location} does not exist; give the model.pt a `touchlab train` run wrote "
-                            "(printed at its end) or an MLflow URI runs:/RUN_ID/model/model.pt")
-    return path
+    return local_file(location, "model_path", "give the model.pt a `touchlab train` run wrote (printed at its end) "
+                      "or an MLflow URI runs:/RUN_ID/model/model.pt")

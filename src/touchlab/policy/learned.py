@@ -23,6 +23,7 @@ import torch
 from torch import nn
 
 from touchlab.errors import TouchlabError
+from touchlab.files import local_file
 from touchlab.model.model_file import NotPlainFile, load_plain
 from touchlab.perception.base import EdgeEstimate
 from touchlab.policy.base import Action, Decision, Observation, Policy, check_step_mm
@@ -107,15 +108,8 @@ def load_policy(location: str | Path) -> tuple[PolicyNetwork, float, float, dict
 
 
 def _local_path(location: str) -> Path:
-    if location.startswith(("runs:/", "mlflow-artifacts:/")):
-        import mlflow
-
-        return Path(mlflow.artifacts.download_artifacts(location))
-    path = Path(location).expanduser()
-    if not path.is_file():
-        raise TouchlabError(f"policy.model_path={location} does not exist; give the policy.pt a `touchlab "
-                            "train-policy` run wrote (printed at its end) or runs:/RUN_ID/policy.pt")
-    return path
+    return local_file(location, "policy.model_path", "give the policy.pt a `touchlab train-policy` run wrote "
+                      "(printed at its end) or runs:/RUN_ID/policy.pt", ("runs:/", "mlflow-artifacts:/"))
 
 
 class LearnedPolicy(Policy):

@@ -18,7 +18,7 @@ from omegaconf import DictConfig
 
 from touchlab import __version__
 from touchlab.errors import TouchlabError
-from touchlab.files import atomic_open
+from touchlab.files import atomic_open, local_file
 from touchlab.model.model_file import NotPlainFile, load_plain
 from touchlab.model.option import PluginOption, check_plain
 from touchlab.plugins import option_targets
@@ -84,12 +84,5 @@ def load_translator(location: str | Path) -> ImageTranslator:
 
 
 def _local_path(location: str) -> Path:
-    if location.startswith(("runs:/", "models:/", "mlflow-artifacts:/")):
-        import mlflow
-
-        return Path(mlflow.artifacts.download_artifacts(location))
-    path = Path(location).expanduser()
-    if not path.is_file():
-        raise TouchlabError(f"translator_path={location} does not exist; give the translator.pt a `touchlab translate` "
-                            "run wrote (printed at its end) or runs:/RUN_ID/translator/translator.pt")
-    return path
+    return local_file(location, "translator_path", "give the translator.pt a `touchlab translate` run wrote "
+                      "(printed at its end) or runs:/RUN_ID/translator/translator.pt")
