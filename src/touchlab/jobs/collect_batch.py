@@ -49,18 +49,8 @@ def batch_refusal(cfg: DictConfig, rig: Rig, motion: Motion, sensor_keys: Sequen
 def tap_frame_poses(robot: SimRobot, tap: Tap, contact: Pose, depth: float | None = None,
                     shear: Pose | None = None) -> tuple[np.ndarray, int]:
     """The poses ``[frames, 6]`` (``Pose.as_array`` columns) at which ``Tap.run`` reads the sensor for a tap at
-    ``contact``, and its ``read_index``, with ``Tap.run``'s legs, checks and ``Pose.interpolate``'s arithmetic."""
-    top = contact.moved(z=robot.surface_z + tap.start_above)
-    travel = tap.depth if depth is None else tap.start_above + depth
-    bottom = top.moved(z=top.z - travel)
-    legs = [(bottom, tap.duration / 2)]
-    if shear is not None:
-        press = Pose.from_array(bottom.as_array() - shear.as_array())
-        robot.check(press)
-        legs = [(press, tap.duration / 2), (bottom, tap.shear_duration)]
-    legs.append((top, tap.duration / 2))
-    robot.check(bottom)
-    current = legs[0][0].moved(z=top.z)
+    ``contact``, and its ``read_index``, from ``Tap.legs`` (as ``Tap.run``) with ``Pose.interpolate``'s arithmetic."""
+    _, current, legs = tap.legs(robot, contact, depth, shear)
     robot.check(current)
     poses, read_index = [current], 0
     for leg, (target, duration) in enumerate(legs):

@@ -80,6 +80,24 @@ class Tap(Motion):
         """One whole tap at ``target`` (:meth:`run` to the end): every frame down and up, read at the bottom."""
         return self.run(robot, sensor, target, depth=depth, shear=shear)
 
+    def legs(self, robot: RobotBackend, contact: Pose, depth: float | None = None,
+             shear: Pose | None = None) -> tuple[Pose, Pose, list[tuple[Pose, float]]]:
+        """A tap's plan at ``contact`` (``depth`` and ``shear`` as :meth:`run` takes them): the top, the start
+        over the first press and the legs ``(target, duration s)`` down, across (a shear) and back up; the press
+        and the bottom are checked against the robot's limits."""
+        top = contact.moved(z=robot.surface_z + self.start_above)
+        travel = self.depth if depth is None else self.start_above + depth
+        bottom = top.moved(z=top.z - travel)
+        legs = [(bottom, self.duration / 2)]
+        if shear is not None:
+            press = Pose.from_array(bottom.as_array() - shear.as_array())
+            robot.check(press)
+            legs = [(press, self.duration / 2), (bottom, self.shear_duration)]
+        start = legs[0][0].moved(z=top.z)
+        legs.append((top, self.duration / 2))
+        robot.check(bottom)
+        return top, start, legs
+
     def run(self, robot: RobotBackend, sensor: SensorBackend, contact: Pose,
             stop_after_peak: int | None = None, depth: float | None = None,
             shear: Pose | None = None) -> Recording:
@@ -96,17 +114,7 @@ class Tap(Motion):
         2k + 1 frames around the peak is the same as a full tap's; the frames of the lift are saved.
         The sensor is not reset here: the caller decides when contact history and noise restart.
         """
-        top = contact.moved(z=robot.surface_z + self.start_above)
-        travel = self.depth if depth is None else self.start_above + depth
-        bottom = top.moved(z=top.z - travel)
-        legs = [(bottom, self.duration / 2)]
-        if shear is not None:
-            press = Pose.from_array(bottom.as_array() - shear.as_array())
-            robot.check(press)
-            legs = [(press, self.duration / 2), (bottom, self.shear_duration)]
-        start = legs[0][0].moved(z=top.z)
-        legs.append((top, self.duration / 2))
-        robot.check(bottom)
+        top, start, legs = self.legs(robot, contact, depth, shear)
         robot.move_to(start)
         frames, poses = [sensor.read()], [robot.frame_pose(sensor)]
         changes, peak, read_index = [0.0], 0, 0
