@@ -284,3 +284,9 @@ def test_the_job_wide_overrides_reach_every_step_but_the_report(tmp_path):
     report = steps.overrides("report", ["out=R"])
     assert "model_path=M.pt" not in report and report[-1] == "out=R"
     compose("report", report)  # a report composes: it has no model_path key
+
+
+def test_failed_follow_runs_fail_the_reproduction_naming_each():
+    reproduce.raise_if_follows_failed({}, 3)  # none failed: nothing raised
+    with pytest.raises(TouchlabError, match=r"^2 of 5 follow runs failed .*: a: lost; b: refused$"):
+        reproduce.raise_if_follows_failed({"a": "lost", "b": "refused"}, 5)
