@@ -16,6 +16,7 @@ from pathlib import Path
 import numpy as np
 from omegaconf import DictConfig
 
+from touchlab.contour import Contour
 from touchlab.follow import FollowResult, FollowSettings, default_max_steps, follow
 from touchlab.follow_plugins import build_motion, build_perception
 from touchlab.jobs import follow3d
