@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from touchlab.errors import SafetyLimitError
 from touchlab.motion.base import Contact, Motion, contact_frames_in, positive
 from touchlab.pose import Pose
 from touchlab.pose3d import position, sensor_axis
@@ -105,6 +106,9 @@ class AxialSlide(Motion):
     def end(self, robot: RobotBackend, sensor: SensorBackend) -> None:
         """Back out of contact along the sensor axis, if in contact."""
         if self.in_contact:
-            robot.move_to(backed_off(robot.commanded_pose, self.retract))
-            sensor.read()
             self.in_contact = False
+            robot.move_to(backed_off(robot.commanded_pose, self.retract))
+            try:
+                sensor.read()  # the skin lets go of the object
+            except SafetyLimitError:  # stopped at a tilt the pad cannot represent: forget the contact instead
+                sensor.reset()
