@@ -2,7 +2,9 @@
 the Gymnasium env and scripts alike."""
 from __future__ import annotations
 
-from hydra.utils import get_class
+import inspect
+
+from hydra.utils import get_object
 from omegaconf import DictConfig
 
 from touchlab.contour import Contour
@@ -29,9 +31,10 @@ def build_pose_perception(cfg: DictConfig, surface: SurfaceObject) -> PosePercep
     """The ``perception`` plugin of a 3-D follow, a :class:`PosePerception`; it is handed the followed
     object as ``surface`` (an oracle's truth)."""
     try:
-        cls = get_class(str(cfg.perception["_target_"]))
+        target = get_object(str(cfg.perception["_target_"]))
     except Exception:  # noqa: BLE001 - an unimportable target is reported by build
-        cls = None
+        target = None
+    cls = target.__self__ if inspect.ismethod(target) else target  # a classmethod factory: its class
     if isinstance(cls, type) and not issubclass(cls, PosePerception):
         raise TouchlabError(f"perception={cfg.perception.get('name', '?')} reads a planar edge (r, θ); following "
                             f"3-D object={surface.name} needs a pose perception: perception=pose_oracle or a pose model's")
