@@ -1,5 +1,6 @@
 """Shared test fixtures: an isolated outputs folder and MLflow store per test, headless rendering."""
 import os
+import signal
 import sys
 from pathlib import Path
 
@@ -45,6 +46,19 @@ def world(disk):
 
     with World(disk) as w:
         yield w
+
+
+@pytest.fixture(autouse=True)
+def signal_handlers_restored():
+    """Every test starts with Ctrl-C delivered and leaves SIGINT and SIGTERM as it found them (a job run in-process
+    installs touchlab's handlers). A test run started in the background (``pytest &``, nohup) has SIGINT
+    ignored, which every child process inherits, so a stop test's Ctrl-C would be ignored by its job."""
+    if signal.getsignal(signal.SIGINT) == signal.SIG_IGN:
+        signal.signal(signal.SIGINT, signal.default_int_handler)
+    handlers = {signum: signal.getsignal(signum) for signum in (signal.SIGINT, signal.SIGTERM)}
+    yield
+    for signum, handler in handlers.items():
+        signal.signal(signum, handler)
 
 
 @pytest.fixture(autouse=True)
