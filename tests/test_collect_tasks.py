@@ -172,9 +172,9 @@ def test_shear_is_stored_as_labels_and_changes_the_image(outputs, flat_rig, flat
     sensor.read()
     for _ in robot.move_linear(pressed.moved(yaw=pressed.yaw + math.radians(5)), 0.3):
         sensor.read()
-    lag = np.sum(sensor.shear * sensor._twist_arm, axis=1)
+    lag = np.sum(sensor.shear * sensor.twist_arm, axis=1)
     assert np.all(lag <= 1e-15) and lag.min() < 0
-    np.testing.assert_allclose(np.sum(sensor.shear * sensor._outward, axis=1), 0.0, atol=1e-12)  # tangential
+    np.testing.assert_allclose(np.sum(sensor.shear * sensor.outward, axis=1), 0.0, atol=1e-12)  # tangential
 
 
 def test_edge_5d_varies_offset_depth_tilt_and_angle(outputs):

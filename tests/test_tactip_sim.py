@@ -168,8 +168,8 @@ def test_pressing_shears_the_contact_outward_and_lifting_inward(world: World, di
                 world.set_sensor_pose(pose.moved(z=disk.surface_z() - depth * MM))
                 image = sensor.read()
                 if np.isclose(depth, 2.0):
-                    contact = (sensor.last_uplift > 0.2 * MM) & sensor._outward.any(axis=1)  # the centre pin has no outward
-                    radial = np.sum(sensor.press_shear * sensor._outward, axis=1)
+                    contact = (sensor.last_uplift > 0.2 * MM) & sensor.outward.any(axis=1)  # the centre pin has no outward
+                    radial = np.sum(sensor.press_shear * sensor.outward, axis=1)
                     seen[shear, way] = (sensor.last_pins.copy(), radial, contact)
         assert not sensor.press_shear.any()  # lifted clear: no contact, no shear
         np.testing.assert_array_equal(image, sensor.reference_image())
@@ -355,7 +355,7 @@ def test_normal_push_moves_the_skin_along_its_inward_normal(world: World, disk: 
         sensor = TactipSim(world, noise_std=0.0, normal_push=push)
         press(sensor, world, pose)
         n = sensor.pin_count
-        tips[push] = sensor.pin_tips(sensor._operator @ sensor.indentation(pose))
+        tips[push] = sensor.pin_tips(sensor.membrane_operator @ sensor.indentation(pose))
         touched = sensor.last_uplift > 0.2 * MM
     assert touched.any()
     radial = lambda t: np.hypot(t[touched, 0], t[touched, 1])  # noqa: E731

@@ -112,7 +112,7 @@ class BatchDrawer:
         """``rest_radius_px``: the largest dot with no contact; dots up to ``DOT_GROWTH`` times it (at least
         ``MIN_DOT_RADIUS`` px) are drawn."""
         self.camera = camera
-        self._blur_half = camera._blur_kernel // 2 if camera.blur_px > 0 else 0
+        self._blur_half = camera.blur_kernel // 2 if camera.blur_px > 0 else 0
         largest = max(MIN_DOT_RADIUS, DOT_GROWTH * float(rest_radius_px))
         self.margin = max(sprite_half(largest), 2 * self._blur_half)
         self._canvas = np.empty(0, dtype=np.float32)
@@ -120,7 +120,7 @@ class BatchDrawer:
         self._works: dict[str, np.ndarray] = {}
         self.sprites = dot_sprites(camera.background, camera.dot_level, camera.image_shape[1] + 2 * self.margin,
                                    largest)
-        self._bank = camera._bank
+        self._bank = camera.bank
         self._noise_steps: tuple[np.ndarray, np.ndarray] | None = None
 
     def clean(self, uv: np.ndarray, radius_px: np.ndarray) -> np.ndarray:
@@ -178,7 +178,7 @@ class BatchDrawer:
             for i in range(band):
                 framed[:, :, margin - 1 - i] = framed[:, :, margin + 1 + i]
                 framed[:, :, margin + cols + i] = framed[:, :, margin + cols - 2 - i]
-            kernel = self.camera._blur_kernel
+            kernel = self.camera.blur_kernel
             mosaic = cv2.GaussianBlur(mosaic, (kernel, kernel), self.camera.blur_px,
                                       dst=self._mosaic(1, size - 1).reshape(mosaic.shape))
             framed = mosaic[margin - band:margin - band + count * pitch].reshape(count, pitch, width)

@@ -43,13 +43,13 @@ class PinCamera:
         self.camera_height = camera_height
         self.dot_radius = dot_radius
         self.blur_px = blur_px
-        self._blur_kernel = 2 * int(np.ceil(2.5 * blur_px)) + 1  # Gaussian cut at 2.5 σ (OpenCV's default is wider, slower)
+        self.blur_kernel = 2 * int(np.ceil(2.5 * blur_px)) + 1  # Gaussian cut at 2.5 σ (OpenCV's default is wider, slower)
         self.noise_std = noise_std
         self.background, self.dot_level = (int(np.clip(np.rint(brightness_gain * level + brightness_offset), 0, 255))
                                            for level in (BACKGROUND, DOT))
         self.rotation = float(rotation)
         self.focal_px = 1.0
-        self._bank = noise_bank()
+        self.bank = noise_bank()
         rows, cols = image_shape
         self.centre = np.array([(cols - 1) / 2.0, (rows - 1) / 2.0])
 
@@ -100,12 +100,12 @@ class PinCamera:
         """
         size = self.image_shape[0] * self.image_shape[1]
         start = int(rng.integers(0, NOISE_BANK - size))
-        return self._bank[start:start + size].reshape(self.image_shape)
+        return self.bank[start:start + size].reshape(self.image_shape)
 
     def finish(self, image: np.ndarray, rng: np.random.Generator | None) -> np.ndarray:
         """Blur and add noise to a uint8 image (shared by the pin and the depth outputs)."""
         if self.blur_px > 0:
-            image = cv2.GaussianBlur(image, (self._blur_kernel, self._blur_kernel), self.blur_px)
+            image = cv2.GaussianBlur(image, (self.blur_kernel, self.blur_kernel), self.blur_px)
         return self.add_noise(image, rng)
 
     def add_noise(self, image: np.ndarray, rng: np.random.Generator | None) -> np.ndarray:

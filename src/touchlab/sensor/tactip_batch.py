@@ -107,7 +107,7 @@ class TactipBatch:
         pins = len(sensor.lattice)
         self._contact = sensor.contact
         self._height_map = sensor.contact._height_map
-        self._drape = DrapeBatch(sensor.contact.inside, sensor.contact.cell, sensor._drape.length)
+        self._drape = DrapeBatch(sensor.contact.inside, sensor.contact.cell, sensor.drape.length)
         self._drawer = BatchDrawer(sensor.camera, float(sensor.reference_dot_radii.max()))
         self._reference = sensor.reference_image()
         self.shear = np.zeros((self.count, pins, 2))
@@ -194,7 +194,7 @@ class TactipBatch:
         for start in range(0, len(touched), CHUNK):  # a chunk's buffers stay in the cache
             chunk = touched[start:start + CHUNK]
             ht = h[chunk]
-            field = np.asarray(self.sensor._operator @ self._drape(ht).T).T.astype(float)
+            field = np.asarray(self.sensor.membrane_operator @ self._drape(ht).T).T.astype(float)
             uplift = field[:, :len(self.sensor.lattice)]
             self._update_shear(chunk, poses[chunk], np.clip(uplift / CONTACT_UPLIFT, 0.0, 1.0), ht)
             uv, radius = self._project(self.pin_tips(field, chunk))
@@ -242,7 +242,7 @@ class TactipBatch:
         out = np.zeros((len(h), 2))
         some = total > 0
         centroid = centroid[some] / total[some, None]
-        out[some] = centroid / np.maximum(np.hypot(centroid[:, 0], centroid[:, 1]), self.sensor._asymmetry_scale)[:, None]
+        out[some] = centroid / np.maximum(np.hypot(centroid[:, 0], centroid[:, 1]), self.sensor.asymmetry_scale)[:, None]
         return out
 
     def _update_shear(self, members: np.ndarray, poses: np.ndarray, contact: np.ndarray, h: np.ndarray) -> None:
@@ -253,7 +253,7 @@ class TactipBatch:
         rise = np.where(has_prev, poses[:, 2] - prev[:, 2], 0.0)
         rising = rise != 0
         if sim.press_shear_max > 0:
-            press = self._vertical_lag(press, sim.press_shear_max, sim._outward[None], rise, rising,
+            press = self._vertical_lag(press, sim.press_shear_max, sim.outward[None], rise, rising,
                                        sim.press_shear_length, contact)
         if sim.edge_shear_max > 0:
             direction = np.where(rising[:, None], self._asymmetry(h), 0.0)[:, None, :]
@@ -267,7 +267,7 @@ class TactipBatch:
         sliding = has_prev & ~twisting & (distance > 0)
         if twisting.any():
             t = np.flatnonzero(twisting)
-            moves = local[t, None, :] + twist[t, None, None] * sim._twist_arm[None]
+            moves = local[t, None, :] + twist[t, None, None] * sim.twist_arm[None]
             step = np.hypot(moves[..., 0], moves[..., 1])
             moving = step > 0
             way = np.divide(moves, step[..., None], out=np.zeros_like(moves), where=moving[..., None])

@@ -108,7 +108,9 @@ class TactipSim(SensorBackend):
     ((127, 2) sensor-frame shear, m), ``press_shear`` and ``edge_shear`` (the same, from pressing and
     lifting: radial, and along the contact's asymmetry), ``tilt``
     ((roll, pitch) jitter drawn at the last reset, rad), ``max_tilt`` (the largest tilt it
-    represents, rad; ``check_tilt`` refuses more).
+    represents, rad; ``check_tilt`` refuses more). The batched renderer (``touchlab.sensor.tactip_batch``)
+    shares the model's constants: ``membrane_operator``, ``drape``, ``asymmetry_scale``, ``outward`` (each
+    pin base's unit radial direction) and ``twist_arm`` (its motion per radian of yaw).
     """
 
     needs_world = True
@@ -200,8 +202,8 @@ class TactipSim(SensorBackend):
             self.reference_pins, self.reference_dot_radii = self.camera.project(self.lattice.rest_tips)
 
         self.contact = PadContact(world, radius, spacing, self.height_source)
-        self._operator = self._membrane_operator(self.contact.spread(sigma), self.contact.cell)
-        self._drape = Drape(self.contact.inside, self.contact.cell, drape)
+        self.membrane_operator = self._membrane_operator(self.contact.spread(sigma), self.contact.cell)
+        self.drape = Drape(self.contact.inside, self.contact.cell, drape)
         self._clean_reference: np.ndarray | None = None
         self.last_pins = self.reference_pins.copy()
         self.last_uplift = np.zeros(len(self.lattice))
@@ -209,12 +211,12 @@ class TactipSim(SensorBackend):
         self.shear = np.zeros((len(self.lattice), 2))
         self.press_shear = np.zeros((len(self.lattice), 2))
         self.edge_shear = np.zeros((len(self.lattice), 2))
-        self._asymmetry_scale = sigma
+        self.asymmetry_scale = sigma
         self._held = np.zeros(3 * len(self.lattice))
         base = self.lattice.base[:, :2]
         spread = np.linalg.norm(base, axis=1, keepdims=True)
-        self._outward = np.divide(base, spread, out=np.zeros_like(base), where=spread > 0)
-        self._twist_arm = np.column_stack([-base[:, 1], base[:, 0]])  # a pin base's motion per radian of yaw
+        self.outward = np.divide(base, spread, out=np.zeros_like(base), where=spread > 0)
+        self.twist_arm = np.column_stack([-base[:, 1], base[:, 0]])  # a pin base's motion per radian of yaw
         self.max_tilt = np.radians(MAX_TILT_DEG)
         self.tilt = (0.0, 0.0)
         self._prev_pose: Pose | None = None
@@ -318,7 +320,7 @@ class TactipSim(SensorBackend):
         if total <= 0:
             return np.zeros(2)
         centroid = np.array([h @ self.contact.sample_x, h @ self.contact.sample_y]) / total
-        return centroid / max(float(np.hypot(*centroid)), self._asymmetry_scale)
+        return centroid / max(float(np.hypot(*centroid)), self.asymmetry_scale)
 
     def _update_shear(self, pose: Pose, contact: np.ndarray, h: np.ndarray) -> None:
         """Friction-limited shear: lag towards −shear_max·(motion direction) over shear_length of travel.
@@ -334,7 +336,7 @@ class TactipSim(SensorBackend):
         self._prev_pose = pose
         rise = 0.0 if prev is None else pose.z - prev.z
         if self.press_shear_max > 0:  # 0 turns it off: no work per frame
-            self.press_shear = _vertical_lag(self.press_shear, self.press_shear_max, self._outward, rise,
+            self.press_shear = _vertical_lag(self.press_shear, self.press_shear_max, self.outward, rise,
                                              self.press_shear_length, contact)
         if self.edge_shear_max > 0:
             direction = self.contact_asymmetry(h)[None, :] if rise else np.zeros((1, 2))
@@ -347,7 +349,7 @@ class TactipSim(SensorBackend):
             distance = float(np.hypot(*local))
             twist = float(wrap_angle(pose.yaw - prev.yaw))
             if twist:
-                self._slip(local[None, :] + twist * self._twist_arm, contact)
+                self._slip(local[None, :] + twist * self.twist_arm, contact)
             elif distance > 0:
                 target = -self.shear_max * contact[:, None] * (local / distance)[None, :]
                 fade = np.exp(-distance / self.shear_length)
@@ -376,7 +378,7 @@ class TactipSim(SensorBackend):
             if self.release_length > 0:
                 self._held[:] = 0.0  # nothing touches: the skin is free
             return self._read_untouched(pose, h)
-        field = (self._operator @ self._drape(h)).astype(float)
+        field = (self.membrane_operator @ self.drape(h)).astype(float)
         if self.release_length > 0:
             field = self._lag_release(pose, field, h)
         self.last_indentation = h
