@@ -17,6 +17,9 @@ output: pins                 # pins (TacTip camera image) | depth (pad indentati
 image_size: [128, 128]
 shear_max_mm: 0.1188         # friction-limited shear of a contacting pin while sliding (calibrated)
 shear_length_mm: 0.0752      # distance over which shear builds up / relaxes (first-order lag) (calibrated)
+shear_frame: yaw             # the sliding shear lags the motion across the table turned by yaw | sensor: the motion in the tilted sensor's frame (a tilted press slides across the contact)
+shear_spread_mm: 0.0         # width over which the skin around the contact is dragged along by its shear (0: the contact's pins only)
+gel_flow: 0.0                # the whole skin moves away from the pressed side by this times the indentation's first moment over π R³ (0: no gel flow)
 press_shear_mm: 0.189        # radial shear of a contacting pin while pressing (outward) or lifting (inward): the skin's hysteresis (calibrated)
 press_shear_length_mm: 1.744 # vertical travel over which that shear builds up / reverses (calibrated)
 edge_shear_mm: 0.0           # sideways shear of a contacting pin at an edge: towards the object while pressing, back while lifting

@@ -27,6 +27,7 @@ from scipy.spatial import cKDTree
 
 from touchlab.errors import SafetyLimitError, TouchlabError
 from touchlab.pose import Pose, wrap_angle
+from touchlab.pose3d import rotation_matrix
 from touchlab.sensor.base import PAD_RADIUS, SensorBackend
 from touchlab.sensor.contact import HEIGHT_SOURCES, PadContact
 from touchlab.sensor.draw import PinCamera
@@ -44,6 +45,7 @@ KERNEL_CUTOFF = 3.5  # membrane kernel support in σ (weights beyond are < 0.3 %
 # contact leaves the pin field.
 MAX_TILT_DEG = 40.0
 OUTPUTS = ("pins", "depth")
+SHEAR_FRAMES = ("yaw", "sensor")  # what the sliding shear follows: the motion across the table turned by yaw | in the tilted sensor's frame
 JITTER_STREAM = 7  # the pin jitter's generator is seeded by (seed, JITTER_STREAM)
 
 
@@ -134,6 +136,9 @@ class TactipSim(SensorBackend):
         image_size: Sequence[int] = (128, 128),
         shear_max_mm: float = 1.0,
         shear_length_mm: float = 2.0,
+        shear_frame: str = "yaw",
+        shear_spread_mm: float = 0.0,
+        gel_flow: float = 0.0,
         press_shear_mm: float = 0.0,
         press_shear_length_mm: float = 0.5,
         edge_shear_mm: float = 0.0,
@@ -173,6 +178,9 @@ class TactipSim(SensorBackend):
         shape = tuple(int(_check("image_size", s, 8, 4096)) for s in image_size)
         self.shear_max = _check("shear_max_mm", shear_max_mm, 0, pad_radius_mm) * MM
         self.shear_length = _check("shear_length_mm", shear_length_mm, 0, 1000, low_open=True) * MM
+        self.shear_frame = _choice("shear_frame", shear_frame, SHEAR_FRAMES)
+        self.shear_spread = _check("shear_spread_mm", shear_spread_mm, 0, 2 * pad_radius_mm) * MM
+        self.gel_flow = _check("gel_flow", gel_flow, -100, 100)
         self.press_shear_max = _check("press_shear_mm", press_shear_mm, 0, pad_radius_mm) * MM
         self.press_shear_length = _check("press_shear_length_mm", press_shear_length_mm, 0, 1000, low_open=True) * MM
         self.edge_shear_max = _check("edge_shear_mm", edge_shear_mm, 0, pad_radius_mm) * MM
@@ -217,6 +225,8 @@ class TactipSim(SensorBackend):
         spread = np.linalg.norm(base, axis=1, keepdims=True)
         self.outward = np.divide(base, spread, out=np.zeros_like(base), where=spread > 0)
         self.twist_arm = np.column_stack([-base[:, 1], base[:, 0]])  # a pin base's motion per radian of yaw
+        self.shear_spreader = self._spreader(self.shear_spread)
+        self.gel_shift = np.zeros(2)
         self.max_tilt = np.radians(MAX_TILT_DEG)
         self.tilt = (0.0, 0.0)
         self._prev_pose: Pose | None = None
@@ -248,6 +258,17 @@ class TactipSim(SensorBackend):
         all_rows, values = all_rows[nonzero], values[nonzero]
         indptr = np.concatenate([[0], np.cumsum(np.bincount(all_rows, minlength=3 * n))])
         return sparse.csr_matrix((values, np.tile(cols, 3)[nonzero], indptr), shape=(3 * n, len(samples)))
+
+    def _spreader(self, width: float) -> np.ndarray | None:
+        """(pins × pins) weights carrying the contact's shear to the skin around it: each pin takes the
+        Gaussian-weighted (``width``, along the pad) mean of every pin's shear, as an elastic skin drags its
+        neighbours along; None (each pin keeps its own) for width 0."""
+        if width <= 0:
+            return None
+        base = self.lattice.base
+        d2 = ((base[:, None, :] - base[None, :, :]) ** 2).sum(-1)
+        weights = np.exp(-d2 / (2 * width ** 2))
+        return weights / weights.sum(1, keepdims=True)
 
     @property
     def image_shape(self) -> tuple[int, int]:
@@ -309,8 +330,20 @@ class TactipSim(SensorBackend):
         tips = self.lattice.base + self.lattice.length * normal
         tips += (w * self.normal_push)[:, None] * self.lattice.normal
         tips[:, 2] += w * (1.0 - self.normal_push)
-        tips[:, :2] += self.shear + self.press_shear + self.edge_shear
+        shear = self.shear + self.press_shear + self.edge_shear
+        tips[:, :2] += shear if self.shear_spreader is None else self.shear_spreader @ shear
+        tips[:, :2] += self.gel_shift
         return tips
+
+    def gel_flow_shift(self, h: np.ndarray) -> np.ndarray:
+        """The whole skin's sideways move (m, sensor x, y) as the gel pressed out on one side of the pad flows to
+        the other: ``−gel_flow`` times the indentation's first moment Σ h·(x, y)·cell² over π R³ (zero for a
+        press centred on the pad; about 0.08 mm per unit of gel_flow at 3 mm deep and 10° of tilt)."""
+        if not self.gel_flow:
+            return np.zeros(2)
+        area = self.contact.cell ** 2
+        moment = np.array([h @ self.contact.sample_x, h @ self.contact.sample_y], dtype=float) * area
+        return -self.gel_flow * moment / (np.pi * self.pad_radius ** 3)
 
     def contact_asymmetry(self, h: np.ndarray) -> np.ndarray:
         """Sensor-frame (x, y) pointing from the pad's axis to the indentation's centroid, of length
@@ -343,9 +376,7 @@ class TactipSim(SensorBackend):
             self.edge_shear = _vertical_lag(self.edge_shear, self.edge_shear_max, direction, rise,
                                             self.edge_shear_length, contact)
         if prev is not None:
-            dx, dy = pose.x - prev.x, pose.y - prev.y
-            c, s = np.cos(pose.yaw), np.sin(pose.yaw)
-            local = np.array([c * dx + s * dy, -s * dx + c * dy])
+            local = self._lateral_motion(pose, prev)
             distance = float(np.hypot(*local))
             twist = float(wrap_angle(pose.yaw - prev.yaw))
             if twist:
@@ -357,6 +388,19 @@ class TactipSim(SensorBackend):
                 self.press_shear *= fade
                 self.edge_shear *= fade
         self.shear[contact <= 0] = 0.0
+
+    def _lateral_motion(self, pose: Pose, prev: Pose) -> np.ndarray:
+        """The sensor's motion since ``prev`` across its pad (m, sensor x and y), which the sliding shear lags:
+        with ``shear_frame=yaw`` the motion across the table turned by the yaw; with ``sensor`` the whole
+        motion in the tilted sensor's frame, so a tilted pad pressed straight down also slides across the
+        contact (by sin(tilt) per unit of travel), as a real skin stuck to the surface is dragged."""
+        if self.shear_frame == "yaw":
+            dx, dy = pose.x - prev.x, pose.y - prev.y
+            c, s = np.cos(pose.yaw), np.sin(pose.yaw)
+            return np.array([c * dx + s * dy, -s * dx + c * dy])
+        tilted = pose.moved(roll=pose.roll + self.tilt[0], pitch=pose.pitch + self.tilt[1])
+        move = np.array([pose.x - prev.x, pose.y - prev.y, pose.z - prev.z])
+        return (rotation_matrix(tilted).T @ move)[:2]
 
     def _slip(self, moves: np.ndarray, contact: np.ndarray) -> None:
         """The sliding shear when each pin's base moves by its own (x, y) (m, sensor frame), as in a
@@ -382,6 +426,7 @@ class TactipSim(SensorBackend):
         if self.release_length > 0:
             field = self._lag_release(pose, field, h)
         self.last_indentation = h
+        self.gel_shift = self.gel_flow_shift(h)
         self.last_uplift = field[: len(self.lattice)]
         self._update_shear(pose, np.clip(self.last_uplift / CONTACT_UPLIFT, 0.0, 1.0), h)
         uv, radius = self.camera.project(self.pin_tips(field))
