@@ -48,6 +48,10 @@ bounds:
   press_shear_mm: [0.0, 2.0]
   press_shear_length_mm: [0.05, 10.0]
   threshold_offset: [-5.0, 20.0]
+  image_rotation_deg: [-45.0, 45.0]
+  skin_give: [0.0, 0.6]
+  gel_flow: [0.0, 6.0]
+  shear_spread_mm: [0.0, 15.0]
 weights:                           # each distance divided by its value before the fit, then weighted
   pin_field: 1.0                   # Σ‖sim field − real field‖² / Σ‖real field‖² on the common grid
   image: 1.0                       # mean |blurred sim − blurred real| / 255 inside the disc

@@ -38,7 +38,7 @@ sensors:                         # the simulated sensors compared, each {name, o
   # the real skin's 331 pins on 10 concentric rings, camera fitted to the real images (conf/sensor/tactip_sim_rings331.yaml)
   - {name: rings331, overrides: [sensor=tactip_sim_rings331,
                                  "preprocess={threshold:[61,5],circle_mask_radius:196,size:[128,128]}"]}
-levers: [calibration, randomisation, translation, finetune]   # rows on top of the base sensor: calibration | randomisation | translation | finetune
+levers: [calibration, randomisation, translation, reading, finetune]   # rows on top of the base sensor: calibration | randomisation | translation | reading | finetune
 randomisation:                   # collect's sensor_randomization for the randomisation lever ({key: [low, high]}, each tap its own)
   dot_radius_mm: [0.38, 0.52]
   image_scale: [0.95, 1.0]
@@ -60,6 +60,8 @@ sim_train: [max_epochs=12, patience=12]     # added for the models trained on si
 finetune_train: [max_epochs=12, patience=12, lr=5.0e-4]   # added when fine-tuning on the labelled taps
 translate: [epochs=30, threads=1]   # overrides of the translation lever's `touchlab translate`
 calibrate: [max_evaluations=40, "fit=[membrane_sigma_mm,pin_length_mm,shear_max_mm,dot_radius_mm]"]   # overrides of the calibration lever's `touchlab calibrate-real`
+reading_rounds: 2                # the reading lever: rounds of reading the labelled taps with the latest sim model and
+                                 # collecting and training again with the camera turn, skin give and depth offset that undo its error
 reference_model: null            # a model.pt trained on real_train; null: train it here with `train`
 overrides: []                    # extra overrides given to every step
 device: auto                     # evaluate predicts on: auto | cpu | cuda | cuda:N

@@ -37,7 +37,7 @@ LAYERS: list[tuple[str, list[str]]] = [
     ("services", ["touchlab.rig", "touchlab.follow", "touchlab.follow_plugins", "touchlab.training",
                   "touchlab.tracking", "touchlab.calibration", "touchlab.pin_images", "touchlab.plots",
                   "touchlab.report", "touchlab.translation.paired", "touchlab.translation.training",
-                  "touchlab.follow3d", "touchlab.plots3d"]),
+                  "touchlab.follow3d", "touchlab.plots3d", "touchlab.reading_calibration"]),
     ("configuration", ["touchlab.config", "touchlab.launch", "touchlab.sweep"]),
     ("environments", ["touchlab.envs.*"]),
     ("jobs", ["touchlab.jobs.*"]),

@@ -1,6 +1,8 @@
-"""The skin's drag terms of ``tactip_sim`` (issue 28): a tilted press sliding across the contact
-(``shear_frame=sensor``), the shear dragging the skin around the contact (``shear_spread_mm``), and the gel
-pressed out on one side moving the whole skin (``gel_flow``). Each is off by default, leaving the model as it was."""
+"""The skin terms of ``tactip_sim`` a real tip is calibrated in (issue 28): a tilted press sliding across the
+contact (``shear_frame=sensor``), the shear dragging the skin around the contact (``shear_spread_mm``), the gel
+pressed out on one side moving the whole skin (``gel_flow``), the share of a press the skin takes up
+(``skin_give``) and a rig's depth zero off the first touch (``depth_offset_mm``). Each is off by default,
+leaving the model as it was."""
 from __future__ import annotations
 
 import numpy as np
@@ -89,13 +91,34 @@ def test_gel_flow_moves_the_whole_skin_away_from_the_pressed_side(world: World, 
 
 
 def test_the_batched_renderer_refuses_the_drag_terms_it_does_not_model(world: World) -> None:
-    for keys in ({"shear_frame": "sensor"}, {"shear_spread_mm": 5.0}, {"gel_flow": 1.0}):
+    for keys in ({"shear_frame": "sensor"}, {"shear_spread_mm": 5.0}, {"gel_flow": 1.0}, {"depth_offset_mm": 0.5}):
         with pytest.raises(TouchlabError, match="read the sensors one by one"):
             TactipBatch(TactipSim(world, **keys), 2)
 
 
+def test_skin_give_takes_up_its_share_of_the_press(world: World, disk: Disk) -> None:
+    pose = centre_pose(disk, 2 * MM)
+    rigid, giving = TactipSim(world, noise_std=0.0), TactipSim(world, noise_std=0.0, skin_give=0.25)
+    full = rigid.indentation(pose)
+    assert full.max() == pytest.approx(2 * MM, rel=0.02)
+    np.testing.assert_allclose(giving.indentation(pose), 0.75 * full, rtol=1e-6)
+
+
+@pytest.mark.parametrize("roll_deg", [0.0, 12.0])
+def test_a_depth_offset_presses_as_the_pose_that_much_higher_up_the_axis(world: World, disk: Disk,
+                                                                         roll_deg: float) -> None:
+    roll = np.radians(roll_deg)
+    plain, offset = TactipSim(world, noise_std=0.0), TactipSim(world, noise_std=0.0, depth_offset_mm=0.8)
+    deep = centre_pose(disk, 3 * MM, roll)
+    up = -0.8 * MM * np.sin(roll), 0.8 * MM * np.cos(roll)  # the axis of a pad rolled about x: (0, −sin, cos)
+    shallower = deep.moved(y=deep.y + up[0], z=deep.z + up[1])
+    np.testing.assert_allclose(offset.indentation(deep), plain.indentation(shallower), atol=1e-9)
+    assert offset.indentation(deep).max() < plain.indentation(deep).max() - 0.7 * MM
+
+
 @pytest.mark.parametrize("key,value,allowed", [("shear_frame", "tool", "yaw, sensor"),
-                                               ("shear_spread_mm", -1.0, "[0"), ("gel_flow", 1e3, "100]")])
+                                               ("shear_spread_mm", -1.0, "[0"), ("gel_flow", 1e3, "100]"),
+                                               ("skin_give", 1.0, "0.95]"), ("depth_offset_mm", 9.0, "5.0]")])
 def test_bad_drag_keys_are_refused_naming_the_key(world: World, key: str, value: object, allowed: str) -> None:
     with pytest.raises(TouchlabError, match=key) as error:
         TactipSim(world, **{key: value})

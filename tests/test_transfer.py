@@ -18,6 +18,7 @@ from omegaconf import open_dict
 
 from touchlab.config import CONF_DIR, compose
 from touchlab.dataset import open_dataset
+from touchlab import reading_calibration
 from touchlab.jobs import collect, transfer
 
 SMALL = ["object=flat", "tracking.enabled=false", "sensor.image_size=[32,32]", "task.ranges.pose_z=[1.0,4.0]",
@@ -108,5 +109,43 @@ def test_a_missing_real_dataset_or_an_unknown_lever_is_one_clear_error(tmp_path)
     (tmp_path / "a.h5").write_bytes(b"")
     cfg = compose("transfer", [f"real_train={tmp_path / 'a.h5'}", f"real_test={tmp_path / 'a.h5'}",
                                "levers=[finetune,warp]"])
-    with pytest.raises(Exception, match="warp is not a lever; use calibration, randomisation, translation, finetune"):
+    with pytest.raises(Exception, match="warp is not a lever; use calibration, randomisation, translation, reading, finetune"):
         transfer._check_inputs(cfg)
+
+
+@pytest.mark.slow  # about 60 s of CPU: four trainings, two readings, three evaluations
+@pytest.mark.integration
+def test_the_reading_lever_collects_again_with_the_constants_its_reading_gave(outputs, monkeypatch):
+    monkeypatch.chdir(outputs.parent)
+    real = outputs / "real"
+    # the "real" rig: a sim whose camera is turned and whose depth zero lies above the first touch
+    rig = ["sensor.pin_rings=4", "sensor.image_rotation_deg=20", "sensor.depth_offset_mm=0.5"]
+    _collect(real / "train.h5", 40, 1, *rig)
+    _collect(real / "test.h5", 16, 2, *rig)
+    cfg = compose("transfer", [f"workdir={outputs / 'transfer'}", f"real_train={real / 'train.h5'}",
+                               f"real_test={real / 'test.h5'}", "labelled_taps=20", "sim_taps=40",
+                               "tracking.enabled=false", f"sim={json.dumps(SMALL[:1] + SMALL[2:])}",
+                               'sensors=[{name:coarse,overrides:["sensor.pin_rings=4"]}]',
+                               f"train={TRAIN}",
+                               "sim_train=[]", 'finetune_train=["max_epochs=1"]', "levers=[reading,finetune]",
+                               "reading_rounds=1"])
+    with open_dict(cfg):
+        del cfg["hydra"]
+    with initialize_config_dir(config_dir=str(CONF_DIR), version_base="1.3"):
+        results = transfer.run(cfg)
+    assert list(results) == ["real, all taps (reference)", "real, 20 taps", "sim coarse",
+                             "sim coarse + reading calibration",
+                             "sim coarse + reading calibration + fine-tune on 20 real taps",
+                             "sim coarse + fine-tune on 20 real taps"]
+    workdir = outputs / "transfer"
+    record = json.loads((workdir / transfer.READING_FILE).read_text())
+    assert len(record["rounds"]) == 1 and record["rounds"][0]["reading"]["taps"] == 20
+    constants = record["final_constants"]
+    assert constants == record["rounds"][0]["constants"]
+    reading = reading_calibration.Reading(**record["rounds"][0]["reading"])
+    zero = {key: 0.0 for key in reading_calibration.KEYS}
+    assert (constants, record["rounds"][0]["notes"]) == reading_calibration.updated(zero, reading)
+    assert all(math.isfinite(value) for value in record["final_reading"].values())
+    with open_dataset(workdir / "datasets" / "coarse-reading-1.h5") as again:  # collected with what the reading gave
+        for key, value in constants.items():
+            assert f"{key}: {value:.4g}" in again.attrs["sensor"]

@@ -25,6 +25,8 @@ shear_length_mm: 0.0752      # distance over which shear builds up / relaxes (fi
 shear_frame: yaw             # the sliding shear lags the motion across the table turned by yaw | sensor: the motion in the tilted sensor's frame (a tilted press slides across the contact)
 shear_spread_mm: 0.0         # width over which the skin around the contact is dragged along by its shear (0: the contact's pins only)
 gel_flow: 0.0                # the whole skin moves away from the pressed side by this times the indentation's first moment over π R³ (0: no gel flow)
+skin_give: 0.0               # share of a press the skin and gel take up before the membrane's face deforms (0: none; as an object's compliance)
+depth_offset_mm: 0.0         # the pad presses this much less deep than its pose says (a rig whose depth zero lies above the first touch; negative: below)
 press_shear_mm: 0.189        # radial shear of a contacting pin while pressing (outward) or lifting (inward): the skin's hysteresis (calibrated)
 press_shear_length_mm: 1.744 # vertical travel over which that shear builds up / reverses (calibrated)
 edge_shear_mm: 0.0           # sideways shear of a contacting pin at an edge: towards the object while pressing, back while lifting

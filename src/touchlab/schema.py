@@ -490,6 +490,7 @@ class Transfer(Base):
     finetune_train: List[str] = field(default_factory=list)
     translate: List[str] = field(default_factory=list)
     calibrate: List[str] = field(default_factory=list)
+    reading_rounds: int = integer(1, 10)
     reference_model: Optional[str] = None
     overrides: List[str] = field(default_factory=list)
     device: str = rule(_device)

@@ -7,7 +7,9 @@ look (``sim``) and trains a model that never sees a real label. The levers are r
 last (the base) sensor: ``calibration`` (its constants fitted to the labelled real taps' images),
 ``randomisation`` (each tap drawn with its own constants), ``translation`` (a real-to-sim image network
 trained on the labelled taps and the sim images at their poses, in front of the sim model) and
-``finetune`` (the sim model trained further on the labelled taps). The transfer gap of a row is its
+``finetune`` (the sim model trained further on the labelled taps) and ``reading`` (the sim's rig constants,
+camera turn, skin give and depth offset, fitted from how the sim model misreads the labelled taps,
+:mod:`touchlab.reading_calibration`, over ``reading_rounds`` rounds). The transfer gap of a row is its
 MAE on the real test taps over the reference's, per target. The table (``transfer.md``, ``transfer.csv``,
 ``results.json``) and a bar chart of the gaps are written to ``workdir`` and the parent run.
 """
@@ -24,17 +26,21 @@ from pathlib import Path
 
 from omegaconf import DictConfig, ListConfig
 
-from touchlab import step_cache
+from touchlab import reading_calibration, step_cache
 from touchlab.dataset_union import first_taps
+from touchlab.device import place_model
 from touchlab.errors import TouchlabError
 from touchlab.files import atomic_open, atomic_write_text, save_figure
 from touchlab.jobs import calibrate_real, evaluate, translate
+from touchlab.jobs.evaluate import predict_dataset
 from touchlab.jobs.steps import Steps, step_seed
+from touchlab.model.store import load_model
 from touchlab.schema import check_config
 from touchlab.task import Task, task_of
 from touchlab.tracking import tracked_run
 
-LEVERS = ("calibration", "randomisation", "translation", "finetune")
+LEVERS = ("calibration", "randomisation", "translation", "reading", "finetune")
+READING_FILE = "reading.json"  # the reading calibration's rounds: each reading and the constants it gave
 
 
 @dataclass
@@ -124,6 +130,55 @@ class Benchmark:
         return out
 
 
+def _reading_lever(bench: "Benchmark", base_name: str, overrides: list[str], base: Row, labelled: Path,
+                   task: Task, levers: list[str]) -> None:
+    """The reading calibration's rows: ``reading_rounds`` rounds of reading the labelled taps with the latest sim
+    model and collecting and training again with the constants that undo its systematic error; then the
+    last model scored (and fine-tuned, with the ``finetune`` lever)."""
+    cfg = bench.cfg
+    constants = {key: 0.0 for key in reading_calibration.KEYS}
+    for item in overrides:
+        key, _, value = item.partition("=")
+        if key.removeprefix("sensor.") in constants:
+            constants[key.removeprefix("sensor.")] = float(value)
+    rounds, model, sensor = [], base.model, list(overrides)
+    for k in range(1, int(cfg.reading_rounds) + 1):
+        reading = _reading(model, labelled, task, str(cfg.get("device", "auto")))
+        constants, notes = reading_calibration.updated(constants, reading)
+        rounds.append({"read_with": str(model), "reading": reading.as_dict(), "constants": dict(constants),
+                       "notes": notes})
+        for note in notes:
+            print(f"[touchlab transfer] reading {k}: {note}", flush=True)
+        print(f"[touchlab transfer] reading {k}: tilt turned {reading.turn_deg:+.1f}° (gain {reading.tilt_gain:.2f}), "
+              f"depth read as {reading.depth_offset_mm:+.2f} mm + {reading.depth_gain:.2f}·z -> "
+              + ", ".join(f"{key}={value:.3g}" for key, value in constants.items()), flush=True)
+        sensor = [*overrides, *(f"sensor.{key}={value:.4g}" for key, value in constants.items())]
+        data = bench.collect(f"collect-{base_name}-reading-{k}", sensor)
+        model = bench.train(f"train-{base_name}-reading-{k}", data, cfg.sim_train)
+    last = _reading(model, labelled, task, str(cfg.get("device", "auto")))
+    atomic_write_text(bench.workdir / READING_FILE, json.dumps(
+        {"labelled": str(labelled), "rounds": rounds, "final_reading": last.as_dict(), "final_constants": constants,
+         "sensor_overrides": sensor}, indent=1) + "\n")
+    print(f"[touchlab transfer] after the reading calibration the labelled taps read with the tilt turned "
+          f"{last.turn_deg:+.1f}° and depth {last.depth_offset_mm:+.2f} mm + {last.depth_gain:.2f}·z "
+          f"({bench.workdir / READING_FILE})", flush=True)
+    row = bench.score(Row(f"sim {base_name} + reading calibration", str(data), model))
+    if "finetune" in levers:
+        tuned = bench.train(f"train-{base_name}-reading-finetune", labelled,
+                            [*map(str, cfg.finetune_train), f"init_from={model}"])
+        bench.score(Row(f"sim {base_name} + reading calibration + fine-tune on {cfg.labelled_taps} real taps",
+                        f"{row.trained_on} + {labelled}", tuned))
+
+
+def _reading(model_path: Path, labelled: Path, task: Task, device: str) -> reading_calibration.Reading:
+    """How the model at ``model_path`` reads the labelled taps (their middle frames' mean over members)."""
+    model = place_model(load_model(str(model_path)), device)
+    true, preds, frames = predict_dataset(model, labelled, task=task)
+    middle = slice(frames // 2, None, frames)
+    return reading_calibration.read(true[middle], preds.mean(axis=0)[middle],
+                                    tuple(target.name for target in task.targets))
+
+
 def _all_levers(bench: "Benchmark", base_name: str, overrides: list[str], calibrated: list[str] | None,
                 labelled: Path, levers: list[str]) -> None:
     """The row with every lever on at once: the calibrated sensor (if calibrated), randomised in the keys the
@@ -192,7 +247,8 @@ def run(cfg: DictConfig) -> dict[str, dict[str, float]]:
     task = task_of(cfg.task)
     levers = [str(lever) for lever in cfg.levers]
     sensors = sensor_variants(cfg)
-    total = 2 * (2 - bool(cfg.reference_model)) + 3 * len(sensors) + 3 * len(levers) + 8
+    total = 2 * (2 - bool(cfg.reference_model)) + 3 * len(sensors) + 3 * len(levers) + 8 \
+        + (3 * int(cfg.reading_rounds) if "reading" in levers else 0)
     steps = Steps(cfg, total=total, job="transfer")
     bench = Benchmark(cfg, steps)
     began = time.perf_counter()
@@ -223,12 +279,14 @@ def run(cfg: DictConfig) -> dict[str, dict[str, float]]:
             paired = bench.paired(f"collect-{base_name}-paired", sensors[base_name], labelled)
             translator = bench.translator(f"translate-{base_name}", labelled, paired)
             bench.score(Row(f"sim {base_name} + translation", base.trained_on, base.model, translator=translator))
+        if "reading" in levers:
+            _reading_lever(bench, base_name, sensors[base_name], base, labelled, task, levers)
         if "finetune" in levers:
             tuned = bench.train(f"train-{base_name}-finetune", labelled,
                                 [*map(str, cfg.finetune_train), f"init_from={base.model}"])
             bench.score(Row(f"sim {base_name} + fine-tune on {cfg.labelled_taps} real taps",
                             f"{base.trained_on} + {labelled}", tuned))
-        if len([lever for lever in levers if lever != "finetune"]) > 1:
+        if len([lever for lever in levers if lever not in ("finetune", "reading")]) > 1:
             _all_levers(bench, base_name, sensors[base_name], calibrated, labelled, levers)
         table = _table(bench.rows, reference_row, task)
         _write(bench, table, task, reference_row, time.perf_counter() - began, parent is not None)

@@ -96,10 +96,11 @@ class TactipBatch:
         if sensor.release_length > 0:
             raise TouchlabError(f"sensor {sensor.name}: the batched renderer does not model release_length_mm; "
                                 "set sensor.release_length_mm=0 or read the sensors one by one")
-        if sensor.shear_frame != "yaw" or sensor.shear_spreader is not None or sensor.gel_flow:
+        if sensor.shear_frame != "yaw" or sensor.shear_spreader is not None or sensor.gel_flow or sensor.depth_offset:
             raise TouchlabError(f"sensor {sensor.name}: the batched renderer models the sliding shear of shear_frame=yaw "
-                                f"on the contact's pins only, without gel flow (got shear_frame={sensor.shear_frame}, "
-                                f"shear_spread_mm={sensor.shear_spread / 1e-3:g}, gel_flow={sensor.gel_flow:g}); set those keys back or read the sensors one by one")
+                                f"on the contact's pins only, without gel flow or a depth offset (got shear_frame={sensor.shear_frame}, "
+                                f"shear_spread_mm={sensor.shear_spread / 1e-3:g}, gel_flow={sensor.gel_flow:g}, "
+                                f"depth_offset_mm={sensor.depth_offset / 1e-3:g}); set those keys back or read the sensors one by one")
         if isinstance(sensor.world.obj, SurfaceObject):
             raise TouchlabError(f"sensor {sensor.name}: the batched renderer models laminae (a tilt as a plane added to "
                                 f"the pad); object={sensor.world.obj.name} is a 3-D surface: read the sensors one by one")

@@ -27,7 +27,7 @@ from scipy.spatial import cKDTree
 
 from touchlab.errors import SafetyLimitError, TouchlabError
 from touchlab.pose import Pose, wrap_angle
-from touchlab.pose3d import rotation_matrix
+from touchlab.pose3d import rotation_matrix, sensor_axis
 from touchlab.sensor.base import PAD_RADIUS, SensorBackend
 from touchlab.sensor.contact import HEIGHT_SOURCES, PadContact
 from touchlab.sensor.draw import PinCamera
@@ -139,6 +139,8 @@ class TactipSim(SensorBackend):
         shear_frame: str = "yaw",
         shear_spread_mm: float = 0.0,
         gel_flow: float = 0.0,
+        skin_give: float = 0.0,
+        depth_offset_mm: float = 0.0,
         press_shear_mm: float = 0.0,
         press_shear_length_mm: float = 0.5,
         edge_shear_mm: float = 0.0,
@@ -181,6 +183,8 @@ class TactipSim(SensorBackend):
         self.shear_frame = _choice("shear_frame", shear_frame, SHEAR_FRAMES)
         self.shear_spread = _check("shear_spread_mm", shear_spread_mm, 0, 2 * pad_radius_mm) * MM
         self.gel_flow = _check("gel_flow", gel_flow, -100, 100)
+        give = _check("skin_give", skin_give, 0, 0.95)
+        self.depth_offset = _check("depth_offset_mm", depth_offset_mm, -pad_radius_mm / 4, pad_radius_mm / 4) * MM
         self.press_shear_max = _check("press_shear_mm", press_shear_mm, 0, pad_radius_mm) * MM
         self.press_shear_length = _check("press_shear_length_mm", press_shear_length_mm, 0, 1000, low_open=True) * MM
         self.edge_shear_max = _check("edge_shear_mm", edge_shear_mm, 0, pad_radius_mm) * MM
@@ -210,6 +214,9 @@ class TactipSim(SensorBackend):
             self.reference_pins, self.reference_dot_radii = self.camera.project(self.lattice.rest_tips)
 
         self.contact = PadContact(world, radius, spacing, self.height_source)
+        # the skin and gel take up a share of every press as the object's compliance does: the same scale
+        self.skin_give = give
+        self.contact.indent_scale *= 1.0 - give
         self.membrane_operator = self._membrane_operator(self.contact.spread(sigma), self.contact.cell)
         self.drape = Drape(self.contact.inside, self.contact.cell, drape)
         self._clean_reference: np.ndarray | None = None
@@ -312,6 +319,9 @@ class TactipSim(SensorBackend):
         roll = pose.roll + self.tilt[0]
         pitch = pose.pitch + self.tilt[1]
         self.check_tilt(roll, pitch)
+        if self.depth_offset:  # the pad sits depth_offset further up its own axis than the pose says
+            x, y, z = np.array([pose.x, pose.y, pose.z]) + self.depth_offset * sensor_axis(pose)
+            pose = pose.moved(x=float(x), y=float(y), z=float(z))
         return self.contact.indentation(pose, roll, pitch)
 
     def pin_tips(self, field: np.ndarray) -> np.ndarray:
