@@ -38,17 +38,19 @@ def test_a_reading_recovers_the_turn_gain_and_depth_map_it_was_made_with():
     assert reading.turn_deg == pytest.approx(18.0, abs=0.5)
     assert reading.tilt_gain == pytest.approx(0.8, abs=0.02)
     assert reading.depth_gain == pytest.approx(0.78, abs=0.02)
-    assert reading.depth_offset_mm == pytest.approx(-0.37, abs=0.1)
+    assert reading.depth_error_mm == pytest.approx(np.mean(pred[:, 0] - true[:, 0]))
     assert reading.taps == 300
 
 
-def test_the_update_turns_the_camera_back_and_maps_the_depth():
-    reading = read(*_misread(18.0, 1.0, 0.8, -0.5), ("z", "Rx", "Ry"))
-    new, notes = updated({"image_rotation_deg": 2.0, "skin_give": 0.1, "depth_offset_mm": 0.2}, reading)
+def test_the_update_turns_the_camera_back_and_moves_the_depth_zero_by_the_mean_error():
+    # a shrunk reading (slopes 0.6) that is 0.5 mm shallow on average: the slopes are no rig evidence
+    true, pred = _misread(18.0, 0.6, 0.6, 0.7)
+    reading = read(true, pred, ("z", "Rx", "Ry"))
+    new, notes = updated({"image_rotation_deg": 2.0, "depth_offset_mm": 0.2}, reading)
     assert notes == []
     assert new["image_rotation_deg"] == pytest.approx(2.0 - 18.0)
-    assert new["skin_give"] == pytest.approx(1 - 0.9 * 0.8)
-    assert new["depth_offset_mm"] == pytest.approx((0.2 + 0.5) / 0.8)
+    assert reading.depth_error_mm == pytest.approx(0.7 - 0.4 * np.mean(true[:, 0]))
+    assert new["depth_offset_mm"] == pytest.approx(0.2 - reading.depth_error_mm)
 
 
 def test_a_reading_needs_the_surface_targets_and_varied_labels_and_keeps_what_it_cannot_read():
@@ -59,25 +61,24 @@ def test_a_reading_needs_the_surface_targets_and_varied_labels_and_keeps_what_it
         read(true[:5], pred[:5], ("z", "Rx", "Ry"))
     constant_depth = np.column_stack([np.full(len(true), 2.0), 0.9 * pred[:, 1] - 0.4 * pred[:, 2],
                                       0.4 * pred[:, 1] + 0.9 * pred[:, 2]])
-    old = {"image_rotation_deg": 1.0, "skin_give": 0.2, "depth_offset_mm": 0.3}
+    old = {"image_rotation_deg": 1.0, "depth_offset_mm": 0.3}
     new, notes = updated(old, read(true, constant_depth, ("z", "Rx", "Ry")))
-    assert new["skin_give"] == 0.2 and new["depth_offset_mm"] == 0.3  # a depth it does not read: kept
+    assert new["depth_offset_mm"] == 0.3  # a depth it does not read: kept
     assert new["image_rotation_deg"] == pytest.approx(1.0 - math.degrees(math.atan2(0.4, 0.9)))
     assert len(notes) == 1 and "depth_offset_mm kept" in notes[0]
 
 
-def test_the_updated_give_and_offset_press_at_z_as_the_old_ones_at_the_read_depth(world: World, disk: Disk):
-    depth_gain, depth_offset = 0.8, -0.5
-    old = {"image_rotation_deg": 0.0, "skin_give": 0.1, "depth_offset_mm": 0.2}
-    new, _ = updated(old, read(*_misread(0.0, 1.0, depth_gain, depth_offset), ("z", "Rx", "Ry")))
-    before = TactipSim(world, skin_give=old["skin_give"], depth_offset_mm=old["depth_offset_mm"])
-    after = TactipSim(world, skin_give=new["skin_give"], depth_offset_mm=new["depth_offset_mm"])
+def test_the_updated_offset_presses_at_z_as_the_old_one_at_the_read_depth(world: World, disk: Disk):
+    error = -0.6  # the sim model reads the real taps 0.6 mm shallow
+    true, pred = _misread(0.0, 1.0, 1.0, error)
+    old = {"image_rotation_deg": 0.0, "depth_offset_mm": 0.2}
+    new, _ = updated(old, read(true, pred, ("z", "Rx", "Ry")))
+    before = TactipSim(world, skin_give=0.1, depth_offset_mm=old["depth_offset_mm"])
+    after = TactipSim(world, skin_give=0.1, depth_offset_mm=new["depth_offset_mm"])
     for z in (2.0, 3.5, 5.0):
         at = Pose(0.0, 0.0, disk.surface_z() - z * MM)
-        read_at = Pose(0.0, 0.0, disk.surface_z() - (depth_offset + depth_gain * z) * MM)
-        # the deepest point maps exactly; the samples nearest it lie a fraction of a cell off the axis, where the
-        # two gives scale the pad's curvature differently (a few µm)
-        assert after.indentation(at).max() == pytest.approx(before.indentation(read_at).max(), abs=5e-6)
+        read_at = Pose(0.0, 0.0, disk.surface_z() - (z + error) * MM)
+        np.testing.assert_allclose(after.indentation(at), before.indentation(read_at), atol=1e-9)
 
 
 def _press(outputs: Path, rx: float, ry: float, rotation: float) -> np.ndarray:

@@ -1,16 +1,20 @@
 """Calibration by reading: fit the simulator's rig constants from how a sim-trained model misreads labelled real taps.
 
 A model trained on simulated ``surface_3d`` taps reads the labelled real taps; the systematic part of its
-error says how the real rig differs from the simulated one, in three constants of ``tactip_sim``:
+error says how the real rig differs from the simulated one, in two constants of ``tactip_sim``:
 
 * the tilt it reads is the true tilt turned in the (Rx, Ry) plane (the complex fit pred = A·true + c, with
   t = Rx + i·Ry): the real camera is turned about the sensor axis against the sim's. Turning the sim's image
   by α (``image_rotation_deg``, sensor +x towards +y) turns the press direction p = Ry + i·Rx by α
   (docs/conventions.md: +Rx presses the image's top, +Ry its right), i.e. t = i·conj(p) by −α; a reading
   turned by φ is fixed by α ← α − φ;
-* the depth it reads is a + b·z: the real skin at label z looks like the sim at depth b·z + a. The sim's
-  effective depth is (1 − g)·(z − d) (``skin_give`` g, ``depth_offset_mm`` d), so g ← 1 − (1 − g)·b and
-  d ← (d − a)/b make the sim at z look like the sim at b·z + a did.
+* the depth it reads is off by e on average: the real skin at label z looks like the sim at z + e, so the
+  rig's depth zero lies e off the sim's and ``depth_offset_mm`` d ← d − e makes the sim at z press as it
+  did at z + e (``skin_give`` g scales the press, (1 − g)·(z − d), and is left as it is).
+
+Neither uses the slopes of the read depth and tilt on the true ones: a model unsure of a reading shrinks
+it towards the training set's mean, so a slope below one is no evidence of a rig difference; a turn is
+not changed by shrinking, and the mean error of taps spread as the training set's is not either.
 
 Each round trains a new sim model with the updated constants and reads the labelled taps again; only those
 taps' labels are used (the sim-to-real budget of issue 28).
@@ -24,8 +28,8 @@ import numpy as np
 
 from touchlab.errors import TouchlabError
 
-KEYS = ("image_rotation_deg", "skin_give", "depth_offset_mm")  # the tactip_sim keys a reading calibrates
-LIMITS = {"image_rotation_deg": (-90.0, 90.0), "skin_give": (0.0, 0.9), "depth_offset_mm": (-3.0, 3.0)}
+KEYS = ("image_rotation_deg", "depth_offset_mm")  # the tactip_sim keys a reading calibrates
+LIMITS = {"image_rotation_deg": (-90.0, 90.0), "depth_offset_mm": (-3.0, 3.0)}
 TARGETS = ("z", "Rx", "Ry")  # the task's targets a reading needs (surface_3d: mm, deg, deg)
 
 
@@ -35,8 +39,8 @@ class Reading:
 
     turn_deg: float  # the read tilt is the true tilt turned by this in the (Rx, Ry) plane
     tilt_gain: float  # |A|: the read tilt's size over the true one's
-    depth_gain: float  # b of pred z = a + b·z
-    depth_offset_mm: float  # a
+    depth_error_mm: float  # the mean of pred z − true z
+    depth_gain: float  # b of the fit pred z = a + b·z (a record: shrinking lowers it, see the module)
     taps: int
 
     def as_dict(self) -> dict[str, float]:
@@ -61,7 +65,7 @@ def read(true: np.ndarray, pred: np.ndarray, targets: tuple[str, ...]) -> Readin
     design = np.column_stack([t_true, np.ones(len(true))])
     gain = np.linalg.lstsq(design, t_pred, rcond=None)[0][0]
     return Reading(turn_deg=math.degrees(float(np.angle(gain))), tilt_gain=float(abs(gain)),
-                   depth_gain=float(depth[1]), depth_offset_mm=float(depth[0]), taps=len(true))
+                   depth_error_mm=float(np.mean(pred[:, z] - true[:, z])), depth_gain=float(depth[1]), taps=len(true))
 
 
 MIN_GAIN = 0.05  # a read depth or tilt growing less than this per unit of the true one carries no map to undo
@@ -77,9 +81,7 @@ def updated(constants: dict[str, float], reading: Reading) -> tuple[dict[str, fl
     else:
         notes.append(f"the tilt read grows by {reading.tilt_gain:.3f} per unit of true tilt: image_rotation_deg kept")
     if reading.depth_gain >= MIN_GAIN:
-        new["skin_give"] = 1.0 - (1.0 - constants["skin_give"]) * reading.depth_gain
-        new["depth_offset_mm"] = (constants["depth_offset_mm"] - reading.depth_offset_mm) / reading.depth_gain
+        new["depth_offset_mm"] = constants["depth_offset_mm"] - reading.depth_error_mm
     else:
-        notes.append(f"the depth read grows by {reading.depth_gain:.3f} mm per mm of true depth: skin_give and "
-                     "depth_offset_mm kept")
+        notes.append(f"the depth read grows by {reading.depth_gain:.3f} mm per mm of true depth: depth_offset_mm kept")
     return {key: float(np.clip(value, *LIMITS[key])) for key, value in new.items()}, notes

@@ -8,7 +8,7 @@ last (the base) sensor: ``calibration`` (its constants fitted to the labelled re
 ``randomisation`` (each tap drawn with its own constants), ``translation`` (a real-to-sim image network
 trained on the labelled taps and the sim images at their poses, in front of the sim model) and
 ``finetune`` (the sim model trained further on the labelled taps) and ``reading`` (the sim's rig constants,
-camera turn, skin give and depth offset, fitted from how the sim model misreads the labelled taps,
+camera turn and depth offset, fitted from how the sim model misreads the labelled taps,
 :mod:`touchlab.reading_calibration`, over ``reading_rounds`` rounds). The transfer gap of a row is its
 MAE on the real test taps over the reference's, per target. The table (``transfer.md``, ``transfer.csv``,
 ``results.json``) and a bar chart of the gaps are written to ``workdir`` and the parent run.
@@ -150,7 +150,7 @@ def _reading_lever(bench: "Benchmark", base_name: str, overrides: list[str], bas
         for note in notes:
             print(f"[touchlab transfer] reading {k}: {note}", flush=True)
         print(f"[touchlab transfer] reading {k}: tilt turned {reading.turn_deg:+.1f}° (gain {reading.tilt_gain:.2f}), "
-              f"depth read as {reading.depth_offset_mm:+.2f} mm + {reading.depth_gain:.2f}·z -> "
+              f"depth read {reading.depth_error_mm:+.2f} mm off on average -> "
               + ", ".join(f"{key}={value:.3g}" for key, value in constants.items()), flush=True)
         sensor = [*overrides, *(f"sensor.{key}={value:.4g}" for key, value in constants.items())]
         data = bench.collect(f"collect-{base_name}-reading-{k}", sensor)
@@ -160,7 +160,7 @@ def _reading_lever(bench: "Benchmark", base_name: str, overrides: list[str], bas
         {"labelled": str(labelled), "rounds": rounds, "final_reading": last.as_dict(), "final_constants": constants,
          "sensor_overrides": sensor}, indent=1) + "\n")
     print(f"[touchlab transfer] after the reading calibration the labelled taps read with the tilt turned "
-          f"{last.turn_deg:+.1f}° and depth {last.depth_offset_mm:+.2f} mm + {last.depth_gain:.2f}·z "
+          f"{last.turn_deg:+.1f}° and the depth {last.depth_error_mm:+.2f} mm off "
           f"({bench.workdir / READING_FILE})", flush=True)
     row = bench.score(Row(f"sim {base_name} + reading calibration", str(data), model))
     if "finetune" in levers:
