@@ -7,6 +7,7 @@ from pathlib import Path
 
 import pytest
 from hydra import initialize_config_dir
+from omegaconf import open_dict
 
 from touchlab.config import CONF_DIR, compose
 from touchlab.errors import TouchlabError
@@ -290,3 +291,21 @@ def test_failed_follow_runs_fail_the_reproduction_naming_each():
     reproduce.raise_if_follows_failed({}, 3)  # none failed: nothing raised
     with pytest.raises(TouchlabError, match=r"^2 of 5 follow runs failed .*: a: lost; b: refused$"):
         reproduce.raise_if_follows_failed({"a": "lost", "b": "refused"}, 5)
+
+
+def test_a_fine_tuning_is_a_new_request_once_the_model_it_starts_from_was_trained_again(tmp_path):
+    from touchlab import step_cache
+    from touchlab.jobs.steps import training_inputs
+
+    data, start = tmp_path / "labelled.h5", tmp_path / "start.pt"
+    data.write_bytes(b"taps")
+    start.write_bytes(b"first model")
+    cfg = compose("train", [f"path={data}", f"init_from={start}"])
+    with open_dict(cfg):
+        del cfg["hydra"]
+    first = step_cache.request(cfg, inputs=training_inputs(cfg))
+    assert training_inputs(cfg) == [data, start]
+    start.write_bytes(b"the model trained again")  # same path, other weights
+    assert step_cache.request(cfg, inputs=training_inputs(cfg)) != first
+    plain = compose("train", [f"path={data}"])
+    assert training_inputs(plain) == [data]

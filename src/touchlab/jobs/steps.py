@@ -21,6 +21,16 @@ from touchlab.parallel import resolve_jobs
 from touchlab.tracking import step_dir
 
 
+def training_inputs(cfg: DictConfig) -> list[Path]:
+    """The files a training's result depends on: its dataset and, when it starts from one, the local model file
+    of ``init_from`` (a fine-tuning whose starting model was trained again is not the same request)."""
+    inputs = [train.training_path(cfg)]
+    start = cfg.get("init_from")
+    if start and Path(str(start)).is_file():
+        inputs.append(Path(str(start)))
+    return inputs
+
+
 class Steps:
     """Runs and times the protocol's steps, printing progress (step k of n) as it goes."""
 
@@ -81,9 +91,9 @@ class Steps:
         return path
 
     def train(self, label: str, overrides: list[str], task: str | None = None) -> Path:
-        """The trained model.pt of step ``label``: reused when its request (training config and dataset)
-        is the one it was trained from, else trained."""
-        return self.made(label, train.run, "train", overrides, MODEL, lambda cfg: [train.training_path(cfg)], task)
+        """The trained model.pt of step ``label``: reused when its request (training config, dataset and the
+        model it starts from) is the one it was trained from, else trained."""
+        return self.made(label, train.run, "train", overrides, MODEL, training_inputs, task)
 
     def made(self, label: str, job: Callable[[DictConfig], Any], job_name: str, overrides: list[str], output_name: str,
              inputs: Callable[[DictConfig], list[Path]], task: str | None = None) -> Path:
