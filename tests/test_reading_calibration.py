@@ -40,6 +40,8 @@ def test_a_reading_recovers_the_turn_gain_and_depth_map_it_was_made_with():
     assert reading.depth_gain == pytest.approx(0.78, abs=0.02)
     assert reading.depth_error_mm == pytest.approx(np.mean(pred[:, 0] - true[:, 0]))
     assert reading.taps == 300
+    assert reading.mae["Rx"] == pytest.approx(np.mean(np.abs(pred[:, 1] - true[:, 1])))
+    assert reading.score(reading) == pytest.approx(1.0)
 
 
 def test_the_update_turns_the_camera_back_and_moves_the_depth_zero_by_the_mean_error():

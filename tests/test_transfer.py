@@ -139,13 +139,15 @@ def test_the_reading_lever_collects_again_with_the_constants_its_reading_gave(ou
                              "sim coarse + fine-tune on 20 real taps"]
     workdir = outputs / "transfer"
     record = json.loads((workdir / transfer.READING_FILE).read_text())
-    assert len(record["rounds"]) == 1 and record["rounds"][0]["reading"]["taps"] == 20
-    constants = record["final_constants"]
-    assert constants == record["rounds"][0]["constants"]
-    reading = reading_calibration.Reading(**record["rounds"][0]["reading"])
+    assert len(record["rounds"]) == 1 and record["chosen_round"] == 1
+    first, chosen = record["rounds"][0], record["rounds"][record["chosen_round"] - 1]
+    assert first["reading"] == record["base_reading"] and first["reading"]["taps"] == 20
+    reading = reading_calibration.Reading(**first["reading"])
     zero = {key: 0.0 for key in reading_calibration.KEYS}
-    assert (constants, record["rounds"][0]["notes"]) == reading_calibration.updated(zero, reading)
-    assert all(math.isfinite(value) for value in record["final_reading"].values())
-    with open_dataset(workdir / "datasets" / "coarse-reading-1.h5") as again:  # collected with what the reading gave
-        for key, value in constants.items():
+    assert (first["constants"], first["notes"]) == reading_calibration.updated(zero, reading)
+    own = reading_calibration.Reading(**first["model_reading"])
+    assert first["score"] == pytest.approx(own.score(reading))
+    assert all(math.isfinite(value) for value in own.mae.values())
+    with open_dataset(chosen["dataset"]) as again:  # collected with what the reading gave
+        for key, value in chosen["constants"].items():
             assert f"{key}: {value:.4g}" in again.attrs["sensor"]

@@ -16,8 +16,9 @@ Neither uses the slopes of the read depth and tilt on the true ones: a model uns
 it towards the training set's mean, so a slope below one is no evidence of a rig difference; a turn is
 not changed by shrinking, and the mean error of taps spread as the training set's is not either.
 
-Each round trains a new sim model with the updated constants and reads the labelled taps again; only those
-taps' labels are used (the sim-to-real budget of issue 28).
+Each round trains a new sim model with the updated constants and reads the labelled taps again; the round
+whose model reads them best is kept (a round's reading can overshoot: the fit is of a trained model, not of
+the rig alone). Only those taps' labels are used (the sim-to-real budget of issue 28).
 """
 from __future__ import annotations
 
@@ -42,9 +43,14 @@ class Reading:
     depth_error_mm: float  # the mean of pred z − true z
     depth_gain: float  # b of the fit pred z = a + b·z (a record: shrinking lowers it, see the module)
     taps: int
+    mae: dict[str, float]  # the mean absolute error per target (z, Rx, Ry) on the labelled taps
 
-    def as_dict(self) -> dict[str, float]:
+    def as_dict(self) -> dict[str, object]:
         return asdict(self)
+
+    def score(self, base: "Reading") -> float:
+        """The mean over targets of this reading's MAE over ``base``'s: below 1, the labelled taps read better."""
+        return float(np.mean([self.mae[key] / max(base.mae[key], 1e-12) for key in TARGETS]))
 
 
 def read(true: np.ndarray, pred: np.ndarray, targets: tuple[str, ...]) -> Reading:
@@ -65,7 +71,8 @@ def read(true: np.ndarray, pred: np.ndarray, targets: tuple[str, ...]) -> Readin
     design = np.column_stack([t_true, np.ones(len(true))])
     gain = np.linalg.lstsq(design, t_pred, rcond=None)[0][0]
     return Reading(turn_deg=math.degrees(float(np.angle(gain))), tilt_gain=float(abs(gain)),
-                   depth_error_mm=float(np.mean(pred[:, z] - true[:, z])), depth_gain=float(depth[1]), taps=len(true))
+                   depth_error_mm=float(np.mean(pred[:, z] - true[:, z])), depth_gain=float(depth[1]), taps=len(true),
+                   mae={key: float(np.mean(np.abs(pred[:, j] - true[:, j]))) for key, j in zip(TARGETS, (z, rx, ry))})
 
 
 MIN_GAIN = 0.05  # a read depth or tilt growing less than this per unit of the true one carries no map to undo

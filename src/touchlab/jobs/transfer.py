@@ -133,20 +133,20 @@ class Benchmark:
 def _reading_lever(bench: "Benchmark", base_name: str, overrides: list[str], base: Row, labelled: Path,
                    task: Task, levers: list[str]) -> None:
     """The reading calibration's rows: ``reading_rounds`` rounds of reading the labelled taps with the latest sim
-    model and collecting and training again with the constants that undo its systematic error; then the
-    last model scored (and fine-tuned, with the ``finetune`` lever)."""
+    model and collecting and training again with the constants that undo its systematic error; the round
+    whose model reads the labelled taps best (the mean over targets of its MAE over the base model's) is
+    scored, and fine-tuned with the ``finetune`` lever."""
     cfg = bench.cfg
+    device = str(cfg.get("device", "auto"))
     constants = {key: 0.0 for key in reading_calibration.KEYS}
     for item in overrides:
         key, _, value = item.partition("=")
         if key.removeprefix("sensor.") in constants:
             constants[key.removeprefix("sensor.")] = float(value)
-    rounds, model, sensor = [], base.model, list(overrides)
+    reading = first = _reading(base.model, labelled, task, device)
+    rounds = []
     for k in range(1, int(cfg.reading_rounds) + 1):
-        reading = _reading(model, labelled, task, str(cfg.get("device", "auto")))
         constants, notes = reading_calibration.updated(constants, reading)
-        rounds.append({"read_with": str(model), "reading": reading.as_dict(), "constants": dict(constants),
-                       "notes": notes})
         for note in notes:
             print(f"[touchlab transfer] reading {k}: {note}", flush=True)
         print(f"[touchlab transfer] reading {k}: tilt turned {reading.turn_deg:+.1f}° (gain {reading.tilt_gain:.2f}), "
@@ -155,17 +155,23 @@ def _reading_lever(bench: "Benchmark", base_name: str, overrides: list[str], bas
         sensor = [*overrides, *(f"sensor.{key}={value:.4g}" for key, value in constants.items())]
         data = bench.collect(f"collect-{base_name}-reading-{k}", sensor)
         model = bench.train(f"train-{base_name}-reading-{k}", data, cfg.sim_train)
-    last = _reading(model, labelled, task, str(cfg.get("device", "auto")))
+        reading_before, reading = reading, _reading(model, labelled, task, device)
+        rounds.append({"reading": reading_before.as_dict(), "notes": notes, "constants": dict(constants),
+                       "sensor_overrides": sensor, "dataset": str(data), "model": str(model),
+                       "model_reading": reading.as_dict(), "score": reading.score(first)})
+    best = min(range(len(rounds)), key=lambda i: rounds[i]["score"])
+    chosen = rounds[best]
     atomic_write_text(bench.workdir / READING_FILE, json.dumps(
-        {"labelled": str(labelled), "rounds": rounds, "final_reading": last.as_dict(), "final_constants": constants,
-         "sensor_overrides": sensor}, indent=1) + "\n")
-    print(f"[touchlab transfer] after the reading calibration the labelled taps read with the tilt turned "
-          f"{last.turn_deg:+.1f}° and the depth {last.depth_error_mm:+.2f} mm off "
-          f"({bench.workdir / READING_FILE})", flush=True)
-    row = bench.score(Row(f"sim {base_name} + reading calibration", str(data), model))
+        {"labelled": str(labelled), "base_reading": first.as_dict(), "rounds": rounds, "chosen_round": best + 1},
+        indent=1) + "\n")
+    print(f"[touchlab transfer] reading calibration: round {best + 1} of {len(rounds)} reads the labelled taps best "
+          f"(MAE {chosen['score']:.2f} of the base model's on average; "
+          + ", ".join(f"{key}={value:.3g}" for key, value in chosen["constants"].items())
+          + f"); {bench.workdir / READING_FILE}", flush=True)
+    row = bench.score(Row(f"sim {base_name} + reading calibration", chosen["dataset"], Path(chosen["model"])))
     if "finetune" in levers:
         tuned = bench.train(f"train-{base_name}-reading-finetune", labelled,
-                            [*map(str, cfg.finetune_train), f"init_from={model}"])
+                            [*map(str, cfg.finetune_train), f"init_from={chosen['model']}"])
         bench.score(Row(f"sim {base_name} + reading calibration + fine-tune on {cfg.labelled_taps} real taps",
                         f"{row.trained_on} + {labelled}", tuned))
 
