@@ -125,7 +125,7 @@ def test_the_reading_lever_collects_again_with_the_constants_its_reading_gave(ou
     cfg = compose("transfer", [f"workdir={outputs / 'transfer'}", f"real_train={real / 'train.h5'}",
                                f"real_test={real / 'test.h5'}", "labelled_taps=20", "sim_taps=40",
                                "tracking.enabled=false", f"sim={json.dumps(SMALL[:1] + SMALL[2:])}",
-                               'sensors=[{name:coarse,overrides:["sensor.pin_rings=4"]}]',
+                               'sensors=[{name:coarse,overrides:["sensor.pin_rings=4","sensor.image_rotation_deg=5"]}]',
                                f"train={TRAIN}",
                                "sim_train=[]", 'finetune_train=["max_epochs=1"]', "levers=[reading,finetune]",
                                "reading_rounds=1"])
@@ -143,8 +143,8 @@ def test_the_reading_lever_collects_again_with_the_constants_its_reading_gave(ou
     first, chosen = record["rounds"][0], record["rounds"][record["chosen_round"] - 1]
     assert first["reading"] == record["base_reading"] and first["reading"]["taps"] == 20
     reading = reading_calibration.Reading(**first["reading"])
-    zero = {key: 0.0 for key in reading_calibration.KEYS}
-    assert (first["constants"], first["notes"]) == reading_calibration.updated(zero, reading)
+    start = {"image_rotation_deg": 5.0, "depth_offset_mm": 0.0}  # the base sensor's own
+    assert (first["constants"], first["notes"]) == reading_calibration.updated(start, reading)
     own = reading_calibration.Reading(**first["model_reading"])
     assert first["score"] == pytest.approx(own.score(reading))
     assert all(math.isfinite(value) for value in own.mae.values())

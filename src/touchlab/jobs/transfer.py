@@ -24,6 +24,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from hydra import compose
 from omegaconf import DictConfig, ListConfig
 
 from touchlab import reading_calibration, step_cache
@@ -138,11 +139,8 @@ def _reading_lever(bench: "Benchmark", base_name: str, overrides: list[str], bas
     scored, and fine-tuned with the ``finetune`` lever."""
     cfg = bench.cfg
     device = str(cfg.get("device", "auto"))
-    constants = {key: 0.0 for key in reading_calibration.KEYS}
-    for item in overrides:
-        key, _, value = item.partition("=")
-        if key.removeprefix("sensor.") in constants:
-            constants[key.removeprefix("sensor.")] = float(value)
+    sensor_cfg = compose("collect", overrides=bench.steps.overrides("collect", [*map(str, cfg.sim), *overrides])).sensor
+    constants = {key: float(sensor_cfg.get(key, 0.0)) for key in reading_calibration.KEYS}  # where the base starts
     reading = first = _reading(base.model, labelled, task, device)
     rounds = []
     for k in range(1, int(cfg.reading_rounds) + 1):
