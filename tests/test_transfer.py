@@ -139,8 +139,12 @@ def test_the_reading_lever_collects_again_with_the_constants_its_reading_gave(ou
                              "sim coarse + fine-tune on 20 real taps"]
     workdir = outputs / "transfer"
     record = json.loads((workdir / transfer.READING_FILE).read_text())
-    assert len(record["rounds"]) == 1 and record["chosen_round"] == 1
-    first, chosen = record["rounds"][0], record["rounds"][record["chosen_round"] - 1]
+    assert len(record["rounds"]) == 1
+    first = record["rounds"][0]
+    # round 0 is the base sensor itself, kept unless the round reads the labelled taps better
+    assert record["chosen_round"] == (1 if first["score"] < 1.0 else 0)
+    chosen = first if record["chosen_round"] == 1 else {"dataset": str(workdir / "datasets" / "coarse.h5"),
+                                                        "constants": {"image_rotation_deg": 5.0, "depth_offset_mm": 0.0}}
     assert first["reading"] == record["base_reading"] and first["reading"]["taps"] == 20
     reading = reading_calibration.Reading(**first["reading"])
     start = {"image_rotation_deg": 5.0, "depth_offset_mm": 0.0}  # the base sensor's own

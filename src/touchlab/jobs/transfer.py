@@ -136,7 +136,8 @@ def _reading_lever(bench: "Benchmark", base_name: str, overrides: list[str], bas
     """The reading calibration's rows: ``reading_rounds`` rounds of reading the labelled taps with the latest sim
     model and collecting and training again with the constants that undo its systematic error; the round
     whose model reads the labelled taps best (the mean over targets of its MAE over the base model's) is
-    scored, and fine-tuned with the ``finetune`` lever."""
+    scored, and fine-tuned with the ``finetune`` lever; the base sensor itself (round 0) is kept if no round
+    reads them better, so the lever never trades the labelled taps' error up."""
     cfg = bench.cfg
     device = str(cfg.get("device", "auto"))
     sensor_cfg = compose("collect", overrides=bench.steps.overrides("collect", [*map(str, cfg.sim), *overrides])).sensor
@@ -157,12 +158,16 @@ def _reading_lever(bench: "Benchmark", base_name: str, overrides: list[str], bas
         rounds.append({"reading": reading_before.as_dict(), "notes": notes, "constants": dict(constants),
                        "sensor_overrides": sensor, "dataset": str(data), "model": str(model),
                        "model_reading": reading.as_dict(), "score": reading.score(first)})
-    best = min(range(len(rounds)), key=lambda i: rounds[i]["score"])
-    chosen = rounds[best]
+    base_round = {"constants": {key: float(sensor_cfg.get(key, 0.0)) for key in reading_calibration.KEYS},
+                  "dataset": base.trained_on, "model": str(base.model), "score": 1.0}
+    candidates = [base_round, *rounds]
+    best = min(range(len(candidates)), key=lambda i: candidates[i]["score"])  # ties: the earlier, the base first
+    chosen = candidates[best]
     atomic_write_text(bench.workdir / READING_FILE, json.dumps(
-        {"labelled": str(labelled), "base_reading": first.as_dict(), "rounds": rounds, "chosen_round": best + 1},
+        {"labelled": str(labelled), "base_reading": first.as_dict(), "rounds": rounds, "chosen_round": best},
         indent=1) + "\n")
-    print(f"[touchlab transfer] reading calibration: round {best + 1} of {len(rounds)} reads the labelled taps best "
+    which = "the base sensor (no round reads them better)" if best == 0 else f"round {best} of {len(rounds)}"
+    print(f"[touchlab transfer] reading calibration: {which} reads the labelled taps best "
           f"(MAE {chosen['score']:.2f} of the base model's on average; "
           + ", ".join(f"{key}={value:.3g}" for key, value in chosen["constants"].items())
           + f"); {bench.workdir / READING_FILE}", flush=True)
