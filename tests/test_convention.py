@@ -75,34 +75,25 @@ def _tilted_taps(outputs: Path, rx: float, ry: float, shear: dict[str, float] | 
         return data.images[0][data.frames // 2], np.asarray(data.attrs["reference_image"], dtype=np.uint8)
 
 
-@pytest.mark.integration
-@pytest.mark.parametrize("label", sorted(REAL_PRESS))
-def test_a_simulated_tilt_presses_the_side_a_real_one_does(outputs, monkeypatch, label):
-    monkeypatch.chdir(outputs.parent)
-    measure, sign = REAL_PRESS[label]
-    column = 1 if measure == "press_row" else 0
-    presses = {}
-    for degrees in (15.0, -15.0):
-        rx, ry = (degrees, 0.0) if label == "pose_Rx" else (0.0, degrees)
-        image, rest = _tilted_taps(outputs, rx, ry)
-        presses[degrees] = image_motion(image, rest).press[column]
-    assert np.sign(presses[15.0]) == sign and np.sign(presses[-15.0]) == -sign
-    assert abs(presses[15.0]) > 2.0  # pixels of a 64-pixel image: a clear side, not noise
+# label → (the probe's amount: degrees of tilt, mm of shear; the least move in pixels of a 64-pixel image)
+PROBES = {"pose_Rx": (15.0, 2.0), "pose_Ry": (15.0, 2.0), "shear_x": (4.0, 0.4), "shear_y": (4.0, 0.4)}
 
 
 @pytest.mark.integration
-@pytest.mark.parametrize("label", sorted(REAL_SHEAR))
-def test_a_simulated_shear_moves_the_image_the_way_a_real_one_does(outputs, monkeypatch, label):
+@pytest.mark.parametrize("label", sorted(PROBES))
+def test_a_simulated_tilt_or_shear_moves_the_image_the_way_a_real_one_does(outputs, monkeypatch, label):
     monkeypatch.chdir(outputs.parent)
-    measure, sign = REAL_SHEAR[label]
+    measure, sign = {**REAL_PRESS, **REAL_SHEAR}[label]
     column = 1 if measure == "press_row" else 0
+    amount, least = PROBES[label]
     moves = {}
-    for mm in (4.0, -4.0):
-        shear = {"shear_x": 0.0, "shear_y": 0.0, label: mm}
-        image, rest = _tilted_taps(outputs, 0.0, 0.0, shear)
-        moves[mm] = image_motion(image, rest).press[column]
-    assert np.sign(moves[4.0]) == sign and np.sign(moves[-4.0]) == -sign
-    assert abs(moves[4.0]) > 0.4  # pixels of a 64-pixel image
+    for value in (amount, -amount):
+        tilt = {"pose_Rx": (value, 0.0), "pose_Ry": (0.0, value)}.get(label, (0.0, 0.0))
+        shear = None if label in REAL_PRESS else {"shear_x": 0.0, "shear_y": 0.0, label: value}
+        image, rest = _tilted_taps(outputs, *tilt, shear)
+        moves[value] = image_motion(image, rest).press[column]
+    assert np.sign(moves[amount]) == sign and np.sign(moves[-amount]) == -sign
+    assert abs(moves[amount]) > least  # a clear side, not noise
 
 
 @pytest.mark.real_data
