@@ -61,7 +61,7 @@ finetune_train: [max_epochs=12, patience=12, lr=5.0e-4]   # added when fine-tuni
 translate: [epochs=30, threads=1]   # overrides of the translation lever's `touchlab translate`
 calibrate: [max_evaluations=40, "fit=[membrane_sigma_mm,pin_length_mm,shear_max_mm,dot_radius_mm]"]   # overrides of the calibration lever's `touchlab calibrate-real`
 reading_rounds: 2                # the reading lever: rounds of reading the labelled taps with the latest sim model and
-                                 # collecting and training again with the camera turn, skin give and depth offset that undo its error
+                                 # collecting and training again with the camera turn and depth zero that undo its error; the best round is kept
 reference_model: null            # a model.pt trained on real_train; null: train it here with `train`
 overrides: []                    # extra overrides given to every step
 device: auto                     # evaluate predicts on: auto | cpu | cuda | cuda:N
