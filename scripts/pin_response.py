@@ -17,6 +17,7 @@ from pathlib import Path
 import numpy as np
 
 from touchlab.dataset import open_dataset
+from touchlab.errors import TouchlabError
 from touchlab.pin_images import disc_grid, pin_centroids, rest_pins, smooth_field, track_pins
 
 LABELS = (("pose_z", 1.0, 3.0), ("pose_Rx", 10.0, 0.0), ("pose_Ry", 10.0, 0.0),
@@ -33,7 +34,7 @@ def design(path: Path, taps: int) -> tuple[np.ndarray, list[str]]:
             try:
                 columns.append((np.asarray(data.column(name), dtype=float)[:taps] - centre) / per)
                 names.append(name)
-            except KeyError:
+            except TouchlabError:  # a label the dataset does not have is left out of the fit
                 continue
     return np.column_stack(columns + [np.ones(len(columns[0]))]), names
 

@@ -9,11 +9,13 @@ import pytest
 from hydra import initialize_config_dir
 from omegaconf import open_dict
 
+from touchlab import step_cache
 from touchlab.config import CONF_DIR, compose
 from touchlab.errors import TouchlabError
 from touchlab.jobs import collect as collect_job
 from touchlab.jobs import follow, reproduce
 from touchlab.jobs import train as train_job
+from touchlab.jobs.steps import training_inputs
 from touchlab.launch import launch_runs
 from touchlab.parallel import resolve_jobs
 from touchlab.tracking import run_dir
@@ -294,9 +296,6 @@ def test_failed_follow_runs_fail_the_reproduction_naming_each():
 
 
 def test_a_fine_tuning_is_a_new_request_once_the_model_it_starts_from_was_trained_again(tmp_path):
-    from touchlab import step_cache
-    from touchlab.jobs.steps import training_inputs
-
     data, start = tmp_path / "labelled.h5", tmp_path / "start.pt"
     data.write_bytes(b"taps")
     start.write_bytes(b"first model")

@@ -141,7 +141,8 @@ def _reading_lever(bench: "Benchmark", base_name: str, overrides: list[str], bas
     cfg = bench.cfg
     device = str(cfg.get("device", "auto"))
     sensor_cfg = compose("collect", overrides=bench.steps.overrides("collect", [*map(str, cfg.sim), *overrides])).sensor
-    constants = {key: float(sensor_cfg.get(key, 0.0)) for key in reading_calibration.KEYS}  # where the base starts
+    start = {key: float(sensor_cfg.get(key, 0.0)) for key in reading_calibration.KEYS}  # the base sensor's own
+    constants = dict(start)
     reading = first = _reading(base.model, labelled, task, device)
     rounds = []
     for k in range(1, int(cfg.reading_rounds) + 1):
@@ -158,8 +159,7 @@ def _reading_lever(bench: "Benchmark", base_name: str, overrides: list[str], bas
         rounds.append({"reading": reading_before.as_dict(), "notes": notes, "constants": dict(constants),
                        "sensor_overrides": sensor, "dataset": str(data), "model": str(model),
                        "model_reading": reading.as_dict(), "score": reading.score(first)})
-    base_round = {"constants": {key: float(sensor_cfg.get(key, 0.0)) for key in reading_calibration.KEYS},
-                  "dataset": base.trained_on, "model": str(base.model), "score": 1.0}
+    base_round = {"constants": start, "dataset": base.trained_on, "model": str(base.model), "score": 1.0}
     candidates = [base_round, *rounds]
     best = min(range(len(candidates)), key=lambda i: candidates[i]["score"])  # ties: the earlier, the base first
     chosen = candidates[best]

@@ -183,7 +183,7 @@ class TactipSim(SensorBackend):
         self.shear_frame = _choice("shear_frame", shear_frame, SHEAR_FRAMES)
         self.shear_spread = _check("shear_spread_mm", shear_spread_mm, 0, 2 * pad_radius_mm) * MM
         self.gel_flow = _check("gel_flow", gel_flow, -100, 100)
-        give = _check("skin_give", skin_give, 0, 0.95)
+        self.skin_give = _check("skin_give", skin_give, 0, 0.95)
         self.depth_offset = _check("depth_offset_mm", depth_offset_mm, -pad_radius_mm / 4, pad_radius_mm / 4) * MM
         self.press_shear_max = _check("press_shear_mm", press_shear_mm, 0, pad_radius_mm) * MM
         self.press_shear_length = _check("press_shear_length_mm", press_shear_length_mm, 0, 1000, low_open=True) * MM
@@ -215,8 +215,7 @@ class TactipSim(SensorBackend):
 
         self.contact = PadContact(world, radius, spacing, self.height_source)
         # the skin and gel take up a share of every press as the object's compliance does: the same scale
-        self.skin_give = give
-        self.contact.indent_scale *= 1.0 - give
+        self.contact.indent_scale *= 1.0 - self.skin_give
         self.membrane_operator = self._membrane_operator(self.contact.spread(sigma), self.contact.cell)
         self.drape = Drape(self.contact.inside, self.contact.cell, drape)
         self._clean_reference: np.ndarray | None = None
@@ -342,17 +341,19 @@ class TactipSim(SensorBackend):
         tips[:, 2] += w * (1.0 - self.normal_push)
         shear = self.shear + self.press_shear + self.edge_shear
         tips[:, :2] += shear if self.shear_spreader is None else self.shear_spreader @ shear
-        tips[:, :2] += self.gel_shift
+        if self.gel_flow:
+            tips[:, :2] += self.gel_shift
         return tips
+
+    def _first_moment(self, h: np.ndarray) -> np.ndarray:
+        """Σ h·(x, y) over the samples (sensor frame; m² per unit of cell area): where the indentation lies."""
+        return np.array([h @ self.contact.sample_x, h @ self.contact.sample_y], dtype=float)
 
     def gel_flow_shift(self, h: np.ndarray) -> np.ndarray:
         """The whole skin's sideways move (m, sensor x, y) as the gel pressed out on one side of the pad flows to
         the other: ``−gel_flow`` times the indentation's first moment Σ h·(x, y)·cell² over π R³ (zero for a
         press centred on the pad; about 0.08 mm per unit of gel_flow at 3 mm deep and 10° of tilt)."""
-        if not self.gel_flow:
-            return np.zeros(2)
-        area = self.contact.cell ** 2
-        moment = np.array([h @ self.contact.sample_x, h @ self.contact.sample_y], dtype=float) * area
+        moment = self._first_moment(h) * self.contact.cell ** 2
         return -self.gel_flow * moment / (np.pi * self.pad_radius ** 3)
 
     def contact_asymmetry(self, h: np.ndarray) -> np.ndarray:
@@ -362,7 +363,7 @@ class TactipSim(SensorBackend):
         total = float(h.sum())
         if total <= 0:
             return np.zeros(2)
-        centroid = np.array([h @ self.contact.sample_x, h @ self.contact.sample_y]) / total
+        centroid = self._first_moment(h) / total
         return centroid / max(float(np.hypot(*centroid)), self.asymmetry_scale)
 
     def _update_shear(self, pose: Pose, contact: np.ndarray, h: np.ndarray) -> None:
@@ -436,7 +437,8 @@ class TactipSim(SensorBackend):
         if self.release_length > 0:
             field = self._lag_release(pose, field, h)
         self.last_indentation = h
-        self.gel_shift = self.gel_flow_shift(h)
+        if self.gel_flow:
+            self.gel_shift = self.gel_flow_shift(h)
         self.last_uplift = field[: len(self.lattice)]
         self._update_shear(pose, np.clip(self.last_uplift / CONTACT_UPLIFT, 0.0, 1.0), h)
         uv, radius = self.camera.project(self.pin_tips(field))
