@@ -19,11 +19,14 @@ from omegaconf import open_dict
 from touchlab.config import CONF_DIR, compose
 from touchlab.dataset import open_dataset
 from touchlab import reading_calibration
+from touchlab.errors import TouchlabError
 from touchlab.jobs import collect, transfer
+from touchlab.jobs.steps import Steps
 
 SMALL = ["object=flat", "tracking.enabled=false", "sensor.image_size=[32,32]", "task.ranges.pose_z=[1.0,4.0]",
          "task.ranges.pose_Rx=[-15,15]", "task.ranges.pose_Ry=[-15,15]", "preprocess={threshold:[7,-3],size:[32,32]}"]
-TRAIN = '["model.image_size=[32,32]","max_epochs=2","batch_size=8","lr=2e-3","threads=1","val_fraction=0.2"]'
+TRAIN = ('["model.image_size=[32,32]","model.batch_norm=true","max_epochs=2","batch_size=8","lr=2e-3","threads=1",'
+         '"val_fraction=0.2"]')
 
 
 def _collect(path, taps: int, seed: int, *extra: str) -> None:
@@ -47,7 +50,7 @@ def test_the_benchmark_scores_every_row_against_the_real_trained_reference(outpu
                                f"tracking.uri=sqlite:///{store}",
                                f"sim={json.dumps(SMALL[:1] + SMALL[2:])}", 'sensors=[{name:coarse,overrides:["sensor.pin_rings=3"]}]',
                                f"train={TRAIN}", "sim_train=[]", 'finetune_train=["max_epochs=1"]',
-                               "levers=[calibration,randomisation,translation,finetune]",
+                               "levers=[calibration,randomisation,translation,adapt,finetune]",
                                "randomisation={dot_radius_mm:[0.4,0.9],blur_px:[0.5,1.0]}",
                                'calibrate=["max_evaluations=4","task.shear=null","fit=[dot_radius_mm]","compare.radius_px=14",'
                                '"compare.grid_step_px=4","compare.blur_px=1","compare.rest_taps=3","shown_taps=1"]',
@@ -57,7 +60,8 @@ def test_the_benchmark_scores_every_row_against_the_real_trained_reference(outpu
     with initialize_config_dir(config_dir=str(CONF_DIR), version_base="1.3"):  # as inside `touchlab transfer`
         results = transfer.run(cfg)
     labels = ["real, all taps (reference)", "real, 12 taps", "sim coarse", "sim coarse + calibration",
-              "sim coarse + randomisation", "sim coarse + translation", "sim coarse + fine-tune on 12 real taps",
+              "sim coarse + randomisation", "sim coarse + translation", "sim coarse + batch statistics of the real images",
+              "sim coarse + fine-tune on 12 real taps",
               "sim coarse + calibration + randomisation + translation",
               "sim coarse + calibration + randomisation + translation + fine-tune on 12 real taps"]
     assert list(results) == labels
@@ -109,8 +113,17 @@ def test_a_missing_real_dataset_or_an_unknown_lever_is_one_clear_error(tmp_path)
     (tmp_path / "a.h5").write_bytes(b"")
     cfg = compose("transfer", [f"real_train={tmp_path / 'a.h5'}", f"real_test={tmp_path / 'a.h5'}",
                                "levers=[finetune,warp]"])
-    with pytest.raises(Exception, match="warp is not a lever; use calibration, randomisation, translation, reading, finetune"):
+    with pytest.raises(Exception, match="warp is not a lever; use calibration, randomisation, translation, reading, adapt, finetune"):
         transfer._check_inputs(cfg)
+
+
+def test_the_adapt_lever_is_refused_up_front_for_models_without_batch_norm(tmp_path):
+    cfg = compose("transfer", [f"workdir={tmp_path}", "levers=[adapt]", 'train=["model=cnn_a"]'])
+    default = compose("transfer", [f"workdir={tmp_path}", "levers=[adapt]"])
+    with initialize_config_dir(config_dir=str(CONF_DIR), version_base="1.3"):  # as inside `touchlab transfer`
+        with pytest.raises(TouchlabError, match="adapt lever re-estimates batch-norm statistics.*batch_norm=false"):
+            transfer._check_adaptable(cfg, Steps(cfg, total=1, job="transfer"))
+        transfer._check_adaptable(default, Steps(default, total=1, job="transfer"))  # cnn_real has batch norm
 
 
 @pytest.mark.slow  # about 60 s of CPU: four trainings, two readings, three evaluations

@@ -290,6 +290,16 @@ class Evaluate(Base):
     precision: Any = rule(_precision)
 
 
+# ------------------------------------------------------------------ adapt
+@dataclass
+class Adapt(Base):
+    model_path: str = rule(_non_empty("outputs/runs/train/<run>/model.pt"))
+    path: str = rule(_non_empty("outputs/datasets/real.h5"))
+    taps: Optional[int] = integer(1)
+    batch_size: int = integer(2)
+    threads: Optional[int] = integer(1)
+
+
 # ------------------------------------------------------------------ translate
 @dataclass
 class Translate(Base):
@@ -489,6 +499,7 @@ class Transfer(Base):
     sim_train: List[str] = field(default_factory=list)
     finetune_train: List[str] = field(default_factory=list)
     translate: List[str] = field(default_factory=list)
+    adapt: List[str] = field(default_factory=list)
     calibrate: List[str] = field(default_factory=list)
     reading_rounds: int = integer(1, 10)
     reference_model: Optional[str] = None
@@ -706,7 +717,7 @@ class TrainPolicy(Base):
 SCHEMAS: dict[str, type] = {"train": Train, "collect": Collect, "follow": Follow, "evaluate": Evaluate,
                             "import": Import, "report": Report, "show": Show, "reproduce": Reproduce,
                             "transfer": Transfer, "calibrate": Calibrate, "calibrate-real": CalibrateReal, "env": Env,
-                            "translate": Translate, "train-policy": TrainPolicy}
+                            "translate": Translate, "train-policy": TrainPolicy, "adapt": Adapt}
 
 for _job, _schema in SCHEMAS.items():
     ConfigStore.instance().store(name=f"schema_{_job}", node=_schema, provider="touchlab")

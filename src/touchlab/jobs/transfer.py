@@ -7,9 +7,10 @@ look (``sim``) and trains a model that never sees a real label. The levers are r
 last (the base) sensor: ``calibration`` (its constants fitted to the labelled real taps' images),
 ``randomisation`` (each tap drawn with its own constants), ``translation`` (a real-to-sim image network
 trained on the labelled taps and the sim images at their poses, in front of the sim model) and
-``finetune`` (the sim model trained further on the labelled taps) and ``reading`` (the sim's rig constants,
+``finetune`` (the sim model trained further on the labelled taps), ``reading`` (the sim's rig constants,
 camera turn and depth offset, fitted from how the sim model misreads the labelled taps,
-:mod:`touchlab.reading_calibration`, over ``reading_rounds`` rounds). The transfer gap of a row is its
+:mod:`touchlab.reading_calibration`, over ``reading_rounds`` rounds) and ``adapt`` (the sim model's
+batch-norm statistics re-estimated on the real training taps' images, no label read: ``touchlab adapt``). The transfer gap of a row is its
 MAE on the real test taps over the reference's, per target. The table (``transfer.md``, ``transfer.csv``,
 ``results.json``) and a bar chart of the gaps are written to ``workdir`` and the parent run.
 """
@@ -32,7 +33,7 @@ from touchlab.dataset_union import first_taps
 from touchlab.device import place_model
 from touchlab.errors import TouchlabError
 from touchlab.files import atomic_open, atomic_write_text, save_figure
-from touchlab.jobs import calibrate_real, evaluate, translate
+from touchlab.jobs import adapt, calibrate_real, evaluate, translate
 from touchlab.jobs.evaluate import predict_dataset
 from touchlab.jobs.steps import Steps, step_seed
 from touchlab.model.store import load_model
@@ -40,7 +41,8 @@ from touchlab.schema import check_config
 from touchlab.task import Task, task_of
 from touchlab.tracking import tracked_run
 
-LEVERS = ("calibration", "randomisation", "translation", "reading", "finetune")
+LEVERS = ("calibration", "randomisation", "translation", "reading", "adapt", "finetune")
+COMBINED = ("calibration", "randomisation", "translation")  # the levers the every-lever row combines
 READING_FILE = "reading.json"  # the reading calibration's rounds: each reading and the constants it gave
 
 
@@ -113,6 +115,13 @@ class Benchmark:
         threshold = (values.get("preprocess") or {}).get("threshold")
         return [*overrides, *(f"sensor.{key}={value:.6g}" for key, value in values["sensor"].items()),
                 *([f"preprocess.threshold={json.dumps(threshold)}"] if threshold else [])]
+
+    def adapted(self, label: str, model: Path) -> Path:
+        """``model`` with its batch-norm statistics re-estimated on the images of ``real_train`` (every tap's
+        images, none of their labels: ``touchlab adapt``)."""
+        return self.steps.made(label, adapt.run, "adapt",
+                               [f"model_path={model}", f"path={self.cfg.real_train}", *map(str, self.cfg.adapt)],
+                               adapt.FILE, lambda cfg: [Path(str(cfg.model_path)), Path(str(cfg.path))])
 
     def labelled(self) -> Path:
         """The first ``labelled_taps`` taps of ``real_train``: all the real labels the levers may use."""
@@ -208,7 +217,7 @@ def _all_levers(bench: "Benchmark", base_name: str, overrides: list[str], calibr
     if "translation" in levers:
         paired = bench.paired(f"collect-{name}-paired", sensor, labelled)
         translator = bench.translator(f"translate-{name}", labelled, paired)
-    on = [lever for lever in levers if lever != "finetune"]
+    on = [lever for lever in COMBINED if lever in levers]
     bench.score(Row(f"sim {base_name} + {' + '.join(on)}", str(data), model, translator=translator))
     if "finetune" in levers:
         tuned = bench.train(f"train-{name}-finetune", labelled, [*map(str, cfg.finetune_train), f"init_from={model}"])
@@ -231,6 +240,17 @@ def _check_inputs(cfg: DictConfig) -> None:
     if unknown:
         raise TouchlabError(f"levers={list(cfg.levers)}: {', '.join(unknown)} is not a lever; use {', '.join(LEVERS)}")
     sensor_variants(cfg)
+
+
+def _check_adaptable(cfg: DictConfig, steps: Steps) -> None:
+    """Refuse, before any step, the adapt lever on models whose config turns batch norm off."""
+    if "adapt" not in cfg.levers:
+        return
+    model = compose("train", overrides=steps.overrides("train", [*map(str, cfg.train)])).model
+    if model.get("batch_norm") is False:
+        raise TouchlabError(f"levers={list(cfg.levers)}: the adapt lever re-estimates batch-norm statistics, and "
+                            f"the models trained here have none (model {model.get('name')}: batch_norm=false); "
+                            "add model.batch_norm=true to train=[...], or leave adapt out of levers")
 
 
 def sensor_variants(cfg: DictConfig) -> dict[str, list[str]]:
@@ -259,6 +279,7 @@ def run(cfg: DictConfig) -> dict[str, dict[str, float]]:
     total = 2 * (2 - bool(cfg.reference_model)) + 3 * len(sensors) + 3 * len(levers) + 8 \
         + (3 * int(cfg.reading_rounds) if "reading" in levers else 0)
     steps = Steps(cfg, total=total, job="transfer")
+    _check_adaptable(cfg, steps)
     bench = Benchmark(cfg, steps)
     began = time.perf_counter()
     with tracked_run(cfg, "transfer", run_name=f"transfer-{cfg.name}") as parent:
@@ -290,12 +311,15 @@ def run(cfg: DictConfig) -> dict[str, dict[str, float]]:
             bench.score(Row(f"sim {base_name} + translation", base.trained_on, base.model, translator=translator))
         if "reading" in levers:
             _reading_lever(bench, base_name, sensors[base_name], base, labelled, task, levers)
+        if "adapt" in levers:
+            bench.score(Row(f"sim {base_name} + batch statistics of the real images", f"{base.trained_on} "
+                            f"(batch statistics: {cfg.real_train}'s images)", bench.adapted(f"adapt-{base_name}", base.model)))
         if "finetune" in levers:
             tuned = bench.train(f"train-{base_name}-finetune", labelled,
                                 [*map(str, cfg.finetune_train), f"init_from={base.model}"])
             bench.score(Row(f"sim {base_name} + fine-tune on {cfg.labelled_taps} real taps",
                             f"{base.trained_on} + {labelled}", tuned))
-        if len([lever for lever in levers if lever not in ("finetune", "reading")]) > 1:
+        if len([lever for lever in levers if lever in COMBINED]) > 1:
             _all_levers(bench, base_name, sensors[base_name], calibrated, labelled, levers)
         table = _table(bench.rows, reference_row, task)
         _write(bench, table, task, reference_row, time.perf_counter() - began, parent is not None)

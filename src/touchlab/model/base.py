@@ -96,6 +96,13 @@ class EdgePoseModel(ABC):
         """Predict on ``device`` in ``precision`` (``touchlab.device``); a model that is not a torch network
         predicts on the CPU, as here."""
 
+    def adapt_statistics(self, images: np.ndarray, batch_size: int = 256) -> list[dict[str, float]]:
+        """Re-estimate the feature statistics it normalises by on unlabelled ``images`` of another sensor
+        (a torch network's batch norm: AdaBN); how far each layer's moved. A model with no such
+        statistics has none to adapt and says so."""
+        raise TouchlabError(f"model {self._label()} keeps no batch statistics to re-estimate (only a torch network "
+                            "with batch norm does, e.g. model=cnn_real); adapt such a model instead")
+
     def state_dict(self) -> Mapping[str, Any]:
         """What the model learned, as arrays or tensors by name: what its model file keeps."""
         raise TouchlabError(f"{self._label()} cannot be saved: a model must return what it learned from "

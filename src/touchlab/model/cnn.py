@@ -21,6 +21,7 @@ from torch import nn
 from touchlab.device import autocast
 from touchlab.errors import TouchlabError
 from touchlab.model.base import EdgePoseModel, Fitter
+from touchlab.model.batch_stats import batch_norm_layers, reestimate_batch_norm, statistics_change
 from touchlab.model.gaussian import HEADS, gaussian_nll, variance
 from touchlab.task import Task, task_of
 
@@ -166,6 +167,40 @@ class TorchEdgePoseModel(nn.Module, EdgePoseModel):
 
     def _decoded(self, images: np.ndarray, with_std: bool = False) -> tuple[np.ndarray, np.ndarray | None]:
         """The network run on uint8 ``images``: the means in task units, and their σ when ``with_std``."""
+        images = self._checked(images)
+        was_training = self.training
+        if was_training:
+            self.eval()
+        try:
+            device = self.target_mean.device
+            with torch.inference_mode():
+                x = self._network_input(images)
+                with autocast(device, self.inference_precision):
+                    outputs = self(x).float()
+                mean = self.denormalise(outputs).cpu().numpy().astype(np.float64)
+                return mean, self.std(outputs).cpu().numpy().astype(np.float64) if with_std else None
+        finally:
+            if was_training:
+                self.train()
+
+
+    def adapt_statistics(self, images: np.ndarray, batch_size: int = 256) -> list[dict[str, float]]:
+        """Re-estimate every batch-norm layer's running mean and variance on ``images`` (uint8, as
+        :meth:`predict` takes them; no label is read, no weight trained: AdaBN,
+        :mod:`touchlab.model.batch_stats`). Returns how far each layer's statistics moved
+        (:func:`~touchlab.model.batch_stats.statistics_change`). A network without batch norm is refused."""
+        images = self._checked(images)
+        if not batch_norm_layers(self):
+            raise TouchlabError(f"model {self._label()} has no batch-norm layer, so no batch statistics to "
+                                "re-estimate; adapt a network trained with batch norm (e.g. model=cnn_real)")
+        if len(images) == 0:
+            raise TouchlabError(f"{self._label()}: no images to re-estimate the batch statistics on")
+        batches = (self._network_input(images[i:i + batch_size]) for i in range(0, len(images), batch_size))
+        before = reestimate_batch_norm(self, batches)
+        return [statistics_change(layer, old) for layer, old in zip(batch_norm_layers(self), before)]
+
+    def _checked(self, images: np.ndarray) -> np.ndarray:
+        """``images`` as ``[N, H, W(, C)]`` uint8 of the network's frame shape, or a TouchlabError naming the fix."""
         images = np.asarray(images)
         frame = self.image_size if self.in_channels == 1 else (*self.image_size, self.in_channels)
         if images.ndim == len(frame):
@@ -176,22 +211,13 @@ class TorchEdgePoseModel(nn.Module, EdgePoseModel):
                 f"{', channels' if self.in_channels > 1 else ''}), got {images.dtype} {images.shape}; resize "
                 "them, or train the model on images of this sensor (image_size and channels come from the data)"
             )
-        was_training = self.training
-        if was_training:
-            self.eval()
-        try:
-            device = self.target_mean.device
-            with torch.inference_mode():
-                x = torch.from_numpy(np.ascontiguousarray(images)).to(device)
-                x = x.unsqueeze(1) if self.in_channels == 1 else x.permute(0, 3, 1, 2)
-                x = x.to(torch.float32).mul_(1.0 / 255.0)
-                with autocast(device, self.inference_precision):
-                    outputs = self(x).float()
-                mean = self.denormalise(outputs).cpu().numpy().astype(np.float64)
-                return mean, self.std(outputs).cpu().numpy().astype(np.float64) if with_std else None
-        finally:
-            if was_training:
-                self.train()
+        return images
+
+    def _network_input(self, images: np.ndarray) -> torch.Tensor:
+        """Checked uint8 images as the network's ``[N, C, H, W]`` floats in 0..1 on its device."""
+        x = torch.from_numpy(np.ascontiguousarray(images)).to(self.target_mean.device)
+        x = x.unsqueeze(1) if self.in_channels == 1 else x.permute(0, 3, 1, 2)
+        return x.to(torch.float32).mul_(1.0 / 255.0)
 
 
 class _EdgeCnn(TorchEdgePoseModel):

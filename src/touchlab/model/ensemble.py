@@ -65,6 +65,10 @@ class EnsembleModel(EdgePoseModel):
         means, stds = zip(*(m.predict_with_std(images) for m in self.members))
         return mixture(np.stack(means), np.stack(stds), self.task)
 
+    def adapt_statistics(self, images: np.ndarray, batch_size: int = 256) -> list[dict[str, float]]:
+        """Every member's statistics re-estimated on ``images``; how far their layers' moved, member after member."""
+        return [change for member in self.members for change in member.adapt_statistics(images, batch_size)]
+
     def place(self, device: torch.device, precision: str) -> None:
         """Every member predicts on ``device`` in ``precision``."""
         for member in self.members:

@@ -56,9 +56,20 @@ def option_payload(option: PluginOption, state: Mapping[str, Any]) -> dict[str, 
 
 def save_model(model: EdgePoseModel, model_cfg: DictConfig | Mapping[str, Any], path: str | Path) -> Path:
     """Write ``model`` with the option config that builds it to ``path`` (temp file + rename)."""
+    return _write(model_payload(model, model_cfg), path)
+
+
+def save_like(model: EdgePoseModel, source: str | Path, path: str | Path) -> Path:
+    """Write ``model``, changed after loading it from the model file ``source`` (a path or MLflow URI), to
+    ``path`` with ``source``'s option: the same model, other learned state."""
+    option = payload_option(read_payload(_local_path(str(source))))
+    return _write(option_payload(option, model.state_dict()), path)
+
+
+def _write(payload: dict[str, Any], path: str | Path) -> Path:
+    """A model file's dict written to ``path`` (temp file + rename)."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    payload = model_payload(model, model_cfg)
     with atomic_open(path, "wb") as fh:
         torch.save(payload, fh)
     return path
