@@ -84,6 +84,31 @@ def test_batch_equals_single_sensors_on_random_poses(world: World, disk: Disk) -
     assert np.abs(shear).max() > 0.05 * MM  # and shear built up
 
 
+def test_a_tap_back_up_reuses_the_way_downs_fields_and_equals_single_sensors(world: World, disk: Disk) -> None:
+    """A tap's way up passes its way down's depths: those frames reuse the stored membrane fields (the drape runs
+    on fewer rows) and still equal the single sensors' (the press shear differs on the way up); a move across
+    the table drops a member's stored fields."""
+    sensor = TactipSim(world, **SENSOR)
+    down = random_motions(disk, 12, seed=5)[:6]
+    slid = down[-1].copy()
+    slid[6:, 0] += 0.4 * MM  # half the members slide before lifting: their way up is at a new place
+    frames = down + [slid] + [np.where(np.arange(12)[:, None] < 6, frame, slid * [1, 1, 0, 1, 1, 1]
+                                       + frame * [0, 0, 1, 0, 0, 0]) for frame in down[::-1]]
+    seeds = list(range(12))
+    images, pins, _ = read_singles(sensor, world, frames, seeds)
+    batch = TactipBatch(sensor, 12, seeds=seeds)
+    draped_rows, drape = [], batch._drape
+    batch._drape = lambda h: draped_rows.append(len(h)) or drape(h)
+    for k, frame in enumerate(frames):
+        if k == len(down) + 1:
+            draped_down, draped_rows[:] = sum(draped_rows), []
+        got = batch.read(frame)
+        np.testing.assert_allclose(batch.last_pins, pins[k], rtol=0, atol=1e-9)
+        diff = np.abs(got.astype(int) - images[k])
+        assert diff.mean() < MEAN_PIXEL_DIFF and diff.max() <= MAX_PIXEL_DIFF, (k, diff.mean(), diff.max())
+    assert draped_down > 6 * len(down) and 0 < sum(draped_rows) <= 6 * len(down)  # only the members that slid drape again
+
+
 def test_reset_restarts_only_the_members_named(world: World, disk: Disk) -> None:
     sensor = TactipSim(world, **SENSOR)
     frames = random_motions(disk, 4, seed=8)

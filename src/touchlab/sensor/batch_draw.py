@@ -114,7 +114,7 @@ class BatchDrawer:
         self.camera = camera
         self._blur_half = camera.blur_kernel // 2 if camera.blur_px > 0 else 0
         largest = max(MIN_DOT_RADIUS, DOT_GROWTH * float(rest_radius_px))
-        self.margin = max(sprite_half(largest), 2 * self._blur_half)
+        self.margin = 2 * self._blur_half  # room for an image's mirrored band and the next one's (no more: blurred area)
         self._canvas = np.empty(0, dtype=np.float32)
         self._mosaics = [np.empty(0, dtype=np.uint8), np.empty(0, dtype=np.uint8)]
         self._works: dict[str, np.ndarray] = {}
@@ -129,9 +129,9 @@ class BatchDrawer:
         into the drawer's buffers, valid until its next call.
 
         The images are drawn into one canvas, each framed by ``margin`` pixels (shared with the next
-        image's), so a dot reaching past an image's border needs no clipping; before the blur the
-        frame's inner band is overwritten by the image mirrored (OpenCV's default border), so each
-        image is blurred as on its own.
+        image's: two blur half-widths, so the blurred area stays small); dots the image's border cuts
+        are drawn clipped (:meth:`_draw_cut`); before the blur the frame's bands are overwritten by the
+        image mirrored (OpenCV's default border), so each image is blurred as on its own.
         """
         count = len(radius_px)
         rows, cols = self.camera.image_shape
@@ -236,10 +236,8 @@ class BatchDrawer:
         count, rows, cols = images.shape
         size = rows * cols
         flat = images.reshape(count, size)
-        rises, falls = self._steps()
-        for i, start in enumerate(offsets.tolist()):
-            cv2.add(flat[i], rises[start:start + size], dst=flat[i])
-            cv2.subtract(flat[i], falls[start:start + size], dst=flat[i])
+        for steps, apply in zip(self._steps(), (cv2.add, cv2.subtract)):
+            apply(flat, np.lib.stride_tricks.sliding_window_view(steps, size)[offsets], dst=flat)
         return images
 
     def _steps(self) -> tuple[np.ndarray, np.ndarray]:

@@ -31,13 +31,18 @@ POSE_FIELDS = ("x", "y", "z", "roll", "pitch", "yaw")  # the columns of a poses 
 class DrapeBatch:
     """``membrane.Drape`` for many indentations at once: OpenCV's labelled distance transform per pad (as
     ``Drape`` calls it: a mosaic of the grids is slower, its free rows between grids cost the most),
-    everything around it vectorised over the pads."""
+    everything around it vectorised over the pads.
+
+    With ``DIST_LABEL_PIXEL`` OpenCV numbers the zero (contact) cells 1, 2, ... in raster order, and the
+    samples are the grid's inside cells in raster order, so a pad's label k names its k-th contact
+    sample: the nearest contact's depth is read from the pads' contact depths laid end to end.
+    """
 
     def __init__(self, inside: np.ndarray, cell: float, length: float) -> None:
         self.inside = inside
         self.length = float(length)
         self._decay = np.float32(-cell / length) if length > 0 else np.float32(0)
-        self._at = np.flatnonzero(inside.ravel())  # the samples' cells in the grid
+        self._at = np.flatnonzero(inside.ravel())  # the samples' cells in the grid, in raster order
         self._buffers: dict[str, np.ndarray] = {}
 
     def _buffer(self, name: str, size: int, dtype: type) -> np.ndarray:
@@ -48,35 +53,42 @@ class DrapeBatch:
         return held[:size]
 
     def __call__(self, h: np.ndarray) -> np.ndarray:
-        """Draped ``h`` ``[N, samples]`` (each row as ``Drape`` gives it; rows with no contact unchanged).
-
-        Contact cells are inside the pad, and each is its own nearest contact (its own label), so
-        only the samples' cells are read back.
-        """
+        """Draped ``h`` ``[N, samples]`` (each row as ``Drape`` gives it; rows with no contact unchanged)."""
         if self.length <= 0 or not len(h):
             return h
-        count, (rows, cols) = len(h), self.inside.shape
+        touching = h > 0
+        some = touching.any(axis=1)
+        pads = np.flatnonzero(some)
+        if not len(pads):
+            return h
+        rows, cols = self.inside.shape
         cells = rows * cols
+        count = len(pads)
         free = self._buffer("free", count * cells, np.uint8).reshape(count, cells)
         free.fill(1)
-        touching = h > 0
-        free[:, self._at] = ~touching
+        free[:, self._at] = ~(touching if count == len(h) else touching[pads])
         free = free.reshape(count, rows, cols)
         distance = self._buffer("distance", count * cells, np.float32).reshape(count, rows, cols)
         labels = self._buffer("labels", count * cells, np.int32).reshape(count, rows, cols)
-        some = touching.any(axis=1)
-        for i in np.flatnonzero(some).tolist():
+        for i in range(count):
             cv2.distanceTransformWithLabels(free[i], cv2.DIST_L2, cv2.DIST_MASK_5, dst=distance[i], labels=labels[i],
                                             labelType=cv2.DIST_LABEL_PIXEL)
-        label = labels.reshape(count, cells)[:, self._at]
-        label += (np.arange(count, dtype=np.int32) * (cells + 1))[:, None]  # one label range per pad
-        depth_of = self._buffer("depth_of", count * (cells + 1), np.float32)  # every label read is written
-        depth_of[label[touching]] = h[touching]
-        draped = depth_of[label]
-        draped *= np.exp(distance.reshape(count, cells)[:, self._at] * self._decay)
-        np.maximum(draped, h, out=draped)
-        draped[~some] = h[~some]  # no contact: Drape returns the (zero) indentation itself
-        return draped
+        touched, contacts = (h, touching) if count == len(h) else (h[pads], touching[pads])
+        depths = touched[contacts]  # each pad's contact depths in raster order, pad after pad
+        found = contacts.sum(axis=1)
+        first = np.cumsum(found) - found - 1  # label k of pad i: depths[first[i] + k]
+        label = np.take(labels.reshape(count, cells), self._at, axis=1)
+        label += first.astype(np.int32)[:, None]
+        draped = np.take(depths, label)
+        fall = np.take(distance.reshape(count, cells), self._at, axis=1)
+        fall *= self._decay
+        draped *= np.exp(fall, out=fall)
+        np.maximum(draped, touched, out=draped)
+        if count == len(h):
+            return draped
+        out = h.copy()
+        out[pads] = draped  # no contact: Drape returns the (zero) indentation itself
+        return out
 
 
 class TactipBatch:
@@ -126,6 +138,8 @@ class TactipBatch:
         self._heights = np.zeros((self.count, len(sensor.contact)), dtype=np.float32)
         self._heights_key = np.full((self.count, 3), np.nan)
         self._rngs = [np.random.default_rng(0) for _ in range(self.count)]
+        self._fields: list[dict[tuple[float, ...], np.ndarray]] = [{} for _ in range(self.count)]
+        self._fields_place = np.full((self.count, 3), np.nan)  # the (x, y, yaw) each member's fields were formed at
         self.reset(list(range(self.count)) if seeds is None else seeds)
 
     def reset(self, seeds: Sequence[int | None], members: Sequence[int] | np.ndarray | None = None) -> None:
@@ -199,7 +213,7 @@ class TactipBatch:
         for start in range(0, len(touched), CHUNK):  # a chunk's buffers stay in the cache
             chunk = touched[start:start + CHUNK]
             ht = h[chunk]
-            field = np.asarray(self.sensor.membrane_operator @ self._drape(ht).T).T.astype(float)
+            field = self._membrane_field(chunk, poses[chunk], ht)
             uplift = field[:, :len(self.sensor.lattice)]
             self._update_shear(chunk, poses[chunk], np.clip(uplift / CONTACT_UPLIFT, 0.0, 1.0), ht)
             uv, radius = self._project(self.pin_tips(field, chunk))
@@ -211,6 +225,34 @@ class TactipBatch:
         if self.sensor.camera.noise_std > 0:
             images = self._drawer.add_noise(images, self._drawer.noise_offsets(self._rngs))
         return images
+
+    def _membrane_field(self, members: np.ndarray, poses: np.ndarray, h: np.ndarray) -> np.ndarray:
+        """The membrane field ``[M, 3·pins]`` (uplift and its x, y gradient at the pins) of the ``members``' draped
+        indentations ``h``, as ``TactipSim.read`` forms it.
+
+        The indentation is a function of the pose and the tilt jitter alone, so a member's frame that repeats
+        one of its earlier frames' (a tap's way up passes the depths of its way down) reuses that frame's
+        field; a member's stored fields are dropped when its x, y or yaw moves (a new tap).
+        """
+        place = poses[:, [0, 1, 5]]
+        for i in members[~(place == self._fields_place[members]).all(axis=1)].tolist():
+            self._fields[i].clear()
+        self._fields_place[members] = place
+        keys = [tuple(key) for key in np.column_stack([poses[:, 2:5], self.tilt[members]]).tolist()]
+        stored = [self._fields[i].get(key) for i, key in zip(members.tolist(), keys)]
+        new = [j for j, field in enumerate(stored) if field is None]
+        if len(new) == len(stored):
+            field = np.asarray(self.sensor.membrane_operator @ self._drape(h).T).T.astype(float)
+        else:
+            field = np.empty((len(members), self.sensor.membrane_operator.shape[0]))
+            if new:
+                field[new] = np.asarray(self.sensor.membrane_operator @ self._drape(h[new]).T).T
+            for j, row in enumerate(stored):
+                if row is not None:
+                    field[j] = row
+        for j in new:
+            self._fields[int(members[j])][keys[j]] = field[j].copy()
+        return field
 
     def _project(self, tips: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """``PinCamera.project`` for ``[M, pins, 3]`` tips: pixels ``[M, pins, 2]`` and dot radii ``[M, pins]``."""
