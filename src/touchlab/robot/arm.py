@@ -26,7 +26,7 @@ import numpy as np
 from touchlab.errors import SafetyLimitError, TouchlabError
 from touchlab.pose import Pose, wrap_angle
 from touchlab.pose3d import pose_from_matrix
-from touchlab.robot.arm_model import JOINTS, TOOL_BODY, arm_mjcf
+from touchlab.robot.arm_model import JOINTS, TOOL_BODY, WRIST_ROLL, arm_mjcf, wrist_twin
 from touchlab.robot.sim import SimRobot
 from touchlab.validate import check_number
 from touchlab.world import World
@@ -34,6 +34,10 @@ from touchlab.world import World
 MM = 1e-3
 TIP = "tip"
 PREFIX = "arm/"  # the arm's names in the world's model
+#: Halvings of an IK step tried before the IK counts as stuck (the last is 2⁻¹¹ of the step).
+IK_HALVINGS = 12
+#: A streamed move turns the wrist over to its twin (same pose) once the wrist roll is this close (rad) to ±180°.
+WRIST_ROLL_MARGIN = math.radians(45.0)
 #: Joint angles (rad) from which the first IK starts: elbow up, the sensor pointing down.
 ELBOW_UP = np.array([0.0, -0.6, 1.6, 0.0, 0.6, 0.0])
 
@@ -129,7 +133,9 @@ class ArmRobot(SimRobot):
             if position_error <= self.ik_tolerance and angle_error <= self.ik_tolerance_angle:
                 return self._ik.q.copy()
             velocity = mink.solve_ik(self._ik, [self._task], 1.0, "daqp", damping=1e-9, limits=self._limits)
-            self._ik.integrate_inplace(velocity, 1.0)
+            if not self._step_down(velocity, target, position_error ** 2 + angle_error ** 2):
+                break  # no step lowers the error: stuck at a joint limit or the edge of the reach
+        position_error, angle_error = self._ik_error(target)
         q = self._ik.q
         at_limit = [name for name, value, (lo, hi) in zip(self.joint_names, q, self.joint_range)
                     if min(value - lo, hi - value) < math.radians(1.0)]
@@ -141,6 +147,22 @@ class ArmRobot(SimRobot):
             "move the object or the arm's base (robot key base_mm), or keep the poses inside the workspace"
         )
 
+    def _step_down(self, velocity: np.ndarray, target: mink.SE3, cost: float) -> bool:
+        """Take the IK's Gauss-Newton step ``velocity``, halved until the squared error (m², rad²: the task's
+        unit costs) falls below ``cost``; False, the configuration unchanged, if no step of ``IK_HALVINGS`` does.
+
+        Near the wrist singularity (wrist pitch 0) the full step overshoots the ill-conditioned wrist roll by
+        up to 180° and the iteration can cycle there for ever; a step that must lower the error converges.
+        """
+        start = self._ik.q.copy()
+        for halving in range(IK_HALVINGS):
+            self._ik.integrate_inplace(velocity, 0.5 ** halving)
+            position_error, angle_error = self._ik_error(target)
+            if position_error ** 2 + angle_error ** 2 < cost:
+                return True
+            self._ik.update(start)
+        return False
+
     def _ik_error(self, target: mink.SE3) -> tuple[float, float]:
         """Position (m) and rotation (rad) error of the IK configuration's tip from ``target``."""
         tip = self._ik.get_transform_frame_to_world(TIP, "site")
@@ -149,23 +171,61 @@ class ArmRobot(SimRobot):
             float(np.linalg.norm(error.rotation().log()))
 
     def check(self, pose: Pose) -> None:
-        """Refuse a pose outside the workspace box, deeper than ``max_depth_mm`` or that the IK cannot reach."""
-        self._joints_for(pose, self._setpoint)
+        """Refuse a pose outside the workspace box, deeper than ``max_depth_mm`` or that the IK cannot reach
+        (by a point-to-point move, as :meth:`move_to` goes there)."""
+        self._point_to_point_goal(pose)
 
     def _joints_for(self, pose: Pose, start: np.ndarray) -> np.ndarray:
+        """Joint targets for ``pose`` streamed on from ``start``: the IK's solution from there or its wrist twin
+        (the same tool pose): the twin where it is nearer ``start`` (the IK jumped) or where the solution's wrist
+        roll is within ``WRIST_ROLL_MARGIN`` of its ±180° limit.
+
+        A pose passing the wrist singularity turned a little about the lost axis swings the wrist roll
+        continuously by 180°, onto the branch whose roll sits at its limit, where the next small turn is
+        refused; turning back to the twin there (at |roll| = 135°, the wrist pitch is then within √2 times
+        the turn about the lost axis of zero, so the tool swings that little while the wrist turns over)
+        keeps the roll's whole range in use.
+        """
         SimRobot.check(self, pose)
-        return self._solve(start, pose)
+        goal = self._solve(start, pose)
+        twin = wrist_twin(goal, start[-1])
+        if not self._within_limits(twin):
+            return goal
+        near_limit = abs(goal[WRIST_ROLL]) > math.pi - WRIST_ROLL_MARGIN
+        return twin if near_limit or np.abs(twin - start).max() < np.abs(goal - start).max() else goal
+
+    def _point_to_point_goal(self, pose: Pose) -> np.ndarray:
+        """Joint targets for a point-to-point move to ``pose``: the wrist on its branch with the roll within ±90°
+        (its whole ±180° range left either way), found by IK from the setpoint or, where that ends against a
+        joint limit, from the setpoint's wrist twin; the flange roll taken into [−π, π) (see :meth:`move_to`)."""
+        SimRobot.check(self, pose)
+        try:
+            goal = self._solve(self._setpoint, pose)
+        except SafetyLimitError:
+            twin = wrist_twin(self._setpoint, self._setpoint[-1])
+            if not self._within_limits(twin):
+                raise
+            goal = self._solve(twin, pose)
+        if abs(goal[WRIST_ROLL]) > math.pi / 2:
+            goal = wrist_twin(goal, 0.0)
+        goal[-1] = float(wrap_angle(goal[-1]))
+        return goal
+
+    def _within_limits(self, joints: np.ndarray) -> bool:
+        """Whether every joint angle is inside its range."""
+        return bool(np.all((joints >= self.joint_range[:, 0]) & (joints <= self.joint_range[:, 1])))
 
     def move_to(self, pose: Pose) -> None:
         """Go to ``pose`` and wait there until the tip has settled within ``settle_tolerance_mm``.
 
-        A point-to-point move also unwinds the flange: of the flange roll angles that give the same
+        A point-to-point move also unwinds the wrist: of the flange roll angles that give the same
         pose (2π apart) it takes the one in [−π, π), so streamed moves (a slide turning round a
-        contour) have at least 220° of the flange's ±400° left either way; a slide that turns
-        further without a point-to-point move is refused when it reaches the limit.
+        contour) have at least 220° of the flange's ±400° left either way (a slide that turns
+        further without a point-to-point move is refused when it reaches the limit), and of the two
+        wrist configurations (:func:`~touchlab.robot.arm_model.wrist_twin`) the one with the wrist
+        roll within ±90°.
         """
-        goal = self._joints_for(pose, self._setpoint)
-        goal[-1] = float(wrap_angle(goal[-1]))
+        goal = self._point_to_point_goal(pose)
         self._commanded = pose
         self._track(goal, self.steps_per_frame)
         for _ in range(int(math.ceil(self.settle_timeout * self.frame_rate))):

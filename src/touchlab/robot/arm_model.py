@@ -15,6 +15,8 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 
+import numpy as np
+
 #: (name, axis, range in degrees, kp N·m/rad, max speed deg/s) of the six joints, base to flange.
 JOINTS: tuple[tuple[str, str, tuple[float, float], float, float], ...] = (
     ("base_yaw", "0 0 1", (-170.0, 170.0), 2000.0, 150.0),
@@ -27,6 +29,27 @@ JOINTS: tuple[tuple[str, str, tuple[float, float], float, float], ...] = (
 
 
 TOOL_BODY = "sensor_mount"
+#: Indices in JOINTS of the spherical wrist's roll, pitch and flange roll.
+WRIST_ROLL, WRIST_PITCH, FLANGE_ROLL = 3, 4, 5
+
+
+def wrist_twin(joints: np.ndarray, flange_near: float) -> np.ndarray:
+    """The other wrist configuration that puts the tool at the same pose: wrist roll turned by π (back into
+    its ±180° range), wrist pitch negated, flange roll turned by π (of ψ ± π the one nearer ``flange_near``).
+
+    Rx(φ+π)·Ry(−θ)·Rx(ψ+π) = Rx(φ)·Ry(θ)·Rx(ψ), and the wrist's link offsets lie along the roll axes (x),
+    which Rx(π) leaves alone, so the twin's tool pose is the same exactly. Near the wrist singularity
+    (pitch 0: wrist and flange roll aligned) a small turn about the lost axis swings the wrist roll by up
+    to 90° either way, and crossing it takes the IK onto the twin branch, whose wrist roll sits at ±180°,
+    its joint limit; the twin brings it back.
+    """
+    twin = np.array(joints, dtype=float)
+    roll = twin[WRIST_ROLL]
+    twin[WRIST_ROLL] = roll - math.pi if roll > 0 else roll + math.pi
+    twin[WRIST_PITCH] = -twin[WRIST_PITCH]
+    flange = twin[FLANGE_ROLL]
+    twin[FLANGE_ROLL] = min((flange - math.pi, flange + math.pi), key=lambda v: abs(v - flange_near))
+    return twin
 
 
 def arm_mjcf(base: Sequence[float], tool_length: float, dampratio: float, timestep: float, gain: float = 1.0) -> str:
