@@ -64,3 +64,20 @@ def test_taps_across_the_wrist_singularity_with_a_small_roll_stay_reachable(dome
         assert abs(arm.joints[WRIST_ROLL]) <= math.pi / 2 + 1e-6
         assert np.linalg.norm(np.array([arm.pose.x, arm.pose.y, arm.pose.z]) - [pose.x, pose.y, pose.z]) < 0.05 * MM
     assert min(crossed) < 0 < max(crossed)  # the route took the wrist through its singularity
+
+
+def test_a_stream_through_the_wrist_singularity_holds_the_wrist_roll(dome_arm) -> None:
+    dome, arm = dome_arm
+    route = dome.route
+    poses = [pose_from_matrix(route.points[i] + 3 * MM * frame[:, 2], frame) for i in range(30, 62)
+             for frame in [frame_with_axis(route.normals[i], [1.0, 0.0, 0.0]) @ rot_x(math.radians(0.5))]]
+    arm.move_to(poses[0])
+    rolls, pitches = [arm.joints[WRIST_ROLL]], [arm.joints[WRIST_PITCH]]
+    for pose in poses[1:]:  # one waypoint per frame interval, 0.5 mm apart
+        for _ in arm.move_linear(pose, 1.0 / arm.frame_rate):
+            pass
+        rolls.append(arm.joints[WRIST_ROLL])
+        pitches.append(arm.joints[WRIST_PITCH])
+    assert min(pitches) < 0 < max(pitches)  # through the singularity
+    # the exact solution swings the roll round to the twin branch (±180°), faster than its servo follows
+    assert np.abs(np.degrees(rolls)).max() < 30.0

@@ -14,5 +14,8 @@ physics_rate_hz: 1000.0      # servo and physics rate
 ik_tolerance_mm: 0.01        # a pose the IK cannot reach this closely is refused before moving
 ik_tolerance_deg: 0.01
 ik_iterations: 200
+singular_tolerance_deg: 3.0  # near the wrist singularity a streamed move may miss the orientation by this much about the
+                             # wrist's lost axis rather than swing the wrist faster than it follows (ABB's SingArea\Wrist);
+                             # a learned pose perception's tilt there is off by up to ~2°
 settle_tolerance_mm: 0.01    # move_to waits until the tip is this close (and still), or still in contact
 settle_timeout_s: 3.0

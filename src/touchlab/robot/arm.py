@@ -19,25 +19,20 @@ from __future__ import annotations
 import math
 from collections.abc import Iterator, Sequence
 
-import mink
 import mujoco
 import numpy as np
 
 from touchlab.errors import SafetyLimitError, TouchlabError
 from touchlab.pose import Pose, wrap_angle
 from touchlab.pose3d import pose_from_matrix
+from touchlab.robot.arm_ik import TIP, ArmIK, IKResult
 from touchlab.robot.arm_model import JOINTS, TOOL_BODY, WRIST_ROLL, arm_mjcf, wrist_twin
 from touchlab.robot.sim import SimRobot
 from touchlab.validate import check_number
 from touchlab.world import World
 
 MM = 1e-3
-TIP = "tip"
 PREFIX = "arm/"  # the arm's names in the world's model
-#: Halvings of an IK step tried before the IK counts as stuck (the last is 2⁻¹¹ of the step).
-IK_HALVINGS = 12
-#: A streamed move turns the wrist over to its twin (same pose) once the wrist roll is this close (rad) to ±180°.
-WRIST_ROLL_MARGIN = math.radians(45.0)
 #: Joint angles (rad) from which the first IK starts: elbow up, the sensor pointing down.
 ELBOW_UP = np.array([0.0, -0.6, 1.6, 0.0, 0.6, 0.0])
 
@@ -50,7 +45,8 @@ class ArmRobot(SimRobot):
                  base_mm: Sequence[float] = (-450.0, 0.0, 0.0), tool_length_mm: float = 150.0,
                  dampratio: float = 0.6, physics_rate_hz: float = 1000.0, ik_tolerance_mm: float = 0.01,
                  ik_tolerance_deg: float = 0.01, ik_iterations: int = 200, settle_tolerance_mm: float = 0.01,
-                 settle_timeout_s: float = 3.0, servo_gain: float = 1.0, name: str = "arm") -> None:
+                 settle_timeout_s: float = 3.0, servo_gain: float = 1.0, singular_tolerance_deg: float = 3.0,
+                 name: str = "arm") -> None:
         super().__init__(world, frame_rate_hz, max_depth_mm, workspace_mm, name)
         if len(base_mm) != 3:
             raise TouchlabError(f"robot key base_mm={list(base_mm)!r} must be [x, y, z]")
@@ -62,6 +58,8 @@ class ArmRobot(SimRobot):
         self.ik_tolerance_angle = math.radians(
             check_number("robot key ik_tolerance_deg", ik_tolerance_deg, 0, 5, open_lo=True))
         self.ik_iterations = int(check_number("robot key ik_iterations", ik_iterations, 1, 10000, integer=True))
+        self.singular_tolerance = math.radians(
+            check_number("robot key singular_tolerance_deg", singular_tolerance_deg, 0, 5))
         self.settle_tolerance = check_number("robot key settle_tolerance_mm", settle_tolerance_mm, 0, 5,
                                              open_lo=True) * MM
         self.settle_timeout = check_number("robot key settle_timeout_s", settle_timeout_s, 0, 60, open_lo=True)
@@ -76,10 +74,9 @@ class ArmRobot(SimRobot):
         self.joint_range = kinematics.jnt_range.copy()
         self.max_speed = np.radians([joint[4] for joint in JOINTS])
         self.steps_per_frame = max(1, int(round(rate / self.frame_rate)))
-        self._ik = mink.Configuration(kinematics)
-        self._task = mink.FrameTask(TIP, "site", position_cost=1.0, orientation_cost=1.0)
-        self._limits = [mink.ConfigurationLimit(kinematics)]
+        self._ik = ArmIK(kinematics, self.ik_iterations, self.ik_tolerance, self.ik_tolerance_angle)
         self._commanded = world.sensor_pose
+        self._held_roll: float | None = None  # the wrist roll a streamed move holds near the singularity (rad)
         self._setpoint = self._solve(ELBOW_UP, self._commanded)
         self.data.qpos[self._qpos] = self._setpoint
         self.data.ctrl[self._ctrl] = self._setpoint
@@ -124,51 +121,22 @@ class ArmRobot(SimRobot):
 
     def _solve(self, start: np.ndarray, pose: Pose) -> np.ndarray:
         """Joint angles putting the tip at ``pose``, by IK from ``start``; SafetyLimitError if none within tolerance."""
-        self._ik.update(np.asarray(start, dtype=float))
-        target = mink.SE3.from_rotation_and_translation(mink.SO3(wxyz=pose.quaternion()),
-                                                        np.array([pose.x, pose.y, pose.z]))
-        self._task.set_target(target)
-        for _ in range(self.ik_iterations):
-            position_error, angle_error = self._ik_error(target)
-            if position_error <= self.ik_tolerance and angle_error <= self.ik_tolerance_angle:
-                return self._ik.q.copy()
-            velocity = mink.solve_ik(self._ik, [self._task], 1.0, "daqp", damping=1e-9, limits=self._limits)
-            if not self._step_down(velocity, target, position_error ** 2 + angle_error ** 2):
-                break  # no step lowers the error: stuck at a joint limit or the edge of the reach
-        position_error, angle_error = self._ik_error(target)
-        q = self._ik.q
-        at_limit = [name for name, value, (lo, hi) in zip(self.joint_names, q, self.joint_range)
+        result = self._ik.solve(start, pose)
+        if result.position_error <= self.ik_tolerance and result.angle_error <= self.ik_tolerance_angle:
+            return result.joints
+        raise self._unreachable(pose, result)
+
+    def _unreachable(self, pose: Pose, result: IKResult) -> SafetyLimitError:
+        """The refusal of a pose the IK ended ``result`` away from, naming any joint at its limit."""
+        at_limit = [name for name, value, (lo, hi) in zip(self.joint_names, result.joints, self.joint_range)
                     if min(value - lo, hi - value) < math.radians(1.0)]
         why = f"joint{'s' if len(at_limit) > 1 else ''} {', '.join(at_limit)} at {'their' if len(at_limit) > 1 else 'its'} limit" \
             if at_limit else "outside the arm's reach"
-        raise SafetyLimitError(
+        return SafetyLimitError(
             f"robot={self.name} cannot reach {_describe(pose)}: inverse kinematics ended "
-            f"{position_error / MM:.2f} mm and {math.degrees(angle_error):.2f} deg away ({why}); "
+            f"{result.position_error / MM:.2f} mm and {math.degrees(result.angle_error):.2f} deg away ({why}); "
             "move the object or the arm's base (robot key base_mm), or keep the poses inside the workspace"
         )
-
-    def _step_down(self, velocity: np.ndarray, target: mink.SE3, cost: float) -> bool:
-        """Take the IK's Gauss-Newton step ``velocity``, halved until the squared error (m², rad²: the task's
-        unit costs) falls below ``cost``; False, the configuration unchanged, if no step of ``IK_HALVINGS`` does.
-
-        Near the wrist singularity (wrist pitch 0) the full step overshoots the ill-conditioned wrist roll by
-        up to 180° and the iteration can cycle there for ever; a step that must lower the error converges.
-        """
-        start = self._ik.q.copy()
-        for halving in range(IK_HALVINGS):
-            self._ik.integrate_inplace(velocity, 0.5 ** halving)
-            position_error, angle_error = self._ik_error(target)
-            if position_error ** 2 + angle_error ** 2 < cost:
-                return True
-            self._ik.update(start)
-        return False
-
-    def _ik_error(self, target: mink.SE3) -> tuple[float, float]:
-        """Position (m) and rotation (rad) error of the IK configuration's tip from ``target``."""
-        tip = self._ik.get_transform_frame_to_world(TIP, "site")
-        error = target.inverse() @ tip
-        return float(np.linalg.norm(tip.translation() - target.translation())), \
-            float(np.linalg.norm(error.rotation().log()))
 
     def check(self, pose: Pose) -> None:
         """Refuse a pose outside the workspace box, deeper than ``max_depth_mm`` or that the IK cannot reach
@@ -176,23 +144,31 @@ class ArmRobot(SimRobot):
         self._point_to_point_goal(pose)
 
     def _joints_for(self, pose: Pose, start: np.ndarray) -> np.ndarray:
-        """Joint targets for ``pose`` streamed on from ``start``: the IK's solution from there or its wrist twin
-        (the same tool pose): the twin where it is nearer ``start`` (the IK jumped) or where the solution's wrist
-        roll is within ``WRIST_ROLL_MARGIN`` of its ±180° limit.
+        """Joint targets for ``pose`` streamed on one frame interval after ``start``: the IK's exact solution or,
+        where that turns a joint faster than its speed limit (the wrist roll swinging through its singularity),
+        the solution with the wrist roll held where it was when the swing began, if that misses the pose's orientation by no more than
+        ``singular_tolerance_deg`` (about the wrist's lost axis) and its position by no more than ``ik_tolerance_mm``.
 
-        A pose passing the wrist singularity turned a little about the lost axis swings the wrist roll
-        continuously by 180°, onto the branch whose roll sits at its limit, where the next small turn is
-        refused; turning back to the twin there (at |roll| = 135°, the wrist pitch is then within √2 times
-        the turn about the lost axis of zero, so the tool swings that little while the wrist turns over)
-        keeps the roll's whole range in use.
+        Passing the wrist singularity turned a little about the lost axis, the exact solution swings the
+        wrist roll and the flange through up to 180° against each other; the servos cannot follow that within a
+        frame or two, and the tool, pressed on the object, turns and slides meanwhile; the exact solution also
+        leaves the wrist on the branch whose roll sits at its ±180° limit.
         """
         SimRobot.check(self, pose)
-        goal = self._solve(start, pose)
-        twin = wrist_twin(goal, start[-1])
-        if not self._within_limits(twin):
-            return goal
-        near_limit = abs(goal[WRIST_ROLL]) > math.pi - WRIST_ROLL_MARGIN
-        return twin if near_limit or np.abs(twin - start).max() < np.abs(goal - start).max() else goal
+        exact = self._ik.solve(start, pose)
+        reached = exact.position_error <= self.ik_tolerance and exact.angle_error <= self.ik_tolerance_angle
+        if reached and np.all(np.abs(exact.joints - start) <= self.max_speed / self.frame_rate):
+            self._held_roll = None
+            return exact.joints
+        roll = float(start[WRIST_ROLL]) if self._held_roll is None else self._held_roll
+        held = self._ik.solve(start, pose, wrist_roll=roll)
+        if held.position_error <= self.ik_tolerance and held.angle_error <= self.singular_tolerance:
+            self._held_roll = roll
+            return held.joints
+        self._held_roll = None
+        if not reached:
+            raise self._unreachable(pose, exact)
+        return exact.joints
 
     def _point_to_point_goal(self, pose: Pose) -> np.ndarray:
         """Joint targets for a point-to-point move to ``pose``: the wrist on its branch with the roll within ±90°
@@ -201,11 +177,14 @@ class ArmRobot(SimRobot):
         SimRobot.check(self, pose)
         try:
             goal = self._solve(self._setpoint, pose)
-        except SafetyLimitError:
+        except SafetyLimitError as refusal:
             twin = wrist_twin(self._setpoint, self._setpoint[-1])
             if not self._within_limits(twin):
                 raise
-            goal = self._solve(twin, pose)
+            try:
+                goal = self._solve(twin, pose)
+            except SafetyLimitError:
+                raise refusal from None
         if abs(goal[WRIST_ROLL]) > math.pi / 2:
             goal = wrist_twin(goal, 0.0)
         goal[-1] = float(wrap_angle(goal[-1]))
@@ -226,7 +205,7 @@ class ArmRobot(SimRobot):
         roll within ±90°.
         """
         goal = self._point_to_point_goal(pose)
-        self._commanded = pose
+        self._commanded, self._held_roll = pose, None
         self._track(goal, self.steps_per_frame)
         for _ in range(int(math.ceil(self.settle_timeout * self.frame_rate))):
             if self._settled(goal):
