@@ -1,7 +1,12 @@
 """``robot=arm``: a 6-DoF arm in MuJoCo carrying the sensor, driven to each pose by inverse kinematics.
 
-The joint targets come from ``mink`` (differential IK on the arm's MuJoCo model, joint limits as
-constraints of its QP), iterated to convergence from the current setpoint. A target the IK cannot
+The joint targets come from ``mink`` (:mod:`touchlab.robot.arm_ik`: differential IK on the arm's MuJoCo
+model, joint limits as constraints of its QP), iterated to convergence from the current setpoint.
+Near the wrist singularity (the tool in line with the forearm) a pose turned a little about the
+wrist's lost axis needs the wrist roll swung through up to 180°: a point-to-point move takes the
+wrist configuration whose roll is within ±90° (:func:`~touchlab.robot.arm_model.wrist_twin`, the same
+tool pose), and a streamed move holds the wrist roll, giving up at most ``singular_tolerance_deg``
+of orientation about that axis, rather than swing it faster than its servo follows. A target the IK cannot
 reach within ``ik_tolerance_mm``/``ik_tolerance_deg`` (outside the reach, past a joint limit) is
 refused with :class:`SafetyLimitError` before the arm moves, like the workspace box and depth limit
 it shares with the mocap robot. The joints then follow their targets as a real controller makes

@@ -24,6 +24,9 @@ from touchlab.robot.arm_model import WRIST_ROLL
 TIP = "tip"
 #: Halvings of an IK step tried before the IK counts as stuck (the last is 2⁻¹¹ of the step).
 HALVINGS = 12
+#: The largest joint turn (rad) of one IK step: near the singularity the Gauss-Newton step turns the wrist roll
+#: by up to 180° at once, onto its limit, where the iteration sticks.
+MAX_STEP = math.radians(20.0)
 #: Cost (per rad) of turning the wrist roll from the start when it is held, against 1 per rad of tool
 #: orientation error: a turn about the lost axis of e costs a swing of e/θ at wrist pitch θ, so the roll is
 #: kept within a few degrees of the start where |θ| < 5° and the pose is met almost exactly beyond 20°.
@@ -83,10 +86,13 @@ class ArmIK:
         return IKResult(self.configuration.q.copy(), position_error, angle_error)
 
     def _step_down(self, velocity: np.ndarray, target: mink.SE3, held: np.ndarray | None) -> bool:
-        """Take the step ``velocity``, halved until the cost (squared position and rotation error, m² and rad²,
+        """Take the step ``velocity`` (scaled down to turn no joint by more than ``MAX_STEP``), halved until the cost (squared position and rotation error, m² and rad²,
         or with the wrist held the held solve's weighted cost) falls; False, the configuration unchanged, if no step of ``HALVINGS`` does."""
         begin = self.configuration.q.copy()
         cost = self._cost(target, held)
+        largest = float(np.abs(velocity).max())
+        if largest > MAX_STEP:
+            velocity = velocity * (MAX_STEP / largest)
         for halving in range(HALVINGS):
             self.configuration.integrate_inplace(velocity, 0.5 ** halving)
             if self._cost(target, held) < cost:
