@@ -151,8 +151,9 @@ class ArmRobot(SimRobot):
     def _joints_for(self, pose: Pose, start: np.ndarray) -> np.ndarray:
         """Joint targets for ``pose`` streamed on one frame interval after ``start``: the IK's exact solution or,
         where that turns a joint faster than its speed limit (the wrist roll swinging through its singularity),
-        the solution with the wrist roll held where it was when the swing began, if that misses the pose's orientation by no more than
-        ``singular_tolerance_deg`` (about the wrist's lost axis) and its position by no more than ``ik_tolerance_mm``.
+        the solution with the wrist roll held where it was when the swing began, if that misses the pose's
+        orientation by no more than ``singular_tolerance_deg`` (about the wrist's lost axis) and its position
+        by no more than ``ik_tolerance_mm``.
 
         Passing the wrist singularity turned a little about the lost axis, the exact solution swings the
         wrist roll and the flange through up to 180° against each other; the servos cannot follow that within a

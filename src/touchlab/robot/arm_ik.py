@@ -1,9 +1,10 @@
 """Inverse kinematics of ``robot=arm`` (``mink`` on the arm's MuJoCo model): exact, or with the wrist roll held.
 
 :meth:`ArmIK.solve` iterates mink's differential IK (joint limits as constraints of its QP) from a
-start configuration towards a tip pose, each Gauss-Newton step halved until the error falls: near
-the wrist singularity (wrist pitch 0, wrist and flange roll aligned) a full step overshoots the
-ill-conditioned wrist roll by up to 180° and the plain iteration cycles there without converging.
+start configuration towards a tip pose, each Gauss-Newton step turning no joint more than 20° and
+halved until the error falls: near the wrist singularity (wrist pitch 0, wrist and flange roll
+aligned) a full step overshoots the ill-conditioned wrist roll by up to 180°, and the plain
+iteration cycles there or sticks at the roll's limit.
 Given a ``wrist_roll`` to hold, it adds a cost on moving the wrist roll from it: near the singularity
 the pose is then met but for a small turn about the wrist's lost axis (what an industrial
 controller's wrist-singularity mode, ABB's ``SingArea\\Wrist``, gives up), instead of a wrist
@@ -27,9 +28,9 @@ HALVINGS = 12
 #: The largest joint turn (rad) of one IK step: near the singularity the Gauss-Newton step turns the wrist roll
 #: by up to 180° at once, onto its limit, where the iteration sticks.
 MAX_STEP = math.radians(20.0)
-#: Cost (per rad) of turning the wrist roll from the start when it is held, against 1 per rad of tool
-#: orientation error: a turn about the lost axis of e costs a swing of e/θ at wrist pitch θ, so the roll is
-#: kept within a few degrees of the start where |θ| < 5° and the pose is met almost exactly beyond 20°.
+#: Cost c (per rad) of turning the wrist roll from where it is held, against 1 per rad of tool orientation
+#: error: at wrist pitch θ a turn e about the lost axis is met by turning the roll θ·e/(θ² + c²) and leaves
+#: e·c²/(θ² + c²) of it, half of it where |θ| = 5°, under 6 % beyond 20°.
 HOLD_COST = math.tan(math.radians(5.0))
 #: Cost per metre of tip position error when the wrist roll is held: 1 µm weighs as 0.6° of orientation, so the
 #: held solution gives up orientation (about the lost axis), not position.
@@ -86,8 +87,9 @@ class ArmIK:
         return IKResult(self.configuration.q.copy(), position_error, angle_error)
 
     def _step_down(self, velocity: np.ndarray, target: mink.SE3, held: np.ndarray | None) -> bool:
-        """Take the step ``velocity`` (scaled down to turn no joint by more than ``MAX_STEP``), halved until the cost (squared position and rotation error, m² and rad²,
-        or with the wrist held the held solve's weighted cost) falls; False, the configuration unchanged, if no step of ``HALVINGS`` does."""
+        """Take the step ``velocity`` (scaled to turn no joint more than ``MAX_STEP``), halved until the cost falls
+        (the squared position and rotation error, m² and rad², weighted as the held solve weighs them when
+        ``held``); False, the configuration unchanged, if no step of ``HALVINGS`` halvings does."""
         begin = self.configuration.q.copy()
         cost = self._cost(target, held)
         largest = float(np.abs(velocity).max())
