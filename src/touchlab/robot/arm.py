@@ -1,7 +1,12 @@
 """``robot=arm``: a 6-DoF arm in MuJoCo carrying the sensor, driven to each pose by inverse kinematics.
 
-The joint targets come from ``mink`` (differential IK on the arm's MuJoCo model, joint limits as
-constraints of its QP), iterated to convergence from the current setpoint. A target the IK cannot
+The joint targets come from ``mink`` (:mod:`touchlab.robot.arm_ik`: differential IK on the arm's MuJoCo
+model, joint limits as constraints of its QP), iterated to convergence from the current setpoint.
+Near the wrist singularity (the tool in line with the forearm) a pose turned a little about the
+wrist's lost axis needs the wrist roll swung through up to 180°: a point-to-point move takes the
+wrist configuration whose roll is within ±90° (:func:`~touchlab.robot.arm_model.wrist_twin`, the same
+tool pose), and a streamed move holds the wrist roll, giving up at most ``singular_tolerance_deg``
+of orientation about that axis, rather than swing it faster than its servo follows. A target the IK cannot
 reach within ``ik_tolerance_mm``/``ik_tolerance_deg`` (outside the reach, past a joint limit) is
 refused with :class:`SafetyLimitError` before the arm moves, like the workspace box and depth limit
 it shares with the mocap robot. The joints then follow their targets as a real controller makes
@@ -19,20 +24,19 @@ from __future__ import annotations
 import math
 from collections.abc import Iterator, Sequence
 
-import mink
 import mujoco
 import numpy as np
 
 from touchlab.errors import SafetyLimitError, TouchlabError
 from touchlab.pose import Pose, wrap_angle
 from touchlab.pose3d import pose_from_matrix
-from touchlab.robot.arm_model import JOINTS, TOOL_BODY, arm_mjcf
+from touchlab.robot.arm_ik import TIP, ArmIK, IKResult
+from touchlab.robot.arm_model import JOINTS, TOOL_BODY, WRIST_ROLL, arm_mjcf, wrist_twin
 from touchlab.robot.sim import SimRobot
 from touchlab.validate import check_number
 from touchlab.world import World
 
 MM = 1e-3
-TIP = "tip"
 PREFIX = "arm/"  # the arm's names in the world's model
 #: Joint angles (rad) from which the first IK starts: elbow up, the sensor pointing down.
 ELBOW_UP = np.array([0.0, -0.6, 1.6, 0.0, 0.6, 0.0])
@@ -46,7 +50,8 @@ class ArmRobot(SimRobot):
                  base_mm: Sequence[float] = (-450.0, 0.0, 0.0), tool_length_mm: float = 150.0,
                  dampratio: float = 0.6, physics_rate_hz: float = 1000.0, ik_tolerance_mm: float = 0.01,
                  ik_tolerance_deg: float = 0.01, ik_iterations: int = 200, settle_tolerance_mm: float = 0.01,
-                 settle_timeout_s: float = 3.0, servo_gain: float = 1.0, name: str = "arm") -> None:
+                 settle_timeout_s: float = 3.0, servo_gain: float = 1.0, singular_tolerance_deg: float = 3.0,
+                 name: str = "arm") -> None:
         super().__init__(world, frame_rate_hz, max_depth_mm, workspace_mm, name)
         if len(base_mm) != 3:
             raise TouchlabError(f"robot key base_mm={list(base_mm)!r} must be [x, y, z]")
@@ -58,6 +63,8 @@ class ArmRobot(SimRobot):
         self.ik_tolerance_angle = math.radians(
             check_number("robot key ik_tolerance_deg", ik_tolerance_deg, 0, 5, open_lo=True))
         self.ik_iterations = int(check_number("robot key ik_iterations", ik_iterations, 1, 10000, integer=True))
+        self.singular_tolerance = math.radians(
+            check_number("robot key singular_tolerance_deg", singular_tolerance_deg, 0, 5))
         self.settle_tolerance = check_number("robot key settle_tolerance_mm", settle_tolerance_mm, 0, 5,
                                              open_lo=True) * MM
         self.settle_timeout = check_number("robot key settle_timeout_s", settle_timeout_s, 0, 60, open_lo=True)
@@ -72,10 +79,9 @@ class ArmRobot(SimRobot):
         self.joint_range = kinematics.jnt_range.copy()
         self.max_speed = np.radians([joint[4] for joint in JOINTS])
         self.steps_per_frame = max(1, int(round(rate / self.frame_rate)))
-        self._ik = mink.Configuration(kinematics)
-        self._task = mink.FrameTask(TIP, "site", position_cost=1.0, orientation_cost=1.0)
-        self._limits = [mink.ConfigurationLimit(kinematics)]
+        self._ik = ArmIK(kinematics, self.ik_iterations, self.ik_tolerance, self.ik_tolerance_angle)
         self._commanded = world.sensor_pose
+        self._held_roll: float | None = None  # the wrist roll a streamed move holds near the singularity (rad)
         self._setpoint = self._solve(ELBOW_UP, self._commanded)
         self.data.qpos[self._qpos] = self._setpoint
         self.data.ctrl[self._ctrl] = self._setpoint
@@ -120,53 +126,92 @@ class ArmRobot(SimRobot):
 
     def _solve(self, start: np.ndarray, pose: Pose) -> np.ndarray:
         """Joint angles putting the tip at ``pose``, by IK from ``start``; SafetyLimitError if none within tolerance."""
-        self._ik.update(np.asarray(start, dtype=float))
-        target = mink.SE3.from_rotation_and_translation(mink.SO3(wxyz=pose.quaternion()),
-                                                        np.array([pose.x, pose.y, pose.z]))
-        self._task.set_target(target)
-        for _ in range(self.ik_iterations):
-            position_error, angle_error = self._ik_error(target)
-            if position_error <= self.ik_tolerance and angle_error <= self.ik_tolerance_angle:
-                return self._ik.q.copy()
-            velocity = mink.solve_ik(self._ik, [self._task], 1.0, "daqp", damping=1e-9, limits=self._limits)
-            self._ik.integrate_inplace(velocity, 1.0)
-        q = self._ik.q
-        at_limit = [name for name, value, (lo, hi) in zip(self.joint_names, q, self.joint_range)
+        result = self._ik.solve(start, pose)
+        if result.position_error <= self.ik_tolerance and result.angle_error <= self.ik_tolerance_angle:
+            return result.joints
+        raise self._unreachable(pose, result)
+
+    def _unreachable(self, pose: Pose, result: IKResult) -> SafetyLimitError:
+        """The refusal of a pose the IK ended ``result`` away from, naming any joint at its limit."""
+        at_limit = [name for name, value, (lo, hi) in zip(self.joint_names, result.joints, self.joint_range)
                     if min(value - lo, hi - value) < math.radians(1.0)]
         why = f"joint{'s' if len(at_limit) > 1 else ''} {', '.join(at_limit)} at {'their' if len(at_limit) > 1 else 'its'} limit" \
             if at_limit else "outside the arm's reach"
-        raise SafetyLimitError(
+        return SafetyLimitError(
             f"robot={self.name} cannot reach {_describe(pose)}: inverse kinematics ended "
-            f"{position_error / MM:.2f} mm and {math.degrees(angle_error):.2f} deg away ({why}); "
+            f"{result.position_error / MM:.2f} mm and {math.degrees(result.angle_error):.2f} deg away ({why}); "
             "move the object or the arm's base (robot key base_mm), or keep the poses inside the workspace"
         )
 
-    def _ik_error(self, target: mink.SE3) -> tuple[float, float]:
-        """Position (m) and rotation (rad) error of the IK configuration's tip from ``target``."""
-        tip = self._ik.get_transform_frame_to_world(TIP, "site")
-        error = target.inverse() @ tip
-        return float(np.linalg.norm(tip.translation() - target.translation())), \
-            float(np.linalg.norm(error.rotation().log()))
-
     def check(self, pose: Pose) -> None:
-        """Refuse a pose outside the workspace box, deeper than ``max_depth_mm`` or that the IK cannot reach."""
-        self._joints_for(pose, self._setpoint)
+        """Refuse a pose outside the workspace box, deeper than ``max_depth_mm`` or that the IK cannot reach
+        (by a point-to-point move, as :meth:`move_to` goes there)."""
+        self._point_to_point_goal(pose)
 
     def _joints_for(self, pose: Pose, start: np.ndarray) -> np.ndarray:
+        """Joint targets for ``pose`` streamed on one frame interval after ``start``: the IK's exact solution or,
+        where that turns a joint faster than its speed limit (the wrist roll swinging through its singularity),
+        the solution with the wrist roll held where it was when the swing began, if that misses the pose's
+        orientation by no more than ``singular_tolerance_deg`` (about the wrist's lost axis) and its position
+        by no more than ``ik_tolerance_mm``.
+
+        Passing the wrist singularity turned a little about the lost axis, the exact solution swings the
+        wrist roll and the flange through up to 180° against each other; the servos cannot follow that within a
+        frame or two, and the tool, pressed on the object, turns and slides meanwhile; the exact solution also
+        leaves the wrist on the branch whose roll sits at its ±180° limit.
+        """
         SimRobot.check(self, pose)
-        return self._solve(start, pose)
+        exact = self._ik.solve(start, pose)
+        reached = exact.position_error <= self.ik_tolerance and exact.angle_error <= self.ik_tolerance_angle
+        if reached and np.all(np.abs(exact.joints - start) <= self.max_speed / self.frame_rate):
+            self._held_roll = None
+            return exact.joints
+        roll = float(start[WRIST_ROLL]) if self._held_roll is None else self._held_roll
+        held = self._ik.solve(start, pose, wrist_roll=roll)
+        if held.position_error <= self.ik_tolerance and held.angle_error <= self.singular_tolerance:
+            self._held_roll = roll
+            return held.joints
+        self._held_roll = None
+        if not reached:
+            raise self._unreachable(pose, exact)
+        return exact.joints
+
+    def _point_to_point_goal(self, pose: Pose) -> np.ndarray:
+        """Joint targets for a point-to-point move to ``pose``: the wrist on its branch with the roll within ±90°
+        (its whole ±180° range left either way), found by IK from the setpoint or, where that ends against a
+        joint limit, from the setpoint's wrist twin; the flange roll taken into [−π, π) (see :meth:`move_to`)."""
+        SimRobot.check(self, pose)
+        try:
+            goal = self._solve(self._setpoint, pose)
+        except SafetyLimitError as refusal:
+            twin = wrist_twin(self._setpoint, self._setpoint[-1])
+            if not self._within_limits(twin):
+                raise
+            try:
+                goal = self._solve(twin, pose)
+            except SafetyLimitError:
+                raise refusal from None
+        if abs(goal[WRIST_ROLL]) > math.pi / 2:
+            goal = wrist_twin(goal, 0.0)
+        goal[-1] = float(wrap_angle(goal[-1]))
+        return goal
+
+    def _within_limits(self, joints: np.ndarray) -> bool:
+        """Whether every joint angle is inside its range."""
+        return bool(np.all((joints >= self.joint_range[:, 0]) & (joints <= self.joint_range[:, 1])))
 
     def move_to(self, pose: Pose) -> None:
         """Go to ``pose`` and wait there until the tip has settled within ``settle_tolerance_mm``.
 
-        A point-to-point move also unwinds the flange: of the flange roll angles that give the same
+        A point-to-point move also unwinds the wrist: of the flange roll angles that give the same
         pose (2π apart) it takes the one in [−π, π), so streamed moves (a slide turning round a
-        contour) have at least 220° of the flange's ±400° left either way; a slide that turns
-        further without a point-to-point move is refused when it reaches the limit.
+        contour) have at least 220° of the flange's ±400° left either way (a slide that turns
+        further without a point-to-point move is refused when it reaches the limit), and of the two
+        wrist configurations (:func:`~touchlab.robot.arm_model.wrist_twin`) the one with the wrist
+        roll within ±90°.
         """
-        goal = self._joints_for(pose, self._setpoint)
-        goal[-1] = float(wrap_angle(goal[-1]))
-        self._commanded = pose
+        goal = self._point_to_point_goal(pose)
+        self._commanded, self._held_roll = pose, None
         self._track(goal, self.steps_per_frame)
         for _ in range(int(math.ceil(self.settle_timeout * self.frame_rate))):
             if self._settled(goal):
