@@ -27,10 +27,8 @@ BN_CONFIG = {"_target_": "touchlab.model.cnn.CnnA", "name": "tiny_bn", "conv_cha
 
 @pytest.fixture(autouse=True)
 def one_thread():
-    threads = torch.get_num_threads()
+    """One intra-op thread, for the same trainings every run (conftest restores the count afterwards)."""
     torch.set_num_threads(1)
-    yield
-    torch.set_num_threads(threads)
 
 
 def _inputs_of(layer: torch.nn.Module, network: torch.nn.Module, x: torch.Tensor) -> torch.Tensor:

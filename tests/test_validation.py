@@ -284,8 +284,8 @@ def test_an_unknown_job_name_gets_the_closest_one(capsys):
     assert main(["trian", "max_epochs=1"]) == 2
     assert capsys.readouterr().err.strip() == (
         "touchlab: error: unknown job 'trian'; did you mean train? jobs are: show, collect, import, train, evaluate, "
-        "follow, reproduce, transfer, report, calibrate, calibrate-real, translate, train-policy, plugins, convert-model, "
-        "ui")
+        "follow, reproduce, transfer, report, calibrate, calibrate-real, translate, train-policy, adapt, plugins, "
+        "convert-model, ui")
 
 
 def test_the_up_front_check_covers_job_ranges_and_leaves_plugin_ranges_to_their_class():
