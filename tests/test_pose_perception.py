@@ -73,3 +73,31 @@ def test_the_pose_model_perception_gives_every_target_in_si_with_its_sigma_and_b
     plain = five(FRAMES, POSE)
     assert plain.get("pose_x") == pytest.approx(1e-3) and plain.get("pose_Rz") == pytest.approx(math.radians(30))
     assert plain.spread == {} and plain.sigma("pose_x") == 0.0
+
+
+def test_an_edge_5d_models_labels_are_the_edge_pose_the_oracle_reports_and_the_servo_reads():
+    """A tap the edge_5d collection labels (r, z, Rx, Ry, θ) on the disk's edge is, to the 3-D oracle on a route
+    along that edge, offset r, depth z, tilt (Rx, Ry) and yaw θ: an edge_5d model's reading, through the
+    pose_model perception, is the pose_x / pose_Rz offset and yaw the pose servo needs on a 3-D edge."""
+    from touchlab.convention import sim_tilt
+    from touchlab.object.disk import Disk
+    from touchlab.object.surface import Route3D
+    from touchlab.perception.pose_oracle import edge_contact
+
+    contour = Disk().contour
+    n = len(contour.points)
+    route = Route3D.from_points(np.column_stack([contour.points, np.zeros(n)]), np.tile([0.0, 0.0, 1.0], (n, 1)),
+                                closed=True, edge_normals=np.column_stack([contour.normals, np.zeros(n)]))
+    index = contour.index_facing(math.pi / 2)  # the collection's 12 o'clock
+    rng = np.random.default_rng(0)
+    for _ in range(20):
+        r, z = rng.uniform(-6.0, 9.0), rng.uniform(1.5, 5.0)       # mm: the task's ranges
+        rx, ry, theta = rng.uniform(-15.0, 15.0), rng.uniform(-15.0, 15.0), rng.uniform(-45.0, 45.0)  # deg
+        # the pose the collection taps for these labels (touchlab.jobs.collect.tap_poses, disk: tap_inset 0)
+        pose = contour.edge_pose(index, r * 1e-3, math.radians(theta), -z * 1e-3,
+                                 *sim_tilt(math.radians(rx), math.radians(ry)))
+        truth = edge_contact(route, pose)[1].estimate()
+        read = ModelPosePerception(gaussian_constant("edge_5d", [r, z, rx, ry, theta], [], head="mse"))(FRAMES, pose)
+        for column, tolerance in (("pose_x", 2e-5), ("pose_z", 2e-5), ("pose_Rx", 1e-6), ("pose_Ry", 1e-6),
+                                  ("pose_Rz", 1e-3)):  # m, rad: the yaw within the contour polyline's 0.06°
+            assert read.get(column) == pytest.approx(truth.get(column), abs=tolerance), column
