@@ -14,7 +14,8 @@ gain_offset: 1.0
 gain_yaw: 1.0
 integral_depth: 1.0        # integral gains [0, 1]: take out a steady error (robot=arm's contact compliance)
 integral_tilt: 0.0
-integral_offset: 1.0       # edge: takes out the steady push across a turning edge (0.89 -> 0.03 mm on the arm, surface_following.md)
+integral_offset: 0.0       # edge: 1.0 takes out the arm's steady push across a turning edge with the oracle (0.89 -> 0.03 mm), but
+                           # adds to a learned model's offset bias (surface_following.md), so it is off by default
 predict_turn: true         # carry the surface's (and edge's) turn between the last two contacts on to the next
 max_turn_deg: 20.0         # ... at most this much per step
 depth_min_mm: 0.5          # the commanded depth stays in [depth_min_mm, depth_max_mm]

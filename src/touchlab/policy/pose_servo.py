@@ -46,7 +46,7 @@ class PoseServoPolicy(PosePolicy):
     def __init__(self, setpoint_depth_mm: float = 2.0, setpoint_offset_mm: float = 0.0, setpoint_yaw_deg: float = 0.0,
                  step_mm: float = 3.0, gain_depth: float = 1.0, gain_tilt: float = 1.0, gain_offset: float = 1.0,
                  gain_yaw: float = 1.0, integral_depth: float = 1.0, integral_tilt: float = 0.0,
-                 integral_offset: float = 1.0, predict_turn: bool = True, max_turn_deg: float = 20.0,
+                 integral_offset: float = 0.0, predict_turn: bool = True, max_turn_deg: float = 20.0,
                  depth_min_mm: float = 0.5, depth_max_mm: float = 5.5, name: str = "pose_servo") -> None:
         self.name = name
         key = f"policy {name}: "
