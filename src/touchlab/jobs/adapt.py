@@ -64,5 +64,5 @@ def unlabelled_images(path: Path, taps: int | None = None) -> np.ndarray:
         stored = len(data)
         if taps is not None and int(taps) > stored:
             raise TouchlabError(f"taps={taps}: {path} holds {stored} taps; pass taps={stored} or fewer, or taps=null")
-        images = data.load_images()[:None if taps is None else int(taps)]
+        images = data.load_images(None if taps is None else range(int(taps)))
     return images.reshape(-1, *images.shape[2:])

@@ -242,17 +242,21 @@ class TactipBatch:
         stored = [self._fields[i].get(key) for i, key in zip(members.tolist(), keys)]
         new = [j for j, field in enumerate(stored) if field is None]
         if len(new) == len(stored):
-            field = np.asarray(self.sensor.membrane_operator @ self._drape(h).T).T.astype(float)
+            field = self._field_of(h)
         else:
             field = np.empty((len(members), self.sensor.membrane_operator.shape[0]))
             if new:
-                field[new] = np.asarray(self.sensor.membrane_operator @ self._drape(h[new]).T).T
+                field[new] = self._field_of(h[new])
             for j, row in enumerate(stored):
                 if row is not None:
                     field[j] = row
         for j in new:
             self._fields[int(members[j])][keys[j]] = field[j].copy()
         return field
+
+    def _field_of(self, h: np.ndarray) -> np.ndarray:
+        """The membrane field ``[M, 3·pins]`` of indentations ``h`` ``[M, samples]``: draped, then the operator."""
+        return np.asarray(self.sensor.membrane_operator @ self._drape(h).T).T.astype(float)
 
     def _project(self, tips: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """``PinCamera.project`` for ``[M, pins, 3]`` tips: pixels ``[M, pins, 2]`` and dot radii ``[M, pins]``."""
