@@ -2,7 +2,7 @@
 # taps are scored on a real dataset, per target, against a model trained on the real taps; the transfer
 # gap is (sim-trained MAE on the real test taps) / (real-trained MAE). Each lever (a sim sensor that looks
 # like the real one, calibration against real images, randomisation, real-to-sim translation, the real
-# images' batch statistics, fine-tuning)
+# images' batch statistics, a correction of the readings, fine-tuning)
 # is one row on and off; every step is a child MLflow run of one parent.
 #   touchlab transfer                                  # the public cr_tactip surface_3d data, imported first:
 #   touchlab import task=surface_3d folder=<tactile_data_shear>/data/cr_tactip/surface_3d/train_data dataset=real_surface_train
@@ -39,7 +39,7 @@ sensors:                         # the simulated sensors compared, each {name, o
   # the real skin's 331 pins on 10 concentric rings, camera fitted to the real images (conf/sensor/tactip_sim_rings331.yaml)
   - {name: rings331, overrides: [sensor=tactip_sim_rings331,
                                  "preprocess={threshold:[61,5],circle_mask_radius:196,size:[128,128]}"]}
-levers: [calibration, randomisation, translation, reading, adapt, finetune]   # rows on top of the base sensor: calibration | randomisation | translation | reading | adapt | finetune
+levers: [calibration, randomisation, translation, reading, adapt, correction, finetune]   # rows on top of the base sensor: calibration | randomisation | translation | reading | adapt | correction | finetune
 randomisation:                   # collect's sensor_randomization for the randomisation lever ({key: [low, high]}, each tap its own)
   dot_radius_mm: [0.38, 0.52]
   image_scale: [0.95, 1.0]
@@ -61,6 +61,7 @@ sim_train: [max_epochs=12, patience=12]     # added for the models trained on si
 finetune_train: [max_epochs=12, patience=12, lr=5.0e-4]   # added when fine-tuning on the labelled taps
 translate: [epochs=30, threads=1]   # overrides of the translation lever's `touchlab translate`
 adapt: [threads=1]               # overrides of the adapt lever's `touchlab adapt` (batch statistics of real_train's images, no labels)
+correct: [threads=1]             # overrides of the correction lever's `touchlab correct` (fitted on the labelled taps)
 calibrate: [max_evaluations=40, "fit=[membrane_sigma_mm,pin_length_mm,shear_max_mm,dot_radius_mm]"]   # overrides of the calibration lever's `touchlab calibrate-real`
 reading_rounds: 2                # the reading lever: rounds of reading the labelled taps with the latest sim model and
                                  # collecting and training again with the camera turn and depth zero that undo its error; the best round is kept

@@ -50,7 +50,7 @@ def test_the_benchmark_scores_every_row_against_the_real_trained_reference(outpu
                                f"tracking.uri=sqlite:///{store}",
                                f"sim={json.dumps(SMALL[:1] + SMALL[2:])}", 'sensors=[{name:coarse,overrides:["sensor.pin_rings=3"]}]',
                                f"train={TRAIN}", "sim_train=[]", 'finetune_train=["max_epochs=1"]',
-                               "levers=[calibration,randomisation,translation,adapt,finetune]",
+                               "levers=[calibration,randomisation,translation,adapt,correction,finetune]",
                                "randomisation={dot_radius_mm:[0.4,0.9],blur_px:[0.5,1.0]}",
                                'calibrate=["max_evaluations=4","task.shear=null","fit=[dot_radius_mm]","compare.radius_px=14",'
                                '"compare.grid_step_px=4","compare.blur_px=1","compare.rest_taps=3","shown_taps=1"]',
@@ -61,6 +61,8 @@ def test_the_benchmark_scores_every_row_against_the_real_trained_reference(outpu
         results = transfer.run(cfg)
     labels = ["real, all taps (reference)", "real, 12 taps", "sim coarse", "sim coarse + calibration",
               "sim coarse + randomisation", "sim coarse + translation", "sim coarse + batch statistics of the real images",
+              "sim coarse + reading correction from 12 real taps",
+              "sim coarse + batch statistics of the real images + reading correction from 12 real taps",
               "sim coarse + fine-tune on 12 real taps",
               "sim coarse + calibration + randomisation + translation",
               "sim coarse + calibration + randomisation + translation + fine-tune on 12 real taps"]
@@ -113,7 +115,7 @@ def test_a_missing_real_dataset_or_an_unknown_lever_is_one_clear_error(tmp_path)
     (tmp_path / "a.h5").write_bytes(b"")
     cfg = compose("transfer", [f"real_train={tmp_path / 'a.h5'}", f"real_test={tmp_path / 'a.h5'}",
                                "levers=[finetune,warp]"])
-    with pytest.raises(Exception, match="warp is not a lever; use calibration, randomisation, translation, reading, adapt, finetune"):
+    with pytest.raises(Exception, match="warp is not a lever; use calibration, randomisation, translation, reading, adapt, correction, finetune"):
         transfer._check_inputs(cfg)
 
 

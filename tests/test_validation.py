@@ -284,7 +284,7 @@ def test_an_unknown_job_name_gets_the_closest_one(capsys):
     assert main(["trian", "max_epochs=1"]) == 2
     assert capsys.readouterr().err.strip() == (
         "touchlab: error: unknown job 'trian'; did you mean train? jobs are: show, collect, import, train, evaluate, "
-        "follow, reproduce, transfer, report, calibrate, calibrate-real, translate, train-policy, adapt, plugins, "
+        "follow, reproduce, transfer, report, calibrate, calibrate-real, translate, train-policy, adapt, correct, plugins, "
         "convert-model, ui")
 
 

@@ -31,7 +31,7 @@ def user_searchpath_override(overrides: list[str]) -> list[str]:
 
 
 JOBS = ("show", "collect", "import", "train", "evaluate", "follow", "reproduce", "transfer", "report", "calibrate",
-        "calibrate-real", "translate", "train-policy", "adapt")
+        "calibrate-real", "translate", "train-policy", "adapt", "correct")
 JOB_MODULES = {"import": "import_data", "calibrate-real": "calibrate_real", "train-policy": "train_policy"}  # job names that are not module names
 
 

@@ -300,6 +300,19 @@ class Adapt(Base):
     threads: Optional[int] = integer(1)
 
 
+# ------------------------------------------------------------------ correct
+@dataclass
+class Correct(Base):
+    model_path: Any = rule(_non_empty("outputs/runs/train/<run>/model.pt"))
+    path: str = rule(_non_empty("outputs/datasets/real_labelled.h5"))
+    taps: Optional[int] = integer(1)
+    degrees: List[int] = integer(1, 4)
+    folds: int = integer(2)
+    ridge: float = number(0)
+    seed: int = integer(0)
+    threads: Optional[int] = integer(1)
+
+
 # ------------------------------------------------------------------ translate
 @dataclass
 class Translate(Base):
@@ -500,6 +513,7 @@ class Transfer(Base):
     finetune_train: List[str] = field(default_factory=list)
     translate: List[str] = field(default_factory=list)
     adapt: List[str] = field(default_factory=list)
+    correct: List[str] = field(default_factory=list)
     calibrate: List[str] = field(default_factory=list)
     reading_rounds: int = integer(1, 10)
     reference_model: Optional[str] = None
@@ -717,7 +731,8 @@ class TrainPolicy(Base):
 SCHEMAS: dict[str, type] = {"train": Train, "collect": Collect, "follow": Follow, "evaluate": Evaluate,
                             "import": Import, "report": Report, "show": Show, "reproduce": Reproduce,
                             "transfer": Transfer, "calibrate": Calibrate, "calibrate-real": CalibrateReal, "env": Env,
-                            "translate": Translate, "train-policy": TrainPolicy, "adapt": Adapt}
+                            "translate": Translate, "train-policy": TrainPolicy, "adapt": Adapt,
+                            "correct": Correct}
 
 for _job, _schema in SCHEMAS.items():
     ConfigStore.instance().store(name=f"schema_{_job}", node=_schema, provider="touchlab")

@@ -10,7 +10,9 @@ trained on the labelled taps and the sim images at their poses, in front of the 
 ``finetune`` (the sim model trained further on the labelled taps), ``reading`` (the sim's rig constants,
 camera turn and depth offset, fitted from how the sim model misreads the labelled taps,
 :mod:`touchlab.reading_calibration`, over ``reading_rounds`` rounds) and ``adapt`` (the sim model's
-batch-norm statistics re-estimated on the real training taps' images, no label read: ``touchlab adapt``). The transfer gap of a row is its
+batch-norm statistics re-estimated on the real training taps' images, no label read: ``touchlab adapt``) and
+``correction`` (a polynomial from the sim model's readings of the labelled taps to their labels, ``touchlab
+correct``; on the adapted model too when ``adapt`` is on). The transfer gap of a row is its
 MAE on the real test taps over the reference's, per target. The table (``transfer.md``, ``transfer.csv``,
 ``results.json``) and a bar chart of the gaps are written to ``workdir`` and the parent run.
 """
@@ -33,7 +35,7 @@ from touchlab.dataset_union import first_taps
 from touchlab.device import place_model
 from touchlab.errors import TouchlabError
 from touchlab.files import atomic_open, atomic_write_text, save_figure
-from touchlab.jobs import adapt, calibrate_real, evaluate, translate
+from touchlab.jobs import adapt, calibrate_real, correct, evaluate, translate
 from touchlab.jobs.evaluate import predict_dataset
 from touchlab.jobs.steps import Steps, step_seed
 from touchlab.model.store import load_model
@@ -41,7 +43,7 @@ from touchlab.schema import check_config
 from touchlab.task import Task, task_of
 from touchlab.tracking import tracked_run
 
-LEVERS = ("calibration", "randomisation", "translation", "reading", "adapt", "finetune")
+LEVERS = ("calibration", "randomisation", "translation", "reading", "adapt", "correction", "finetune")
 COMBINED = ("calibration", "randomisation", "translation")  # the levers the every-lever row combines
 READING_FILE = "reading.json"  # the reading calibration's rounds: each reading and the constants it gave
 
@@ -122,6 +124,12 @@ class Benchmark:
         return self.steps.made(label, adapt.run, "adapt",
                                [f"model_path={model}", f"path={self.cfg.real_train}", *map(str, self.cfg.adapt)],
                                adapt.FILE, lambda cfg: [Path(str(cfg.model_path)), Path(str(cfg.path))])
+
+    def corrected(self, label: str, model: Path, labelled: Path) -> Path:
+        """``model`` with its readings corrected from the labelled real taps (``touchlab correct``)."""
+        return self.steps.made(label, correct.run, "correct",
+                               [f"model_path={model}", f"path={labelled}", *map(str, self.cfg.correct)],
+                               correct.FILE, lambda cfg: [Path(str(cfg.model_path)), Path(str(cfg.path))])
 
     def labelled(self) -> Path:
         """The first ``labelled_taps`` taps of ``real_train``: all the real labels the levers may use."""
@@ -311,9 +319,16 @@ def run(cfg: DictConfig) -> dict[str, dict[str, float]]:
             bench.score(Row(f"sim {base_name} + translation", base.trained_on, base.model, translator=translator))
         if "reading" in levers:
             _reading_lever(bench, base_name, sensors[base_name], base, labelled, task, levers)
+        adapted = None
         if "adapt" in levers:
-            bench.score(Row(f"sim {base_name} + batch statistics of the real images", f"{base.trained_on} "
-                            f"(batch statistics: {cfg.real_train}'s images)", bench.adapted(f"adapt-{base_name}", base.model)))
+            adapted = bench.score(Row(f"sim {base_name} + batch statistics of the real images", f"{base.trained_on} "
+                                      f"(batch statistics: {cfg.real_train}'s images)",
+                                      bench.adapted(f"adapt-{base_name}", base.model)))
+        if "correction" in levers:
+            for start, name in [(base, base_name), *([(adapted, f"{base_name}-adapted")] if adapted else [])]:
+                bench.score(Row(f"{start.label} + reading correction from {cfg.labelled_taps} real taps",
+                                f"{start.trained_on} (readings corrected on {labelled})",
+                                bench.corrected(f"correct-{name}", start.model, labelled)))
         if "finetune" in levers:
             tuned = bench.train(f"train-{base_name}-finetune", labelled,
                                 [*map(str, cfg.finetune_train), f"init_from={base.model}"])

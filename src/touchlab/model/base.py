@@ -19,6 +19,7 @@ if TYPE_CHECKING:
     import torch
 
     from touchlab.model.cnn import TorchEdgePoseModel
+    from touchlab.model.reading_correction import ReadingCorrection
 
 
 class Fitter(Protocol):
@@ -45,6 +46,8 @@ class EdgePoseModel(ABC):
     resumable: ClassVar[bool] = False
     #: Whether it takes ``in_channels`` and so reads colour frames; ``train`` sets it from the dataset.
     reads_colour: ClassVar[bool] = False
+    #: The correction its predictions pass through (:meth:`correct_readings`); None: none.
+    reading_correction: ReadingCorrection | None = None
 
     @property
     def task(self) -> Task:
@@ -102,6 +105,13 @@ class EdgePoseModel(ABC):
         statistics has none to adapt and says so."""
         raise TouchlabError(f"model {self._label()} keeps no batch statistics to re-estimate (only a torch network "
                             "with batch norm does, e.g. model=cnn_real); adapt such a model instead")
+
+    def correct_readings(self, correction: ReadingCorrection | None) -> None:
+        """Map every later prediction through ``correction`` (fitted on a new sensor's labelled taps,
+        :mod:`touchlab.model.reading_correction`; None removes it), kept in its model file. A model that
+        cannot keep one says so."""
+        raise TouchlabError(f"model {self._label()} cannot keep a reading correction (a single torch network can, "
+                            "e.g. model=cnn_real); correct each member of an ensemble on its own")
 
     def state_dict(self) -> Mapping[str, Any]:
         """What the model learned, as arrays or tensors by name: what its model file keeps."""

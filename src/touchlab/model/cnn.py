@@ -23,6 +23,8 @@ from touchlab.errors import TouchlabError
 from touchlab.model.base import EdgePoseModel, Fitter
 from touchlab.model.batch_stats import batch_norm_layers, reestimate_batch_norm, statistics_change
 from touchlab.model.gaussian import HEADS, gaussian_nll, variance
+from touchlab.model.reading_correction import STATE_KEYS as CORRECTION_KEYS
+from touchlab.model.reading_correction import ReadingCorrection
 from touchlab.task import Task, task_of
 
 
@@ -62,6 +64,7 @@ class TorchEdgePoseModel(nn.Module, EdgePoseModel):
         self.n_network_outputs = self.n_outputs + (n if head == "gaussian" else 0)
         self.register_buffer("target_mean", torch.zeros(n))
         self.register_buffer("target_std", torch.ones(n))
+        self.reading_correction: ReadingCorrection | None = None
 
     @property
     def has_std(self) -> bool:
@@ -77,7 +80,8 @@ class TorchEdgePoseModel(nn.Module, EdgePoseModel):
         if source.task.keys != self.task.keys:
             raise TouchlabError(f"it predicts {source.task.describe()}, but this training is for "
                                 f"{self.task.describe()}; pass the matching task= or another model")
-        theirs, mine = source.state_dict(), self.state_dict()
+        theirs = {k: v for k, v in source.state_dict().items() if k not in CORRECTION_KEYS}  # training moves the readings
+        mine = self.state_dict()
         differ = sorted(k for k in set(theirs) | set(mine)
                         if k not in theirs or k not in mine or tuple(theirs[k].shape) != tuple(mine[k].shape))
         if differ:
@@ -92,9 +96,30 @@ class TorchEdgePoseModel(nn.Module, EdgePoseModel):
         self.inference_precision = precision
 
     def restore(self, state: Mapping[str, Any]) -> None:
-        """Load the saved weights and switch to eval mode (dropout off, batch norm's running statistics)."""
+        """Load the saved weights (and reading correction, if it keeps one) and switch to eval mode (dropout
+        off, batch norm's running statistics)."""
+        self.correct_readings(ReadingCorrection.from_state(state))
         self.load_state_dict(state)
         self.eval()
+
+    def correct_readings(self, correction: ReadingCorrection | None) -> None:
+        """Map the means it predicts through ``correction`` from now on (None: none), kept as buffers so its
+        model file holds it. A wrapping angle's target is refused: its reading is not a polynomial's."""
+        if correction is not None:
+            wrapping = [t.name for t in self.task.targets if t.wrap]
+            if wrapping:
+                raise TouchlabError(f"model {self._label()} reads the wrapping angle {', '.join(wrapping)}, which a "
+                                    "polynomial reading correction cannot map; correct a model of a task without one")
+            if correction.coefficients.shape[1] != len(self.task.targets):
+                raise TouchlabError(f"the reading correction maps {correction.coefficients.shape[1]} targets, the "
+                                    f"model reads {len(self.task.targets)} ({self.task.describe()})")
+        for key, value in (correction.state() if correction is not None else dict.fromkeys(CORRECTION_KEYS)).items():
+            if value is None:
+                if key in dict(self.named_buffers()):
+                    delattr(self, key)
+            else:
+                self.register_buffer(key, torch.as_tensor(np.asarray(value)))
+        self.reading_correction = correction
 
     def set_target_normalisation(self, mean: Sequence[float], std: Sequence[float]) -> None:
         """Store each target's mean and standard deviation (task units) the network's outputs are scaled by."""
@@ -178,6 +203,8 @@ class TorchEdgePoseModel(nn.Module, EdgePoseModel):
                 with autocast(device, self.inference_precision):
                     outputs = self(x).float()
                 mean = self.denormalise(outputs).cpu().numpy().astype(np.float64)
+                if self.reading_correction is not None:
+                    mean = self.reading_correction(mean)
                 return mean, self.std(outputs).cpu().numpy().astype(np.float64) if with_std else None
         finally:
             if was_training:
