@@ -266,6 +266,18 @@ def test_preset_beyond_trains_depth_reading_range_models_and_its_stack_holds_the
     assert all(row["pred_z_mm"] not in ("", "nan") for row in rows) and len(rows) <= 6
 
 
+def test_the_stacks_sliding_follows_get_the_presets_slide_overrides_and_the_servo_none():
+    with initialize_config_dir(config_dir=str(CONF_DIR), version_base="1.3"):  # as inside `touchlab reproduce`
+        motions = {name: reproduce.experiment_motion(name) for name in ("table1_slide_rinit_0", "object_tap_brick")}
+    beyond = compose("reproduce", ["preset=beyond"]).preset
+    assert motions == {"table1_slide_rinit_0": "slide", "object_tap_brick": "tap"}
+    assert list(beyond.stack_slide) == ["motion.drop_mm=4.0"]
+    follow, slide = ["policy.hold_depth=true"], ["motion.drop_mm=4.0"]
+    assert reproduce.stack_overrides("filtered", True, follow, slide) == follow + slide
+    assert reproduce.stack_overrides("filtered", False, follow, slide) == follow
+    assert reproduce.stack_overrides("servo", True, follow, slide) == []
+
+
 def test_every_steps_seed_comes_from_the_one_seed_and_training_is_deterministic_by_default(tmp_path):
     seeds = {step: reproduce.step_seed(0, step) for step in ("collect-train", "collect-test", "collect-range0",
                                                               "train-cnn_a", "train-cnn_a-ranges0",

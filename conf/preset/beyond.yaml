@@ -17,6 +17,9 @@ stack_follow:                     # overrides of every follow of the new stack (
   - policy.hold_depth=true        # press each contact towards the trained depth, read from the model's z
   - policy.retap_spread_r_mm=1.0  # these members disagree more than the small models the 0.5 default was set with:
                                   # at 0.5 sliding at r0 = +2 mm re-tapped into the step limit (275 steps, 264 of 330 mm)
+stack_slide:                      # overrides of the new stack's sliding follows, after stack_follow
+  - motion.drop_mm=4.0            # land and hold 2.5 mm deep (the paper's slides: 1.5 mm, drop_mm=3): at 1.5 mm the
+                                  # banana's low stem end reads as ~6 mm off the edge and the slide is lost
 ensemble: 2                       # models per kind trained on the ranges (different seeds): their spread drives re-taps
 range_task: edge_3d               # the ranges' models also predict the contact depth z
 range_with_train: false           # train.h5 keeps 7 frames a tap at one depth, labelled with its depth; the ranges

@@ -477,6 +477,7 @@ class Preset:
     range_task: Optional[str] = rule(_task_option, default=None)  # null: the job's task
     range_with_train: bool = True  # the ranges' training set includes train.h5 (same frames_kept needed)
     stack_follow: List[str] = field(default_factory=list)  # overrides of every follow of a policy other than servo
+    stack_slide: List[str] = field(default_factory=list)  # and of those of them that slide, after stack_follow
     perception: Optional[str] = rule(_perception_option, default=None)  # set: follow with it, collect and train nothing
     robots: List[str] = rule(_options_of("robot"), default=["sim"])  # a follow-only preset follows on each
 

@@ -22,6 +22,7 @@ import math
 import time
 from pathlib import Path
 
+from hydra import compose
 from omegaconf import DictConfig
 
 from touchlab import step_cache
@@ -51,6 +52,8 @@ def run(cfg: DictConfig) -> dict[str, dict[str, float]]:
     range_task = preset.get("range_task") or None
     policies = [str(p) for p in preset.get("policies", ["servo"])]
     stack_follow = [str(o) for o in preset.get("stack_follow", [])]
+    stack_slide = [str(o) for o in preset.get("stack_slide", [])]
+    sliding = {name for name in experiments if experiment_motion(name) == "slide"} if stack_slide else set()
     members = int(preset.get("ensemble", 1)) if ranges else 0
     steps = Steps(cfg, total=2 + len(ranges) + 2 * len(models) + len(models) * members
                   + len(experiments) * len(policies) + 1)
@@ -94,7 +97,7 @@ def run(cfg: DictConfig) -> dict[str, dict[str, float]]:
                 follows.append((label, [f"+experiment={name}", f"model_path_tap={tap_model}",
                                         f"model_path_slide={slide_model}", f"policy={policy}", f"label={label}",
                                         f"seed={step_seed(cfg.seed, f'follow-{name}')}",  # every policy, the same noise
-                                        *([] if policy == "servo" else stack_follow)]))
+                                        *stack_overrides(policy, name in sliding, stack_follow, stack_slide)]))
         steps.launch("follow", follow.run, follows, None if parent is None else parent.info.run_id)
         if parent is not None:
             table = steps.run("report", report.run, "report",
@@ -126,6 +129,19 @@ def raise_if_follows_failed(failed: dict[str, str], follows: int) -> None:
     if failed:
         raise TouchlabError(f"{len(failed)} of {follows} follow runs failed (the others are in the "
                             f"report): " + "; ".join(f"{label}: {error}" for label, error in failed.items()))
+
+
+def stack_overrides(policy: str, slides: bool, stack_follow: list[str], stack_slide: list[str]) -> list[str]:
+    """The preset's extra overrides of one follow: none for the paper's ``servo``; ``stack_follow`` for any other
+    policy, then ``stack_slide`` when the experiment ``slides``."""
+    if policy == "servo":
+        return []
+    return [*stack_follow, *(stack_slide if slides else [])]
+
+
+def experiment_motion(name: str) -> str:
+    """The motion option (``tap``, ``slide``, ...) the follow experiment ``name`` composes with."""
+    return str(compose("follow", overrides=[f"+experiment={name}"]).motion.name)
 
 
 def follow_only(cfg: DictConfig) -> dict[str, dict[str, float]]:
