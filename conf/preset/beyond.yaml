@@ -27,3 +27,6 @@ range_with_train: false           # train.h5 keeps 7 frames a tap at one depth, 
 range_taps: 6000                  # taps per extra collection
 range_collections:                # each: overrides of one extra `touchlab collect`; the ranges' models train on their union
   - "task.ranges.pose_z=[0.5,6.0] tilt_jitter_deg=3 frames_kept=1 keep=read"   # every depth a follow meets
+  - "task.ranges.pose_z=[0.5,6.0] tilt_jitter_deg=3 frames_kept=1 keep=read +object.compliance=0.5 taps=3000"
+                                  # and a foam object's give: on the rigid taps alone the models read the compliant
+                                  # brick's edge ~4 mm off (docs/results/beyond_paper.md)
