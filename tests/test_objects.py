@@ -128,6 +128,18 @@ def test_disk_height_map():
     assert np.interp(0.5 * disk.height, h[::-1], ys[::-1]) == pytest.approx(0.0525, abs=5e-5)
 
 
+def test_a_compliant_disk_rounds_its_edge_and_a_bad_compliance_is_refused():
+    from touchlab.object.disk import Disk
+
+    rigid, soft = Disk(), Disk(compliance=0.5)
+    assert (rigid.compliance, soft.compliance) == (0.0, 0.5)
+    ys = np.array([0.0525 - 1.5e-3])  # 1.5 mm inside the edge: the rigid top, the soft fillet's slope
+    assert rigid.height_map().sample(np.zeros(1), ys)[0] == pytest.approx(rigid.height)
+    assert soft.height_map().sample(np.zeros(1), ys)[0] < rigid.height - 2e-4
+    with pytest.raises(TouchlabError, match="compliance=1.5 must be in"):
+        Disk(compliance=1.5)
+
+
 def test_compliant_brick_edge_is_rounded():
     brick = build("brick")
     assert brick.compliance > 0

@@ -322,8 +322,7 @@ def test_depth_output_is_the_indentation_field(world: World, disk: Disk) -> None
 
 
 def test_compliant_object_is_indented_less(world: World, disk: Disk) -> None:
-    soft = Disk(name="soft_disk")
-    soft.compliance = 0.5
+    soft = Disk(name="soft_disk", compliance=0.5)  # a collection's `+object.compliance=0.5`
     rigid_sensor = TactipSim(world, noise_std=0.0)
     with World(soft) as soft_world:
         soft_sensor = TactipSim(soft_world, noise_std=0.0)
