@@ -247,6 +247,8 @@ def test_preset_beyond_trains_depth_reading_range_models_and_its_stack_holds_the
             "preset.tap_model=cnn_a", "preset.slide_model=cnn_a", "preset.ensemble=1", "preset.range_taps=12",
             "preset.follow=[table1_tap_depth_m1p5]", "+preset.train.max_epochs=1",
             "preset.stack_follow=['policy.hold_depth=true','max_steps=6']",
+            "preset.range_collections=['task.ranges.pose_z=[0.5,6.0] tilt_jitter_deg=3 frames_kept=1 keep=read',"
+            "'task.ranges.pose_z=[0.5,6.0] frames_kept=1 keep=read +object.compliance=0.5 taps=8']",
             f"workdir={tmp_path / 'work'}"]
     done = subprocess.run([TOUCHLAB, "reproduce", *tiny], env=cli_env(outputs), cwd=tmp_path,
                           capture_output=True, text=True, timeout=900)
@@ -255,6 +257,8 @@ def test_preset_beyond_trains_depth_reading_range_models_and_its_stack_holds_the
     with open_dataset(work / "datasets" / "range0.h5") as data:
         depths = data.column("pose_z")
         assert data.frames == 1 and depths.min() < 2.0 and depths.max() > 4.5  # 0.5-6 mm, one frame a tap
+    with open_dataset(work / "datasets" / "range1.h5") as soft, open_dataset(work / "datasets" / "ranges.h5") as both:
+        assert len(soft) == 8 and "compliance: 0.5" in str(soft.attrs["config"]) and len(both) == 12 + 8
     results = json.loads((work / "results.json").read_text())
     assert {"train-cnn_a", "train-cnn_a-ranges0", "table1_tap_depth_m1p5-filtered"} <= set(results["seconds"])
     from touchlab.model.store import load_model
