@@ -336,6 +336,15 @@ class TactileDataset:
             )
         return np.stack([np.asarray(self.column(c), dtype=np.float64) for c in task.columns], axis=1)
 
+    def first_taps(self, taps: int | None) -> range:
+        """The indices of its first ``taps`` taps (all of them for None); more than it holds is refused with the fix."""
+        if taps is None:
+            return range(len(self))
+        if int(taps) > len(self):
+            raise TouchlabError(f"taps={taps}: {self.path} holds {len(self)} taps; pass taps={len(self)} or fewer, "
+                                "or taps=null")
+        return range(int(taps))
+
     def load_images(self, taps: Sequence[int] | None = None) -> np.ndarray:
         """The images of ``taps`` (all by default) in memory, ``[taps, frames, H, W(, C)] uint8``."""
         return self.images[slice(None) if taps is None else np.asarray(taps, dtype=np.int64)]

@@ -61,8 +61,5 @@ def run(cfg: DictConfig) -> Path:
 def unlabelled_images(path: Path, taps: int | None = None) -> np.ndarray:
     """Every frame of the first ``taps`` taps (all if None) of the dataset at ``path``, ``[N, H, W(, C)]``."""
     with open_dataset(path) as data:
-        stored = len(data)
-        if taps is not None and int(taps) > stored:
-            raise TouchlabError(f"taps={taps}: {path} holds {stored} taps; pass taps={stored} or fewer, or taps=null")
-        images = data.load_images(None if taps is None else range(int(taps)))
+        images = data.load_images(data.first_taps(taps))
     return images.reshape(-1, *images.shape[2:])

@@ -82,10 +82,7 @@ def labelled_readings(model: EdgePoseModel, path: Path, taps: int | None = None)
     """``model``'s readings of every frame of the first ``taps`` taps of ``path`` and the taps' labels (one row a
     frame), both ``[frames, targets]``, and the number of taps read."""
     with open_dataset(path) as data:
-        stored = len(data)
-        if taps is not None and int(taps) > stored:
-            raise TouchlabError(f"taps={taps}: {path} holds {stored} taps; pass taps={stored} or fewer, or taps=null")
-        chosen = range(stored if taps is None else int(taps))
+        chosen = data.first_taps(taps)
         truth = data.targets(model.task)[:len(chosen)]
         images = data.load_images(chosen)
     frames = images.shape[1]
