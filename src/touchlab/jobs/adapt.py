@@ -15,12 +15,10 @@ import torch
 from omegaconf import DictConfig
 
 from touchlab.dataset import open_dataset
-from touchlab.errors import TouchlabError
-from touchlab.model.store import load_model, save_like
+from touchlab.jobs.model_edit import existing_dataset, run_name, save_changed
+from touchlab.model.store import load_model
 from touchlab.schema import check_config
-from touchlab.tracking import run_dir, tracked_run
-
-FILE = "model.pt"
+from touchlab.tracking import tracked_run
 
 
 def run(cfg: DictConfig) -> Path:
@@ -29,27 +27,16 @@ def run(cfg: DictConfig) -> Path:
     if cfg.get("threads"):
         torch.set_num_threads(int(cfg.threads))
     source = str(cfg.model_path)
-    images_path = Path(str(cfg.path)).expanduser()
-    if not images_path.is_file():
-        raise TouchlabError(f"path={cfg.path} does not exist; give a dataset of the sensor's images "
-                            "(e.g. from `touchlab import` or `touchlab collect`)")
+    images_path = existing_dataset(cfg.path, "the sensor's images (e.g. from `touchlab import` or `touchlab collect`)")
     images = unlabelled_images(images_path, cfg.get("taps"))
     model = load_model(source)
-    out = run_dir()
-    out.mkdir(parents=True, exist_ok=True)
-    with tracked_run(cfg, "adapt", run_name=f"adapt-{Path(source).parent.name}-{images_path.stem}") as mlrun:
+    with tracked_run(cfg, "adapt", run_name=run_name("adapt", source, images_path)) as mlrun:
         began = time.perf_counter()
         changes = model.adapt_statistics(images, batch_size=int(cfg.batch_size))
         seconds = time.perf_counter() - began
-        path = save_like(model, source, out / FILE)
         metrics = {"images": float(len(images)), "layers": float(len(changes)), "seconds": seconds,
                    **{f"{key}_layer{k}": value for k, change in enumerate(changes) for key, value in change.items()}}
-        if mlrun is not None:
-            import mlflow
-
-            mlflow.set_tag("touchlab.source_model", source)
-            mlflow.log_metrics(metrics)
-            mlflow.log_artifact(str(path), artifact_path="model")
+        path = save_changed(model, source, metrics, mlrun)
     print(f"[touchlab adapt] re-estimated {len(changes)} batch-norm layers of {source} on {len(images)} "
           f"unlabelled images of {images_path.name} (no label read, no weight changed); first layer to last, "
           "the features' means moved " + ", ".join(f"{c['mean_shift']:.2f}" for c in changes)

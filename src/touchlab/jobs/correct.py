@@ -17,12 +17,11 @@ from omegaconf import DictConfig
 from touchlab.dataset import open_dataset
 from touchlab.errors import TouchlabError
 from touchlab.model.base import EdgePoseModel
+from touchlab.jobs.model_edit import existing_dataset, run_name, save_changed
 from touchlab.model.reading_correction import cross_validated, fit_correction
-from touchlab.model.store import load_model, save_like
+from touchlab.model.store import load_model
 from touchlab.schema import check_config
-from touchlab.tracking import run_dir, tracked_run
-
-FILE = "model.pt"
+from touchlab.tracking import tracked_run
 
 
 def run(cfg: DictConfig) -> Path:
@@ -30,14 +29,11 @@ def run(cfg: DictConfig) -> Path:
     check_config("correct", cfg)
     if cfg.get("threads"):
         torch.set_num_threads(int(cfg.threads))
-    source = str(cfg.model_path)
     if not isinstance(cfg.model_path, str):
         raise TouchlabError(f"model_path={list(cfg.model_path)}: correct one model at a time (an ensemble's members "
                             "each with its own correction)")
-    labelled = Path(str(cfg.path)).expanduser()
-    if not labelled.is_file():
-        raise TouchlabError(f"path={cfg.path} does not exist; give a dataset of the new sensor's labelled taps "
-                            "(e.g. from `touchlab import`)")
+    source = cfg.model_path
+    labelled = existing_dataset(cfg.path, "the new sensor's labelled taps (e.g. from `touchlab import`)")
     model = load_model(source)
     if model.reading_correction is not None:
         raise TouchlabError(f"{source} already keeps a reading correction; correct the model it was made from")
@@ -52,24 +48,15 @@ def run(cfg: DictConfig) -> Path:
     before = np.abs(readings - truth).mean(axis=0)
     after = np.abs(correction(readings) - truth).mean(axis=0)
     names = model.task.keys
-    out = run_dir()
-    out.mkdir(parents=True, exist_ok=True)
-    with tracked_run(cfg, "correct", run_name=f"correct-{Path(source).parent.name}-{labelled.stem}") as mlrun:
+    with tracked_run(cfg, "correct", run_name=run_name("correct", source, labelled)) as mlrun:
         model.correct_readings(correction)
-        path = save_like(model, source, out / FILE)
         metrics = {"taps": float(taps), "frames": float(len(truth)), "degree": float(degree),
                    **{f"cv_error_degree{d}": e for d, e in held_out.items()},
                    **{f"labelled_mae_{n}_before": float(b) for n, b in zip(names, before)},
                    **{f"labelled_mae_{n}_after": float(a) for n, a in zip(names, after)}}
-        if mlrun is not None:
-            import mlflow
-
-            mlflow.set_tag("touchlab.source_model", source)
-            mlflow.log_metrics(metrics)
-            mlflow.log_artifact(str(path), artifact_path="model")
+        path = save_changed(model, source, metrics, mlrun)
     print(f"[touchlab correct] {source} read {len(truth)} frames of {taps} labelled taps of {labelled.name}; "
-          "cross-validated error "
-          "(mean MAE over targets in their spreads) by degree: "
+          "cross-validated error (mean MAE over targets in their spreads) by degree: "
           + ", ".join(f"{d}: {e:.3f}" for d, e in held_out.items()) + f"; kept degree {degree}")
     print("[touchlab correct] MAE on those taps before → after: "
           + ", ".join(f"{n} {b:.3g} → {a:.3g}" for n, b, a in zip(names, before, after))

@@ -35,7 +35,7 @@ from touchlab.dataset_union import first_taps
 from touchlab.device import place_model
 from touchlab.errors import TouchlabError
 from touchlab.files import atomic_open, atomic_write_text, save_figure
-from touchlab.jobs import adapt, calibrate_real, correct, evaluate, translate
+from touchlab.jobs import adapt, calibrate_real, correct, evaluate, model_edit, translate
 from touchlab.jobs.evaluate import predict_dataset
 from touchlab.jobs.steps import Steps, step_seed
 from touchlab.model.store import load_model
@@ -123,13 +123,13 @@ class Benchmark:
         images, none of their labels: ``touchlab adapt``)."""
         return self.steps.made(label, adapt.run, "adapt",
                                [f"model_path={model}", f"path={self.cfg.real_train}", *map(str, self.cfg.adapt)],
-                               adapt.FILE, lambda cfg: [Path(str(cfg.model_path)), Path(str(cfg.path))])
+                               model_edit.FILE, lambda cfg: [Path(str(cfg.model_path)), Path(str(cfg.path))])
 
     def corrected(self, label: str, model: Path, labelled: Path) -> Path:
         """``model`` with its readings corrected from the labelled real taps (``touchlab correct``)."""
         return self.steps.made(label, correct.run, "correct",
                                [f"model_path={model}", f"path={labelled}", *map(str, self.cfg.correct)],
-                               correct.FILE, lambda cfg: [Path(str(cfg.model_path)), Path(str(cfg.path))])
+                               model_edit.FILE, lambda cfg: [Path(str(cfg.model_path)), Path(str(cfg.path))])
 
     def labelled(self) -> Path:
         """The first ``labelled_taps`` taps of ``real_train``: all the real labels the levers may use."""

@@ -115,7 +115,7 @@ class TorchEdgePoseModel(nn.Module, EdgePoseModel):
                                     f"model reads {len(self.task.targets)} ({self.task.describe()})")
         for key, value in (correction.state() if correction is not None else dict.fromkeys(CORRECTION_KEYS)).items():
             if value is None:
-                if key in dict(self.named_buffers()):
+                if hasattr(self, key):
                     delattr(self, key)
             else:
                 self.register_buffer(key, torch.as_tensor(np.asarray(value)))
